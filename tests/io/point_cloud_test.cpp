@@ -1,0 +1,43 @@
+#include "tk/io/point_cloud.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "tk/core/error.hpp"
+
+namespace tk::io {
+namespace {
+
+TEST(PointCloud, FieldsAndValidation) {
+  PointCloud cloud;
+  cloud.positions = {{0, 0, 0}, {1, 2, 3}};
+  auto& label = cloud.AddField("label", ScalarType::kUInt8, 1);
+  EXPECT_EQ(label.values.size(), 2u);
+  EXPECT_EQ(&cloud.AddField("label", ScalarType::kUInt8), cloud.FindField("label"));
+  EXPECT_NO_THROW(cloud.Validate("t.ply"));
+  cloud.positions[1].y() = std::nan("");
+  EXPECT_THROW(cloud.Validate("t.ply"), tk::Error);
+}
+
+TEST(TriangleMesh, IndexOutOfRangeIsReported) {
+  TriangleMesh mesh;
+  mesh.vertices.positions = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}};
+  mesh.faces = {{0, 1, 2}};
+  EXPECT_NO_THROW(mesh.Validate("m.ply"));
+  mesh.faces.push_back({0, 1, 3});
+  try {
+    mesh.Validate("m.ply");
+    FAIL();
+  } catch (const tk::Error& e) {
+    EXPECT_NE(std::string(e.what()).find("m.ply"), std::string::npos);
+  }
+}
+
+TEST(ScalarType, SizesAndNames) {
+  EXPECT_EQ(ScalarTypeSize(ScalarType::kUInt16), 2u);
+  EXPECT_STREQ(ScalarTypeName(ScalarType::kFloat64), "double");
+}
+
+}  // namespace
+}  // namespace tk::io

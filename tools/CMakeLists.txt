@@ -1,0 +1,1 @@
+# One thin executable per pipeline step.
