@@ -1,1 +1,2 @@
 # One thin executable per pipeline step.
+add_subdirectory(synth)

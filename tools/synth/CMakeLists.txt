@@ -1,0 +1,2 @@
+# Scene command files are added here as the scenes land.
+tk_tool(synth SOURCES DEPS)
