@@ -1,4 +1,9 @@
 tk_library(io
   SOURCES
+    src/input_file.cpp
+    src/ply_stream_writer.cpp
+    src/ply_writer.cpp
     src/point_cloud.cpp
+    src/point_cloud_io.cpp
+    src/point_cloud_stream.cpp
   PUBLIC_DEPS tk_core Eigen3::Eigen)

@@ -1,4 +1,6 @@
 tk_test(io_test
-  SOURCES point_cloud_test.cpp
+  SOURCES
+    point_cloud_test.cpp
+    ply_writer_test.cpp
   DEPS tk_io
   LABELS unit)

@@ -1,0 +1,32 @@
+// Reading and writing point clouds by file extension (docs/formats.md).
+//
+//   .ply                 PLY (ply.hpp)
+//
+// Unknown extensions are a tk::Error that lists the known ones.
+#pragma once
+
+#include <filesystem>
+#include <string>
+
+#include "tk/io/ply.hpp"
+#include "tk/io/point_cloud.hpp"
+
+namespace tk::io {
+
+enum class CloudFormat : std::uint8_t { kPly };
+
+// Throws tk::Error naming the file when the extension is not a known cloud format.
+CloudFormat CloudFormatFromPath(const std::filesystem::path& path);
+const char* CloudFormatName(CloudFormat format);
+
+// Per-format write settings; each writer looks only at its own.
+struct PointCloudWriteOptions {
+  PlyWriteOptions ply;
+
+  bool Check(std::string* why) const;
+};
+
+void WritePointCloud(const std::filesystem::path& path, const PointCloud& cloud,
+                     const PointCloudWriteOptions& options = {});
+
+}  // namespace tk::io

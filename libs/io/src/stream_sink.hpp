@@ -1,0 +1,28 @@
+// The per-format half of PointCloudStreamWriter. Private to tk_io.
+#pragma once
+
+#include <cstdint>
+#include <filesystem>
+#include <memory>
+
+#include "tk/io/point_cloud_stream.hpp"
+
+namespace tk::io {
+
+class PointCloudStreamWriter::Sink {
+ public:
+  virtual ~Sink() = default;
+  // `chunk` has been checked against the schema.
+  virtual void Append(const PointCloud& chunk) = 0;
+  virtual void Close() = 0;
+
+  std::uint64_t count = 0;
+};
+
+namespace detail {
+
+std::unique_ptr<PointCloudStreamWriter::Sink> MakePlyStreamSink(
+    const std::filesystem::path& path, const PointCloud& schema, const PlyWriteOptions& options);
+
+}  // namespace detail
+}  // namespace tk::io
