@@ -1,3 +1,4 @@
-# Domains in dependency order: each may use only those above it.
+# Domains in dependency order: each may use only those above it (docs/architecture.md).
 add_subdirectory(core)
+add_subdirectory(geometry)
 add_subdirectory(io)

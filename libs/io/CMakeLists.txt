@@ -6,4 +6,4 @@ tk_library(io
     src/point_cloud.cpp
     src/point_cloud_io.cpp
     src/point_cloud_stream.cpp
-  PUBLIC_DEPS tk_core Eigen3::Eigen)
+  PUBLIC_DEPS tk_core tk_geometry Eigen3::Eigen)
