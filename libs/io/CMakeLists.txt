@@ -1,9 +1,11 @@
 tk_library(io
   SOURCES
+    src/camera_yaml.cpp
     src/input_file.cpp
     src/ply_stream_writer.cpp
     src/ply_writer.cpp
     src/point_cloud.cpp
     src/point_cloud_io.cpp
     src/point_cloud_stream.cpp
-  PUBLIC_DEPS tk_core tk_geometry Eigen3::Eigen)
+  PUBLIC_DEPS tk_core tk_geometry Eigen3::Eigen
+  PRIVATE_DEPS opencv_core)

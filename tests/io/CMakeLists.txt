@@ -4,3 +4,8 @@ tk_test(io_test
     ply_writer_test.cpp
   DEPS tk_io
   LABELS unit)
+tk_test(io_camera_test
+  SOURCES
+    camera_yaml_test.cpp
+  DEPS tk_io opencv_core
+  LABELS unit)
