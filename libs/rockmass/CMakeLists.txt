@@ -1,0 +1,10 @@
+tk_library(rockmass
+  SOURCES
+    src/curvature.cpp
+    src/discontinuity_sets.cpp
+    src/flatness.cpp
+    src/mesh_measures.cpp
+    src/orientation.cpp
+    src/sphere_clustering.cpp
+  PUBLIC_DEPS tk_io tk_geometry
+  PRIVATE_DEPS)

@@ -1,0 +1,62 @@
+// Clustering of axial unit vectors (plane poles: a and -a are the same plane) on the sphere, with
+// weights (facet areas). seeds/001 §3.2.1 groups structural planes by ISODATA on dip / dip
+// direction; clustering the poles themselves on the sphere instead keeps sets whole that straddle
+// dip direction 0/360 or lie near horizontal, where (dip, dip direction) pairs are far apart
+// numerically though the planes are alike.
+//
+// Distances are axial angles acos(|a . b|). A cluster's mean is the principal eigenvector of its
+// weighted orientation tensor sum(w a a^T). Members farther than `noise_angle_deg` from every mean
+// are noise (label -1). Clusters are returned by decreasing weight.
+#pragma once
+
+#include <Eigen/Core>
+#include <string>
+#include <vector>
+
+#include "tk/core/random.hpp"
+
+namespace tk::rockmass {
+
+enum class ClusterMethod {
+  kIsodata,       // k-means with split / merge / discard steps (Ball & Hall), the paper's method
+  kKMeans,        // plain spherical k-means with k = initial_clusters
+  kDensityPeaks,  // peaks of a kernel density on the sphere (as DSE does on the stereonet)
+};
+const char* ClusterMethodName(ClusterMethod method);  // "isodata", "kmeans", "density"
+ClusterMethod ClusterMethodFromName(const std::string& name);  // throws tk::UsageError
+
+struct SphereClusterOptions {
+  ClusterMethod method = ClusterMethod::kIsodata;
+  int initial_clusters = 4;         // ISODATA start / k-means k
+  int max_clusters = 8;             // ISODATA never splits beyond this
+  double split_spread_deg = 15.0;   // ISODATA: split a cluster whose RMS angle exceeds this
+  double merge_angle_deg = 20.0;    // merge clusters (or density peaks) closer than this
+  double min_cluster_share = 0.03;  // discard clusters holding less of the total weight
+  double noise_angle_deg = 25.0;    // farther from every mean: noise
+  int max_iterations = 100;
+  double bandwidth_deg = 8.0;       // density peaks: Gaussian kernel width on the sphere
+  double min_peak_density = 0.5;    // density peaks: x the density of a uniform spread
+  bool Check(std::string* why) const;
+};
+
+struct SphereCluster {
+  Eigen::Vector3d mean_axis = Eigen::Vector3d::UnitZ();  // unit, z >= 0
+  double weight = 0;          // sum of member weights
+  std::size_t members = 0;
+  double rms_angle_deg = 0;   // weighted RMS angle of members to the mean
+  double fisher_k = 0;        // Fisher concentration estimate (N - 1) / (N - R), axial-folded
+  double cone63_deg = 0;      // 81 / sqrt(K): the cone holding ~63 % of the members
+};
+
+struct SphereClustering {
+  std::vector<int> label;  // per input vector: cluster index or -1
+  std::vector<SphereCluster> clusters;
+  int iterations = 0;
+};
+
+// `axes` need not be unit or upward; zero vectors and zero weights are left as noise.
+SphereClustering ClusterAxes(const std::vector<Eigen::Vector3d>& axes,
+                             const std::vector<double>& weights,
+                             const SphereClusterOptions& options, core::Rng& rng);
+
+}  // namespace tk::rockmass

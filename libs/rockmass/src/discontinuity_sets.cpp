@@ -1,0 +1,132 @@
+#include "tk/rockmass/discontinuity_sets.hpp"
+
+#include <Eigen/Geometry>
+#include <algorithm>
+#include <cmath>
+
+#include "tk/core/error.hpp"
+
+namespace tk::rockmass {
+
+StructPlanesResult AnalyseDiscontinuities(const io::TriangleMesh& mesh,
+                                          const MeshMeasures& measures, const LevelFrame& frame,
+                                          const StructPlaneOptions& options,
+                                          const std::vector<unsigned char>* high_mask,
+                                          core::Rng& rng) {
+  std::string why;
+  if (!options.Check(&why)) throw UsageError(why);
+  const std::size_t nf = mesh.faces.size();
+  if (!(measures.total_area > 0)) throw Error("the mesh has no face with a positive area");
+  if (high_mask && high_mask->size() != nf) {
+    throw Error("the high-curvature mask has " + std::to_string(high_mask->size()) +
+                " faces, the mesh " + std::to_string(nf));
+  }
+  StructPlanesResult r;
+  r.total_area_m2 = measures.total_area;
+
+  Eigen::Vector3d out = options.out_direction_model;
+  if (out.norm() == 0) {
+    for (std::size_t f = 0; f < nf; ++f) out += measures.face_areas[f] * measures.face_normals[f];
+  }
+  if (!(out.norm() > 0)) throw Error("cannot tell which side of the mesh faces the tunnel");
+  out.normalize();
+  r.out_direction_model = out;
+
+  std::vector<Eigen::Vector3d> poles(nf);
+  r.face_orientation.resize(nf);
+  for (std::size_t f = 0; f < nf; ++f) {
+    Eigen::Vector3d n = measures.face_normals[f];
+    if (n.dot(out) < 0) n = -n;
+    const Eigen::Vector3d n_enu = frame.enu_from_model * n;
+    poles[f] = n_enu;
+    if (n_enu.norm() > 0) r.face_orientation[f] = OrientationFromNormal(n_enu);
+  }
+  const SphereClustering clustering =
+      ClusterAxes(poles, measures.face_areas, options.clustering, rng);
+  r.face_set = clustering.label;
+  r.iterations = clustering.iterations;
+
+  // Face coordinates seen from the tunnel: right = up x out, up = level up made normal to out.
+  const Eigen::Vector3d up_model = frame.enu_from_model.transpose() * Eigen::Vector3d::UnitZ();
+  Eigen::Vector3d right = up_model.cross(out);
+  if (right.norm() < 1e-9) right = out.unitOrthogonal();  // a horizontal face (floor, roof)
+  right.normalize();
+  const Eigen::Vector3d face_up = out.cross(right).normalized();
+  double rmin = 1e300, rmax = -1e300, umin = 1e300, umax = -1e300;
+  for (std::size_t f = 0; f < nf; ++f) {
+    if (measures.face_areas[f] <= 0) continue;
+    const double a = measures.face_centroids[f].dot(right), b = measures.face_centroids[f].dot(face_up);
+    rmin = std::min(rmin, a), rmax = std::max(rmax, a);
+    umin = std::min(umin, b), umax = std::max(umax, b);
+  }
+  const double rspan = std::max(rmax - rmin, 1e-12), uspan = std::max(umax - umin, 1e-12);
+
+  r.sets.resize(clustering.clusters.size());
+  double noise_area = 0;
+  std::vector<double> overlap_area(r.sets.size(), 0.0);
+  for (std::size_t f = 0; f < nf; ++f) {
+    const double area = measures.face_areas[f];
+    const int s = r.face_set[f];
+    if (s < 0) {
+      noise_area += area;
+      continue;
+    }
+    auto& set = r.sets[s];
+    set.area_m2 += area;
+    ++set.facets;
+    set.centroid_model += area * measures.face_centroids[f];
+    const double x = (measures.face_centroids[f].dot(right) - rmin) / rspan;
+    const double y = (measures.face_centroids[f].dot(face_up) - umin) / uspan;
+    const int band = std::clamp(static_cast<int>((1.0 - y) * 4.0), 0, 3);
+    const int column = std::clamp(static_cast<int>(x * 3.0), 0, 2);
+    set.vertical_share[band] += area;
+    set.horizontal_share[column] += area;
+    if (high_mask && (*high_mask)[f]) overlap_area[s] += area;
+  }
+  r.noise_area_share = noise_area / measures.total_area;
+  for (std::size_t s = 0; s < r.sets.size(); ++s) {
+    auto& set = r.sets[s];
+    const auto& c = clustering.clusters[s];
+    set.id = static_cast<int>(s);
+    set.mean = OrientationFromNormal(c.mean_axis);
+    set.fisher_k = c.fisher_k;
+    set.cone63_deg = c.cone63_deg;
+    set.rms_angle_deg = c.rms_angle_deg;
+    set.area_share = set.area_m2 / measures.total_area;
+    if (set.area_m2 > 0) {
+      set.centroid_model /= set.area_m2;
+      for (auto& v : set.vertical_share) v /= set.area_m2;
+      for (auto& h : set.horizontal_share) h /= set.area_m2;
+      if (high_mask) set.overlap_ratio = overlap_area[s] / set.area_m2;
+    }
+    set.centroid_right = (set.centroid_model.dot(right) - rmin) / rspan;
+    set.centroid_up = (set.centroid_model.dot(face_up) - umin) / uspan;
+    set.vertical_zone =
+        kVerticalZones[std::clamp(static_cast<int>((1.0 - set.centroid_up) * 4.0), 0, 3)];
+    set.horizontal_zone =
+        kHorizontalZones[std::clamp(static_cast<int>(set.centroid_right * 3.0), 0, 2)];
+  }
+  return r;
+}
+
+std::array<unsigned char, 3> OrientationColour(const Orientation& o) {
+  const double h = std::fmod(o.dip_direction_deg, 360.0) / 60.0;
+  const double s = std::clamp(o.dip_deg / 90.0, 0.0, 1.0);
+  const int sector = static_cast<int>(std::floor(h)) % 6;
+  const double frac = h - std::floor(h);
+  const double p = 1 - s, q = 1 - s * frac, t = 1 - s * (1 - frac);
+  double rgb[3];
+  switch (sector) {
+    case 0: rgb[0] = 1, rgb[1] = t, rgb[2] = p; break;
+    case 1: rgb[0] = q, rgb[1] = 1, rgb[2] = p; break;
+    case 2: rgb[0] = p, rgb[1] = 1, rgb[2] = t; break;
+    case 3: rgb[0] = p, rgb[1] = q, rgb[2] = 1; break;
+    case 4: rgb[0] = t, rgb[1] = p, rgb[2] = 1; break;
+    default: rgb[0] = 1, rgb[1] = p, rgb[2] = q; break;
+  }
+  return {static_cast<unsigned char>(std::lround(255 * rgb[0])),
+          static_cast<unsigned char>(std::lround(255 * rgb[1])),
+          static_cast<unsigned char>(std::lround(255 * rgb[2]))};
+}
+
+}  // namespace tk::rockmass

@@ -1,0 +1,362 @@
+#include "tk/rockmass/sphere_clustering.hpp"
+
+#include <Eigen/Eigenvalues>
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+
+#include "tk/core/error.hpp"
+#include "tk/geometry/point_index.hpp"
+
+namespace tk::rockmass {
+namespace {
+
+constexpr double kDeg = M_PI / 180.0;
+constexpr int kDensityGridNodes = 20000;  // full-sphere Fibonacci grid, ~1.4 deg spacing
+
+double AxialCos(const Eigen::Vector3d& a, const Eigen::Vector3d& b) { return std::abs(a.dot(b)); }
+
+double AxialAngle(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
+  return std::acos(std::min(1.0, AxialCos(a, b)));
+}
+
+Eigen::Vector3d Upward(Eigen::Vector3d v) { return v.z() < 0 ? Eigen::Vector3d(-v) : v; }
+
+struct Members {
+  std::vector<Eigen::Vector3d> axes;  // unit
+  std::vector<double> weights;
+  std::vector<std::size_t> source;  // index into the caller's arrays
+};
+
+// Principal axis of the weighted orientation tensor of the vectors with label == c.
+Eigen::Vector3d AxialMean(const Members& m, const std::vector<int>& label, int c, double* weight) {
+  Eigen::Matrix3d t = Eigen::Matrix3d::Zero();
+  double w = 0;
+  for (std::size_t i = 0; i < m.axes.size(); ++i) {
+    if (label[i] != c) continue;
+    t += m.weights[i] * m.axes[i] * m.axes[i].transpose();
+    w += m.weights[i];
+  }
+  *weight = w;
+  if (w <= 0) return Eigen::Vector3d::UnitZ();
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> solver(t);
+  return Upward(solver.eigenvectors().col(2));
+}
+
+// Assigns each vector to its nearest mean; -1 when farther than the noise angle.
+bool Assign(const Members& m, const std::vector<Eigen::Vector3d>& means, double noise_cos,
+            std::vector<int>* label) {
+  bool changed = false;
+  for (std::size_t i = 0; i < m.axes.size(); ++i) {
+    int best = -1;
+    double best_cos = noise_cos;
+    for (std::size_t c = 0; c < means.size(); ++c) {
+      const double cs = AxialCos(m.axes[i], means[c]);
+      if (cs >= best_cos) {
+        best_cos = cs;
+        best = static_cast<int>(c);
+      }
+    }
+    if ((*label)[i] != best) changed = true;
+    (*label)[i] = best;
+  }
+  return changed;
+}
+
+// Weighted k-means++ seeding with the axial distance 1 - |a . c|.
+std::vector<Eigen::Vector3d> SeedMeans(const Members& m, int k, core::Rng& rng) {
+  std::vector<Eigen::Vector3d> means;
+  std::vector<double> d(m.axes.size(), 1.0);
+  for (int c = 0; c < k && c < static_cast<int>(m.axes.size()); ++c) {
+    double total = 0;
+    for (std::size_t i = 0; i < d.size(); ++i) total += m.weights[i] * d[i];
+    if (total <= 0) break;
+    double pick = rng.Uniform() * total;
+    std::size_t chosen = d.size() - 1;
+    for (std::size_t i = 0; i < d.size(); ++i) {
+      pick -= m.weights[i] * d[i];
+      if (pick <= 0) {
+        chosen = i;
+        break;
+      }
+    }
+    means.push_back(Upward(m.axes[chosen]));
+    for (std::size_t i = 0; i < d.size(); ++i) {
+      d[i] = std::min(d[i], 1.0 - AxialCos(m.axes[i], means.back()));
+    }
+  }
+  return means;
+}
+
+double RmsAngle(const Members& m, const std::vector<int>& label, int c,
+                const Eigen::Vector3d& mean, Eigen::Vector3d* spread_axis) {
+  double sum = 0, w = 0;
+  Eigen::Matrix3d t = Eigen::Matrix3d::Zero();
+  for (std::size_t i = 0; i < m.axes.size(); ++i) {
+    if (label[i] != c) continue;
+    const double a = AxialAngle(m.axes[i], mean);
+    sum += m.weights[i] * a * a;
+    w += m.weights[i];
+    t += m.weights[i] * m.axes[i] * m.axes[i].transpose();
+  }
+  if (spread_axis) {
+    Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> solver(t);
+    *spread_axis = solver.eigenvectors().col(1);  // direction of the largest spread about the mean
+  }
+  return w > 0 ? std::sqrt(sum / w) : 0.0;
+}
+
+// ISODATA iterations; k-means when `adapt` is false.
+std::vector<Eigen::Vector3d> Iterate(const Members& m, const SphereClusterOptions& o, bool adapt,
+                                     core::Rng& rng, std::vector<int>* label, int* iterations) {
+  std::vector<Eigen::Vector3d> means = SeedMeans(m, o.initial_clusters, rng);
+  // During the iterations every vector joins its nearest mean (plain k-means); the noise cut is
+  // applied to the final labels only, so a poor start cannot starve every cluster.
+  const double noise_cos = -1.0;
+  const double total_weight = std::accumulate(m.weights.begin(), m.weights.end(), 0.0);
+  label->assign(m.axes.size(), -2);
+  for (*iterations = 0; *iterations < o.max_iterations; ++*iterations) {
+    bool changed = Assign(m, means, noise_cos, label);
+    std::vector<Eigen::Vector3d> next;
+    std::vector<double> next_weight;
+    for (std::size_t c = 0; c < means.size(); ++c) {
+      double w = 0;
+      const Eigen::Vector3d mean = AxialMean(m, *label, static_cast<int>(c), &w);
+      if (w <= 0 || (adapt && w < o.min_cluster_share * total_weight)) {
+        changed = true;  // discarded: its members join other clusters next round
+        continue;
+      }
+      next.push_back(mean);
+      next_weight.push_back(w);
+    }
+    if (adapt) {
+      // Merge the closest pair below the merge angle (one per iteration keeps it stable).
+      double best = o.merge_angle_deg * kDeg;
+      int bi = -1, bj = -1;
+      for (std::size_t i = 0; i < next.size(); ++i) {
+        for (std::size_t j = i + 1; j < next.size(); ++j) {
+          const double a = AxialAngle(next[i], next[j]);
+          if (a < best) {
+            best = a;
+            bi = static_cast<int>(i);
+            bj = static_cast<int>(j);
+          }
+        }
+      }
+      if (bi >= 0) {
+        const Eigen::Matrix3d t = next_weight[bi] * next[bi] * next[bi].transpose() +
+                                  next_weight[bj] * next[bj] * next[bj].transpose();
+        Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> solver(t);
+        next[bi] = Upward(solver.eigenvectors().col(2));
+        next_weight[bi] += next_weight[bj];
+        next.erase(next.begin() + bj);
+        next_weight.erase(next_weight.begin() + bj);
+        changed = true;
+      } else if (static_cast<int>(next.size()) < o.max_clusters) {
+        // Split the widest cluster whose spread exceeds the threshold.
+        Assign(m, next, noise_cos, label);
+        int widest = -1;
+        double widest_rms = o.split_spread_deg * kDeg;
+        Eigen::Vector3d widest_axis;
+        for (std::size_t c = 0; c < next.size(); ++c) {
+          Eigen::Vector3d axis;
+          const double rms = RmsAngle(m, *label, static_cast<int>(c), next[c], &axis);
+          if (rms > widest_rms) {
+            widest_rms = rms;
+            widest = static_cast<int>(c);
+            widest_axis = axis;
+          }
+        }
+        if (widest >= 0) {
+          const Eigen::Vector3d mean = next[widest];
+          next[widest] = Upward(std::cos(widest_rms) * mean + std::sin(widest_rms) * widest_axis);
+          next.push_back(Upward(std::cos(widest_rms) * mean - std::sin(widest_rms) * widest_axis));
+          changed = true;
+        }
+      }
+    }
+    means = std::move(next);
+    if (means.empty()) break;
+    if (!changed) break;
+  }
+  return means;
+}
+
+// Peaks of a Gaussian kernel density evaluated on a Fibonacci grid over the whole sphere.
+std::vector<Eigen::Vector3d> DensityPeaks(const Members& m, const SphereClusterOptions& o) {
+  std::vector<Eigen::Vector3d> grid(kDensityGridNodes);
+  const double golden = M_PI * (3.0 - std::sqrt(5.0));
+  for (int i = 0; i < kDensityGridNodes; ++i) {
+    const double z = 1.0 - (i + 0.5) * 2.0 / kDensityGridNodes;
+    const double r = std::sqrt(1.0 - z * z);
+    grid[i] = Eigen::Vector3d(r * std::cos(golden * i), r * std::sin(golden * i), z);
+  }
+  const geometry::PointIndex index(grid);
+  // Bin the axes (both signs) onto the grid, then smooth bin masses over the kernel support.
+  std::vector<double> mass(grid.size(), 0.0);
+  std::vector<int> nearest;
+  std::vector<double> d2;
+  for (std::size_t i = 0; i < m.axes.size(); ++i) {
+    for (double sign : {1.0, -1.0}) {
+      index.Nearest(sign * m.axes[i], 1, &nearest, &d2);
+      mass[nearest[0]] += m.weights[i];
+    }
+  }
+  const double bw = o.bandwidth_deg * kDeg;
+  auto chord = [](double angle) { return 2.0 * std::sin(std::min(M_PI, angle) / 2.0); };
+  // Scatter each occupied node's mass over the kernel support (3 sigma): cost grows with the
+  // occupied nodes, which clustered data keeps few.
+  std::vector<double> density(grid.size(), 0.0);
+  std::vector<int> around;
+  for (std::size_t j = 0; j < grid.size(); ++j) {
+    if (mass[j] == 0) continue;
+    index.Radius(grid[j], chord(3.0 * bw), &around);
+    for (int g : around) {
+      const double a = std::acos(std::clamp(grid[g].dot(grid[j]), -1.0, 1.0));
+      density[g] += mass[j] * std::exp(-0.5 * a * a / (bw * bw));
+    }
+  }
+  // A peak is a node of the upper hemisphere that no node within one bandwidth exceeds, and that
+  // stands above `min_peak_density` times the density a uniform spread of the same mass gives
+  // (the mean over the sphere): this keeps noise bumps and set tails out.
+  const double mean_density =
+      std::accumulate(density.begin(), density.end(), 0.0) / static_cast<double>(grid.size());
+  std::vector<std::size_t> candidates;
+  for (std::size_t g = 0; g < grid.size(); ++g) {
+    if (grid[g].z() < -1e-9 || density[g] < o.min_peak_density * mean_density) continue;
+    index.Radius(grid[g], chord(bw), &around);
+    bool is_max = true;
+    for (int j : around) {
+      if (density[j] > density[g] || (density[j] == density[g] && static_cast<std::size_t>(j) < g)) {
+        is_max = false;
+        break;
+      }
+    }
+    if (is_max) candidates.push_back(g);
+  }
+  std::sort(candidates.begin(), candidates.end(), [&](auto a, auto b) {
+    return density[a] != density[b] ? density[a] > density[b] : a < b;
+  });
+  // Peaks closer than the merge angle (also across the horizon, axially) keep the higher one.
+  std::vector<Eigen::Vector3d> peaks;
+  for (std::size_t g : candidates) {
+    if (static_cast<int>(peaks.size()) >= o.max_clusters) break;
+    bool near = false;
+    for (const auto& p : peaks) near = near || AxialAngle(p, grid[g]) < o.merge_angle_deg * kDeg;
+    if (!near) peaks.push_back(Upward(grid[g]));
+  }
+  return peaks;
+}
+
+}  // namespace
+
+const char* ClusterMethodName(ClusterMethod method) {
+  switch (method) {
+    case ClusterMethod::kIsodata: return "isodata";
+    case ClusterMethod::kKMeans: return "kmeans";
+    case ClusterMethod::kDensityPeaks: return "density";
+  }
+  return "?";
+}
+
+ClusterMethod ClusterMethodFromName(const std::string& name) {
+  for (auto m : {ClusterMethod::kIsodata, ClusterMethod::kKMeans, ClusterMethod::kDensityPeaks}) {
+    if (name == ClusterMethodName(m)) return m;
+  }
+  throw UsageError("unknown clustering method '" + name + "' (use isodata, kmeans or density)");
+}
+
+bool SphereClusterOptions::Check(std::string* why) const {
+  if (initial_clusters < 1 || max_clusters < initial_clusters) {
+    *why = "need 1 <= --initial-sets <= --max-sets";
+    return false;
+  }
+  for (double a : {split_spread_deg, merge_angle_deg, noise_angle_deg, bandwidth_deg}) {
+    if (!(a > 0 && a <= 90)) {
+      *why = "clustering angles must lie in (0, 90] degrees";
+      return false;
+    }
+  }
+  if (!(min_cluster_share >= 0 && min_cluster_share < 1)) {
+    *why = "--min-set-share must lie in [0, 1)";
+    return false;
+  }
+  if (max_iterations < 1) {
+    *why = "--max-iterations must be >= 1";
+    return false;
+  }
+  return true;
+}
+
+SphereClustering ClusterAxes(const std::vector<Eigen::Vector3d>& axes,
+                             const std::vector<double>& weights,
+                             const SphereClusterOptions& options, core::Rng& rng) {
+  std::string why;
+  if (!options.Check(&why)) throw UsageError(why);
+  if (axes.size() != weights.size()) throw Error("ClusterAxes: axes and weights differ in size");
+  Members m;
+  for (std::size_t i = 0; i < axes.size(); ++i) {
+    const double n = axes[i].norm();
+    if (!(n > 0) || !(weights[i] > 0) || !std::isfinite(n)) continue;
+    m.axes.push_back(axes[i] / n);
+    m.weights.push_back(weights[i]);
+    m.source.push_back(i);
+  }
+  SphereClustering out;
+  out.label.assign(axes.size(), -1);
+  if (m.axes.empty()) return out;
+
+  std::vector<int> label;
+  std::vector<Eigen::Vector3d> means;
+  const double noise_cos = std::cos(options.noise_angle_deg * kDeg);
+  if (options.method == ClusterMethod::kDensityPeaks) {
+    means = DensityPeaks(m, options);
+    label.assign(m.axes.size(), -2);
+    Assign(m, means, noise_cos, &label);
+    // Refine each peak to the axial mean of its members, then drop small ones.
+    for (std::size_t c = 0; c < means.size(); ++c) {
+      double w;
+      means[c] = AxialMean(m, label, static_cast<int>(c), &w);
+    }
+    Assign(m, means, noise_cos, &label);
+    out.iterations = 1;
+  } else {
+    means = Iterate(m, options, options.method == ClusterMethod::kIsodata, rng, &label,
+                    &out.iterations);
+  }
+
+  // Drop clusters under the minimum share, order the rest by weight, reassign, then measure.
+  const double total = std::accumulate(m.weights.begin(), m.weights.end(), 0.0);
+  std::vector<std::pair<double, Eigen::Vector3d>> kept;
+  for (std::size_t c = 0; c < means.size(); ++c) {
+    double w = 0;
+    const Eigen::Vector3d mean = AxialMean(m, label, static_cast<int>(c), &w);
+    if (w > 0 && w >= options.min_cluster_share * total) kept.emplace_back(w, mean);
+  }
+  std::stable_sort(kept.begin(), kept.end(),
+                   [](const auto& a, const auto& b) { return a.first > b.first; });
+  means.clear();
+  for (const auto& k : kept) means.push_back(k.second);
+  Assign(m, means, noise_cos, &label);
+  for (std::size_t c = 0; c < means.size(); ++c) {
+    SphereCluster sc;
+    sc.mean_axis = AxialMean(m, label, static_cast<int>(c), &sc.weight);
+    Eigen::Vector3d resultant = Eigen::Vector3d::Zero();
+    for (std::size_t i = 0; i < m.axes.size(); ++i) {
+      if (label[i] != static_cast<int>(c)) continue;
+      ++sc.members;
+      resultant += m.weights[i] * (m.axes[i].dot(sc.mean_axis) >= 0 ? m.axes[i] : -m.axes[i]);
+    }
+    sc.rms_angle_deg = RmsAngle(m, label, static_cast<int>(c), sc.mean_axis, nullptr) / kDeg;
+    // Fisher K with the weights rescaled to the member count: (N - 1) / (N (1 - Rbar)).
+    const double rbar = sc.weight > 0 ? resultant.norm() / sc.weight : 0.0;
+    const double n = static_cast<double>(sc.members);
+    sc.fisher_k = (n > 1 && rbar < 1) ? (n - 1) / (n * (1 - rbar)) : 0.0;
+    sc.cone63_deg = sc.fisher_k > 0 ? 81.0 / std::sqrt(sc.fisher_k) : 0.0;
+    out.clusters.push_back(sc);
+  }
+  for (std::size_t i = 0; i < m.axes.size(); ++i) out.label[m.source[i]] = label[i];
+  return out;
+}
+
+}  // namespace tk::rockmass

@@ -1,0 +1,87 @@
+#include "tk/rockmass/discontinuity_sets.hpp"
+
+#include <gtest/gtest.h>
+
+#include <Eigen/Geometry>
+#include <cmath>
+
+namespace tk::rockmass {
+namespace {
+
+// A sawtooth face in the plane y = 0 looking south (-y): ridges run horizontally, each tooth has
+// an upper facet tilted up by `a` and a lower facet tilted down by `b`. Facet areas and
+// orientations are exact, so the set shares and means are known.
+io::TriangleMesh Sawtooth(double width, double height, int teeth, double a_deg, double b_deg,
+                          double* upper_area, double* lower_area) {
+  const double a = a_deg * M_PI / 180, b = b_deg * M_PI / 180;
+  const double pitch = height / teeth;
+  // Tooth depth d: the two facets meet at depth d with tan(a) = d / h_up, tan(b) = d / h_down.
+  const double d = pitch / (1 / std::tan(a) + 1 / std::tan(b));
+  const double h_up = d / std::tan(a);
+  io::TriangleMesh mesh;
+  auto& p = mesh.vertices.positions;
+  for (int t = 0; t <= teeth; ++t) {
+    const double z0 = t * pitch;
+    p.emplace_back(0, 0, z0);
+    p.emplace_back(width, 0, z0);
+    if (t < teeth) {
+      p.emplace_back(0, -d, z0 + h_up);  // the ridge sticks out towards the tunnel (-y)
+      p.emplace_back(width, -d, z0 + h_up);
+    }
+  }
+  *upper_area = *lower_area = 0;
+  for (int t = 0; t < teeth; ++t) {
+    const int base = 4 * t, ridge = base + 2, next = base + 4;
+    // Lower facet (from the base up to the ridge) faces down-south; upper faces up-south.
+    mesh.faces.push_back({base, base + 1, ridge});  // counter-clockwise seen from -y
+    mesh.faces.push_back({base + 1, ridge + 1, ridge});
+    mesh.faces.push_back({ridge, ridge + 1, next});
+    mesh.faces.push_back({ridge + 1, next + 1, next});
+    *lower_area += width * std::hypot(d, h_up);
+    *upper_area += width * std::hypot(d, pitch - h_up);
+  }
+  return mesh;
+}
+
+TEST(DiscontinuitySets, SawtoothGivesTwoSetsWithExactSharesAndOrientations) {
+  double upper = 0, lower = 0;
+  const auto mesh = Sawtooth(4.0, 3.0, 6, 40.0, 60.0, &upper, &lower);
+  const auto measures = ComputeMeshMeasures(mesh);
+  ASSERT_NEAR(measures.total_area, upper + lower, 1e-9);
+  StructPlaneOptions options;
+  options.clustering.initial_clusters = 2;
+  core::Rng rng(1);
+  std::vector<unsigned char> high(mesh.faces.size(), 0);
+  for (std::size_t f = 0; f < mesh.faces.size(); f += 4) high[f] = high[f + 1] = 1;  // lower facets
+  const auto r = AnalyseDiscontinuities(mesh, measures, ModelFrame(), options, &high, rng);
+  ASSERT_EQ(r.sets.size(), 2u);
+  // Lower facets (rising out of the face at `a` = 40 deg) face down-south: as planes they dip
+  // 90 - 40 = 50 deg to the north; upper facets (60 deg) dip 30 deg to the south. The lower facets
+  // hold more area, so they come first.
+  EXPECT_NEAR(r.sets[0].mean.dip_deg, 50.0, 1e-6);
+  EXPECT_NEAR(std::fmod(r.sets[0].mean.dip_direction_deg + 180, 360), 180.0, 1e-6);  // north
+  EXPECT_NEAR(r.sets[1].mean.dip_deg, 30.0, 1e-6);
+  EXPECT_NEAR(r.sets[1].mean.dip_direction_deg, 180.0, 1e-6);
+  for (const auto& s : r.sets) EXPECT_EQ(s.facets, 12u);
+  const double share_total = r.sets[0].area_share + r.sets[1].area_share;
+  EXPECT_NEAR(share_total, 1.0, 1e-12);
+  EXPECT_NEAR(r.noise_area_share, 0.0, 1e-12);
+  // The larger set first; overlap with the mask is 1 for the lower facets, 0 for the upper.
+  const double big = std::max(upper, lower) / (upper + lower);
+  EXPECT_NEAR(r.sets[0].area_share, big, 1e-9);
+  EXPECT_DOUBLE_EQ(r.sets[0].overlap_ratio, 1.0);
+  EXPECT_DOUBLE_EQ(r.sets[1].overlap_ratio, 0.0);
+  // The face spans the whole height: centroids sit in the middle column.
+  EXPECT_EQ(r.sets[0].horizontal_zone, "centre");
+  EXPECT_TRUE((r.out_direction_model.normalized() - Eigen::Vector3d(0, -1, 0)).norm() < 0.5);
+}
+
+TEST(DiscontinuitySets, OrientationColourIsHsv) {
+  EXPECT_EQ(OrientationColour({0, 123}), (std::array<unsigned char, 3>{255, 255, 255}));
+  EXPECT_EQ(OrientationColour({90, 0}), (std::array<unsigned char, 3>{255, 0, 0}));
+  EXPECT_EQ(OrientationColour({90, 120}), (std::array<unsigned char, 3>{0, 255, 0}));
+  EXPECT_EQ(OrientationColour({90, 240}), (std::array<unsigned char, 3>{0, 0, 255}));
+}
+
+}  // namespace
+}  // namespace tk::rockmass
