@@ -2,6 +2,8 @@ tk_library(io
   SOURCES
     src/camera_yaml.cpp
     src/input_file.cpp
+    src/ply_header.cpp
+    src/ply_reader.cpp
     src/ply_stream_writer.cpp
     src/ply_writer.cpp
     src/point_cloud.cpp

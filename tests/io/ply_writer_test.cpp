@@ -148,11 +148,11 @@ TEST(PlyWriter, NanCoordinateIsAnError) {
 
 TEST(PlyStreamWriter, PatchesTheCountAndKeepsTheHeaderLength) {
   TempDir dir;
-  PointCloud schema;
-  schema.AddField("label", ScalarType::kUInt8);
-  PointCloud chunk = schema;
+  PointCloud chunk;
   chunk.positions = {{1, 2, 3}, {4, 5, 6}, {7, 8, 9}};
+  chunk.AddField("label", ScalarType::kUInt8);
   chunk.FindField("label")->values = {1, 2, 3};
+  const auto schema = PointCloudSchema::Like(chunk);
   {
     PointCloudStreamWriter out(dir / "s.ply", schema);
     for (int i = 0; i < 4; ++i) out.Append(chunk);
@@ -166,7 +166,8 @@ TEST(PlyStreamWriter, PatchesTheCountAndKeepsTheHeaderLength) {
   EXPECT_EQ(At<float>(body, 13 * 11 + 8), 9.0f);
   EXPECT_EQ(body[13 * 11 + 12], 3);
   // The same header as an in-memory write apart from the padding comment.
-  PointCloud whole = schema;
+  PointCloud whole;
+  whole.AddField("label", ScalarType::kUInt8);
   for (int i = 0; i < 4; ++i) {
     whole.positions.insert(whole.positions.end(), chunk.positions.begin(), chunk.positions.end());
     auto& v = whole.FindField("label")->values;
@@ -178,7 +179,7 @@ TEST(PlyStreamWriter, PatchesTheCountAndKeepsTheHeaderLength) {
 
 TEST(PlyStreamWriter, WithoutCloseLeavesNothing) {
   TempDir dir;
-  PointCloud schema;
+  PointCloudSchema schema;
   PointCloud chunk;
   chunk.positions = {{1, 2, 3}};
   {
@@ -190,7 +191,7 @@ TEST(PlyStreamWriter, WithoutCloseLeavesNothing) {
 
 TEST(PlyStreamWriter, ChunkWithAnotherSchemaIsRejected) {
   TempDir dir;
-  PointCloud schema;
+  PointCloudSchema schema;
   PointCloud chunk;
   chunk.positions = {{1, 2, 3}};
   chunk.AddField("label", ScalarType::kUInt8);
@@ -203,9 +204,10 @@ TEST(PlyStreamWriter, ChunkWithAnotherSchemaIsRejected) {
 
 TEST(PlyStreamWriter, LargeOriginGivesDoubleCoordinates) {
   TempDir dir;
-  PointCloud schema;
+  PointCloudSchema schema;
   schema.origin = {500000, 4000000, 100};
-  PointCloud chunk = schema;
+  PointCloud chunk;
+  chunk.origin = schema.origin;
   chunk.positions = {{0.25, 0.5, 0.75}};
   PointCloudStreamWriter out(dir / "s.ply", schema);
   out.Append(chunk);

@@ -23,14 +23,24 @@ inline constexpr ByteOrder kHostOrder = ByteOrder::kLittle;
 template <typename T>
 inline T ByteSwap(T value) {
   static_assert(std::is_trivially_copyable_v<T>);
-  unsigned char bytes[sizeof(T)];
-  std::memcpy(bytes, &value, sizeof(T));
-  for (std::size_t i = 0; i < sizeof(T) / 2; ++i) {
-    const unsigned char t = bytes[i];
-    bytes[i] = bytes[sizeof(T) - 1 - i];
-    bytes[sizeof(T) - 1 - i] = t;
+  if constexpr (sizeof(T) == 2) {
+    std::uint16_t u;
+    std::memcpy(&u, &value, 2);
+    u = __builtin_bswap16(u);
+    std::memcpy(&value, &u, 2);
+  } else if constexpr (sizeof(T) == 4) {
+    std::uint32_t u;
+    std::memcpy(&u, &value, 4);
+    u = __builtin_bswap32(u);
+    std::memcpy(&value, &u, 4);
+  } else if constexpr (sizeof(T) == 8) {
+    std::uint64_t u;
+    std::memcpy(&u, &value, 8);
+    u = __builtin_bswap64(u);
+    std::memcpy(&value, &u, 8);
+  } else {
+    static_assert(sizeof(T) == 1, "unsupported size");
   }
-  std::memcpy(&value, bytes, sizeof(T));
   return value;
 }
 
@@ -56,22 +66,29 @@ inline void Store(unsigned char* p, T value, ByteOrder order = ByteOrder::kLittl
 template <typename F>
 inline decltype(auto) VisitScalarType(ScalarType type, F&& f) {
   switch (type) {
-    case ScalarType::kInt8: return f(std::int8_t{});
-    case ScalarType::kUInt8: return f(std::uint8_t{});
-    case ScalarType::kInt16: return f(std::int16_t{});
-    case ScalarType::kUInt16: return f(std::uint16_t{});
-    case ScalarType::kInt32: return f(std::int32_t{});
-    case ScalarType::kUInt32: return f(std::uint32_t{});
-    case ScalarType::kFloat32: return f(float{});
-    case ScalarType::kFloat64: break;
+    case ScalarType::kInt8:
+      return f(std::int8_t{});
+    case ScalarType::kUInt8:
+      return f(std::uint8_t{});
+    case ScalarType::kInt16:
+      return f(std::int16_t{});
+    case ScalarType::kUInt16:
+      return f(std::uint16_t{});
+    case ScalarType::kInt32:
+      return f(std::int32_t{});
+    case ScalarType::kUInt32:
+      return f(std::uint32_t{});
+    case ScalarType::kFloat32:
+      return f(float{});
+    case ScalarType::kFloat64:
+      break;
   }
   return f(double{});
 }
 
 inline double LoadScalar(const unsigned char* p, ScalarType type, ByteOrder order) {
-  return VisitScalarType(type, [&](auto tag) {
-    return static_cast<double>(Load<decltype(tag)>(p, order));
-  });
+  return VisitScalarType(
+      type, [&](auto tag) { return static_cast<double>(Load<decltype(tag)>(p, order)); });
 }
 
 inline bool IsIntegerType(ScalarType type) {

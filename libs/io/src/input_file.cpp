@@ -90,6 +90,21 @@ const unsigned char* BlockReader::Need(std::size_t n, const char* what) {
   return buffer_.data() + pos_;
 }
 
+void BlockReader::Skip(std::uint64_t n, const char* what) {
+  if (n <= end_ - pos_) {
+    pos_ += n;
+    return;
+  }
+  const std::uint64_t target = offset() + n;
+  if (target > file_.size() || target < offset()) {
+    file_.Fail(std::string("truncated ") + what + " at byte " + std::to_string(offset()) +
+               " (need " + std::to_string(n) + " bytes, file has " + std::to_string(file_.size()) +
+               ")");
+  }
+  base_ = target;
+  pos_ = end_ = 0;
+}
+
 bool BlockReader::AtEnd() { return Fill(1) == 0; }
 
 bool BlockReader::NextLine(std::string_view* line) {

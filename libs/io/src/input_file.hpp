@@ -47,6 +47,8 @@ class BlockReader {
   // Throws "<file>: truncated <what> at byte X (need N more bytes)" at the end of the file.
   const unsigned char* Need(std::size_t n, const char* what);
   void Consume(std::size_t n) { pos_ += n; }
+  // Moves `n` bytes on; throws when that passes the end of the file.
+  void Skip(std::uint64_t n, const char* what);
   // Bytes available in the buffer without reading (at least `n` after Need(n)).
   std::size_t Buffered() const { return end_ - pos_; }
   // Like Need but returns the count actually available (<= n) without throwing at end of file.

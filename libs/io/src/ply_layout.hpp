@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "tk/io/ply.hpp"
+#include "tk/io/point_cloud_stream.hpp"
 
 namespace tk::io::detail {
 
@@ -16,7 +17,7 @@ struct PlyColumn {
   std::string name;
   ScalarType type;
   Source source;
-  int index;  // axis / channel / field index
+  int index;               // axis / channel / field index
   std::size_t offset = 0;  // byte offset in a binary record
 };
 
@@ -26,11 +27,11 @@ struct PlyVertexLayout {
 };
 
 // Coordinates as double when asked, when the cloud says so, or when `max_abs_global` >= 1e5.
-ScalarType ChooseCoordinateType(const PointCloud& cloud, CoordinatePrecision precision,
+ScalarType ChooseCoordinateType(const PointCloudSchema& schema, CoordinatePrecision precision,
                                 double max_abs_global);
 double MaxAbsGlobalCoordinate(const PointCloud& cloud);
 
-PlyVertexLayout MakePlyVertexLayout(const PointCloud& schema, ScalarType coordinate_type);
+PlyVertexLayout MakePlyVertexLayout(const PointCloudSchema& schema, ScalarType coordinate_type);
 
 struct PlyFaceInfo {
   std::uint64_t count = 0;

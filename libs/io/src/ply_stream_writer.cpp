@@ -13,14 +13,14 @@ namespace {
 
 class PlyStreamSink : public PointCloudStreamWriter::Sink {
  public:
-  PlyStreamSink(const std::filesystem::path& path, const PointCloud& schema,
+  PlyStreamSink(const std::filesystem::path& path, const PointCloudSchema& schema,
                 const PlyWriteOptions& options)
       : file_(path), options_(options), source_(path.string()) {
     std::string why;
     if (!options.Check(&why)) throw UsageError("PLY write options: " + why);
     const double origin_abs = schema.origin.cwiseAbs().maxCoeff();
-    layout_ = MakePlyVertexLayout(
-        schema, ChooseCoordinateType(schema, options.coordinates, origin_abs));
+    layout_ =
+        MakePlyVertexLayout(schema, ChooseCoordinateType(schema, options.coordinates, origin_abs));
     // Room for the longest count: the header written now with 0 and on Close with the real
     // count have the same length.
     const std::size_t digits = std::to_string(std::numeric_limits<std::uint64_t>::max()).size();
@@ -55,7 +55,7 @@ class PlyStreamSink : public PointCloudStreamWriter::Sink {
 }  // namespace
 
 std::unique_ptr<PointCloudStreamWriter::Sink> MakePlyStreamSink(const std::filesystem::path& path,
-                                                                const PointCloud& schema,
+                                                                const PointCloudSchema& schema,
                                                                 const PlyWriteOptions& options) {
   return std::make_unique<PlyStreamSink>(path, schema, options);
 }

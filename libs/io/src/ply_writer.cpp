@@ -30,9 +30,12 @@ constexpr std::size_t kRecordsPerBlock = 1 << 16;
 
 const char* EncodingName(PlyEncoding e) {
   switch (e) {
-    case PlyEncoding::kAscii: return "ascii";
-    case PlyEncoding::kBinaryBigEndian: return "binary_big_endian";
-    case PlyEncoding::kBinaryLittleEndian: break;
+    case PlyEncoding::kAscii:
+      return "ascii";
+    case PlyEncoding::kBinaryBigEndian:
+      return "binary_big_endian";
+    case PlyEncoding::kBinaryLittleEndian:
+      break;
   }
   return "binary_little_endian";
 }
@@ -43,10 +46,14 @@ ByteOrder OrderOf(PlyEncoding e) {
 
 double ColumnValue(const PointCloud& cloud, const PlyColumn& c, std::size_t i) {
   switch (c.source) {
-    case PlyColumn::Source::kPosition: return cloud.origin[c.index] + cloud.positions[i][c.index];
-    case PlyColumn::Source::kNormal: return cloud.normals[i][c.index];
-    case PlyColumn::Source::kColor: return cloud.colors[i][c.index];
-    case PlyColumn::Source::kField: break;
+    case PlyColumn::Source::kPosition:
+      return cloud.origin[c.index] + cloud.positions[i][c.index];
+    case PlyColumn::Source::kNormal:
+      return cloud.normals[i][c.index];
+    case PlyColumn::Source::kColor:
+      return cloud.colors[i][c.index];
+    case PlyColumn::Source::kField:
+      break;
   }
   return cloud.fields[c.index].values[i];
 }
@@ -111,12 +118,15 @@ double MaxAbsGlobalCoordinate(const PointCloud& cloud) {
   return m;
 }
 
-ScalarType ChooseCoordinateType(const PointCloud& cloud, CoordinatePrecision precision,
+ScalarType ChooseCoordinateType(const PointCloudSchema& cloud, CoordinatePrecision precision,
                                 double max_abs_global) {
   switch (precision) {
-    case CoordinatePrecision::kFloat32: return ScalarType::kFloat32;
-    case CoordinatePrecision::kFloat64: return ScalarType::kFloat64;
-    case CoordinatePrecision::kAuto: break;
+    case CoordinatePrecision::kFloat32:
+      return ScalarType::kFloat32;
+    case CoordinatePrecision::kFloat64:
+      return ScalarType::kFloat64;
+    case CoordinatePrecision::kAuto:
+      break;
   }
   const bool wide = cloud.coordinate_type == ScalarType::kFloat64 ||
                     max_abs_global >= kDoubleCoordinatesFrom ||
@@ -124,7 +134,7 @@ ScalarType ChooseCoordinateType(const PointCloud& cloud, CoordinatePrecision pre
   return wide ? ScalarType::kFloat64 : ScalarType::kFloat32;
 }
 
-PlyVertexLayout MakePlyVertexLayout(const PointCloud& schema, ScalarType coordinate_type) {
+PlyVertexLayout MakePlyVertexLayout(const PointCloudSchema& schema, ScalarType coordinate_type) {
   PlyVertexLayout layout;
   auto add = [&](std::string name, ScalarType type, PlyColumn::Source source, int index) {
     layout.columns.push_back(PlyColumn{std::move(name), type, source, index, layout.stride});
@@ -132,11 +142,11 @@ PlyVertexLayout MakePlyVertexLayout(const PointCloud& schema, ScalarType coordin
   };
   const char* xyz[] = {"x", "y", "z"};
   for (int k = 0; k < 3; ++k) add(xyz[k], coordinate_type, PlyColumn::Source::kPosition, k);
-  if (schema.has_normals()) {
+  if (schema.normals) {
     const char* n[] = {"nx", "ny", "nz"};
     for (int k = 0; k < 3; ++k) add(n[k], ScalarType::kFloat32, PlyColumn::Source::kNormal, k);
   }
-  if (schema.has_colors()) {
+  if (schema.colors) {
     const char* rgb[] = {"red", "green", "blue"};
     for (int k = 0; k < 3; ++k) add(rgb[k], ScalarType::kUInt8, PlyColumn::Source::kColor, k);
   }
@@ -245,7 +255,7 @@ void WriteFaces(std::ostream& out, const TriangleMesh& mesh, PlyEncoding encodin
     return;
   }
   const auto order = encoding == PlyEncoding::kBinaryBigEndian ? detail::ByteOrder::kBig
-                                                                : detail::ByteOrder::kLittle;
+                                                               : detail::ByteOrder::kLittle;
   std::size_t stride = 1 + 3 * sizeof(std::int32_t);
   for (const auto& f : fields) stride += ScalarTypeSize(f.type);
   std::vector<unsigned char> record(stride);
@@ -268,9 +278,10 @@ void WritePlyImpl(const std::filesystem::path& path, const PointCloud& cloud,
                   const TriangleMesh* mesh, const PlyWriteOptions& options) {
   CheckOptions(options);
   const std::string source = path.string();
+  const auto schema = PointCloudSchema::Like(cloud);
   const ScalarType coordinate_type = detail::ChooseCoordinateType(
-      cloud, options.coordinates, detail::MaxAbsGlobalCoordinate(cloud));
-  const auto layout = detail::MakePlyVertexLayout(cloud, coordinate_type);
+      schema, options.coordinates, detail::MaxAbsGlobalCoordinate(cloud));
+  const auto layout = detail::MakePlyVertexLayout(schema, coordinate_type);
   detail::PlyFaceInfo faces;
   if (mesh != nullptr) {
     faces.count = mesh->faces.size();

@@ -4,46 +4,50 @@
 #include "tk/core/error.hpp"
 
 namespace tk::io {
-namespace {
+PointCloudSchema PointCloudSchema::Like(const PointCloud& cloud) {
+  PointCloudSchema schema;
+  schema.origin = cloud.origin;
+  schema.coordinate_type = cloud.coordinate_type;
+  schema.normals = cloud.has_normals();
+  schema.colors = cloud.has_colors();
+  for (const auto& f : cloud.fields) schema.fields.push_back(Field{f.name, f.type});
+  return schema;
+}
 
-// The schema without points, kept to check each chunk against.
-struct Schema {
-  Eigen::Vector3d origin;
-  bool normals = false;
-  bool colors = false;
-  std::vector<std::pair<std::string, ScalarType>> fields;
-};
-
-}  // namespace
+bool PointCloudSchema::Matches(const PointCloud& cloud, std::string* why) const {
+  auto fail = [&](const std::string& message) {
+    if (why) *why = message;
+    return false;
+  };
+  if (cloud.origin != origin) return fail("its origin differs from the stream's origin");
+  if (cloud.has_normals() != normals)
+    return fail("it has normals where the stream has none, or the other way round");
+  if (cloud.has_colors() != colors)
+    return fail("it has colours where the stream has none, or the other way round");
+  if (cloud.fields.size() != fields.size())
+    return fail("its fields differ from the stream's fields");
+  for (std::size_t i = 0; i < fields.size(); ++i) {
+    if (cloud.fields[i].name != fields[i].name || cloud.fields[i].type != fields[i].type) {
+      return fail("its field '" + cloud.fields[i].name + "' differs from the stream's field '" +
+                  fields[i].name + "' (name or type)");
+    }
+  }
+  return true;
+}
 
 namespace detail {
 class CheckedSink : public PointCloudStreamWriter::Sink {
  public:
-  CheckedSink(std::unique_ptr<PointCloudStreamWriter::Sink> inner, const PointCloud& schema,
+  CheckedSink(std::unique_ptr<PointCloudStreamWriter::Sink> inner, PointCloudSchema schema,
               std::string source)
-      : inner_(std::move(inner)), source_(std::move(source)) {
-    schema_.origin = schema.origin;
-    schema_.normals = schema.has_normals();
-    schema_.colors = schema.has_colors();
-    for (const auto& f : schema.fields) schema_.fields.emplace_back(f.name, f.type);
-  }
+      : inner_(std::move(inner)), source_(std::move(source)), schema_(std::move(schema)) {}
 
   void Append(const PointCloud& chunk) override {
     if (closed_) throw Error(source_ + ": Append after Close");
     if (chunk.empty()) return;
     chunk.Validate(source_);
-    if (chunk.origin != schema_.origin) {
-      throw Error(source_ + ": a chunk's origin differs from the stream's origin");
-    }
-    if (chunk.has_normals() != schema_.normals || chunk.has_colors() != schema_.colors) {
-      throw Error(source_ + ": a chunk's normals/colours differ from the stream's schema");
-    }
-    bool same = chunk.fields.size() == schema_.fields.size();
-    for (std::size_t i = 0; same && i < chunk.fields.size(); ++i) {
-      same = chunk.fields[i].name == schema_.fields[i].first &&
-             chunk.fields[i].type == schema_.fields[i].second;
-    }
-    if (!same) throw Error(source_ + ": a chunk's fields differ from the stream's schema");
+    std::string why;
+    if (!schema_.Matches(chunk, &why)) throw Error(source_ + ": a chunk does not fit: " + why);
     inner_->count = count;
     inner_->Append(chunk);
     count += chunk.size();
@@ -60,18 +64,14 @@ class CheckedSink : public PointCloudStreamWriter::Sink {
  private:
   std::unique_ptr<PointCloudStreamWriter::Sink> inner_;
   std::string source_;
-  Schema schema_;
+  PointCloudSchema schema_;
   bool closed_ = false;
 };
 }  // namespace detail
 
 PointCloudStreamWriter::PointCloudStreamWriter(const std::filesystem::path& path,
-                                               const PointCloud& schema,
+                                               const PointCloudSchema& schema,
                                                const PointCloudWriteOptions& options) {
-  if (!schema.empty()) {
-    throw Error(path.string() + ": the stream schema must have no points (got " +
-                std::to_string(schema.size()) + ")");
-  }
   std::string why;
   if (!options.Check(&why)) throw UsageError(path.string() + ": " + why);
   if (!schema.origin.allFinite()) throw Error(path.string() + ": the origin is not finite");

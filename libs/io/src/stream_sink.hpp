@@ -21,8 +21,9 @@ class PointCloudStreamWriter::Sink {
 
 namespace detail {
 
-std::unique_ptr<PointCloudStreamWriter::Sink> MakePlyStreamSink(
-    const std::filesystem::path& path, const PointCloud& schema, const PlyWriteOptions& options);
+std::unique_ptr<PointCloudStreamWriter::Sink> MakePlyStreamSink(const std::filesystem::path& path,
+                                                                const PointCloudSchema& schema,
+                                                                const PlyWriteOptions& options);
 
 }  // namespace detail
 }  // namespace tk::io

@@ -43,6 +43,18 @@ inline bool ParseDouble(std::string_view token, double* value) {
   return r.ec == std::errc() && r.ptr == token.data() + token.size();
 }
 
+// Parses a token stored as `type`: float tokens are parsed as float (so the shortest float text
+// gives back the very same float), everything else as double.
+inline bool ParseStored(std::string_view token, ScalarType type, double* value) {
+  if (type != ScalarType::kFloat32) return ParseDouble(token, value);
+  if (!token.empty() && token.front() == '+') token.remove_prefix(1);
+  float f = 0;
+  const auto r = std::from_chars(token.data(), token.data() + token.size(), f);
+  if (r.ec == std::errc::result_out_of_range) return ParseDouble(token, value);  // denormal/huge
+  *value = f;
+  return r.ec == std::errc() && r.ptr == token.data() + token.size();
+}
+
 // Splits off the next token separated by any of `delims` (runs of spaces/tabs collapse when
 // `collapse`); returns false when nothing is left.
 inline bool NextToken(std::string_view* rest, std::string_view* token,

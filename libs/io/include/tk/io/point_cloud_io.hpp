@@ -26,6 +26,7 @@ struct PointCloudWriteOptions {
   bool Check(std::string* why) const;
 };
 
+PointCloud ReadPointCloud(const std::filesystem::path& path);
 void WritePointCloud(const std::filesystem::path& path, const PointCloud& cloud,
                      const PointCloudWriteOptions& options = {});
 

@@ -2,10 +2,11 @@
 // this way). The format follows the extension: .ply (binary little-endian, or as the options say)
 // and .las. The point count is not needed up front: the header is patched on Close().
 //
-//   PointCloud schema;                   // no points: the normals/colours/fields every chunk has,
-//   schema.origin = {500000, 4000000, 0};  // and the origin (and coordinate_type) of the chunks
-//   schema.AddField("label", ScalarType::kUInt8);
-//   PointCloudStreamWriter out("cloud.ply", schema);
+//   PointCloudSchema schema;             // what every chunk carries
+//   schema.origin = {500000, 4000000, 0};
+//   schema.normals = true;
+//   schema.fields = {{"label", ScalarType::kUInt8}};
+//   PointCloudStreamWriter out("cloud.ply", schema);   // or PointCloudSchema::Like(first_chunk)
 //   for (...) out.Append(chunk);         // chunk: same origin, same layout as the schema
 //   out.Close();                         // commits atomically
 //
@@ -17,16 +18,36 @@
 
 #include <filesystem>
 #include <memory>
+#include <string>
+#include <vector>
 
 #include "tk/io/point_cloud.hpp"
 #include "tk/io/point_cloud_io.hpp"
 
 namespace tk::io {
 
+struct PointCloudSchema {
+  struct Field {
+    std::string name;
+    ScalarType type = ScalarType::kFloat32;
+  };
+  Eigen::Vector3d origin = Eigen::Vector3d::Zero();
+  ScalarType coordinate_type = ScalarType::kFloat32;
+  bool normals = false;
+  bool colors = false;
+  std::vector<Field> fields;
+
+  // The layout of `cloud` (origin, coordinate type, normals/colours when present, field names and
+  // types); its points are not part of the schema.
+  static PointCloudSchema Like(const PointCloud& cloud);
+  // Whether `cloud` has this layout (the same origin included).
+  bool Matches(const PointCloud& cloud, std::string* why) const;
+};
+
 class PointCloudStreamWriter {
  public:
-  // Throws tk::Error for an unknown extension, an unwritable directory or a schema with points.
-  PointCloudStreamWriter(const std::filesystem::path& path, const PointCloud& schema,
+  // Throws tk::Error for an unknown extension or an unwritable directory.
+  PointCloudStreamWriter(const std::filesystem::path& path, const PointCloudSchema& schema,
                          const PointCloudWriteOptions& options = {});
   ~PointCloudStreamWriter();
   PointCloudStreamWriter(const PointCloudStreamWriter&) = delete;
