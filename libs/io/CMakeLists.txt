@@ -1,6 +1,9 @@
 tk_library(io
   SOURCES
     src/camera_yaml.cpp
+    src/colmap_binary.cpp
+    src/colmap_model.cpp
+    src/colmap_text.cpp
     src/input_file.cpp
     src/ply_header.cpp
     src/ply_reader.cpp

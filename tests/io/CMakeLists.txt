@@ -8,5 +8,6 @@ tk_test(io_test
 tk_test(io_camera_test
   SOURCES
     camera_yaml_test.cpp
+    colmap_model_test.cpp
   DEPS tk_io opencv_core
   LABELS unit)
