@@ -1,0 +1,162 @@
+// The geometry of a synthetic blasted tunnel face with exact ground truth (docs/synth.md "face").
+//
+// Frame: world x = east, y = north, z = up, metres. The tunnel axis is horizontal with azimuth
+// `axis_azimuth_deg` (clockwise from north); the unit vectors of the tunnel frame are
+//   t = (sin az, cos az, 0)   along the axis, from the cameras into the rock,
+//   r = (cos az, -sin az, 0)  to the right of a viewer looking along t,
+//   u = (0, 0, 1)             up,
+// and a point with tunnel coordinates (a, s, h) is  a r + s t + h u  in the world. The design face
+// is the plane s = 0 (the world origin is the centre of the face at floor level); the cameras
+// stand at s < 0.
+//
+// The rock mass is cut by 2-4 persistent joint sets; set k is the plane family
+//   n_k . x = offset_k + i spacing_k   (i integer),
+// n_k the upward unit normal of dip / dip direction (dip = acos(n_z), dip direction =
+// atan2(n_x, n_y) mod 360, as FACTS.md and seeds/001 §3.2.1 eq. 2). The planes cut the rock into
+// blocks (cells). The blast breaks the rock along a rough fracture surface s = F(a, h) (design
+// face + zones of protrusion and undercut + multi-scale roughness); some blocks cut by it are
+// pulled out whole (probability `pullout_probability`), down to at most `pullout_depth_m`
+// behind F, exposing the joint planes that bound them as exact planar facets with steps between
+// them. The face is therefore a depth map s = D(a, h) over the tunnel cross-section, meshed on a
+// regular grid of `mesh_step_m`.
+//
+// Labels (per-face `set_id` in the mesh): 1..K a facet lying exactly in a plane of joint set k;
+// -1 face surface that is no joint plane (fresh fracture, pull-out bottom, and the step faces
+// that span an edge between two surfaces); -2 tunnel wall and roof; -3 floor. Per-face `region`:
+// 0 face, 1 wall/roof, 2 floor.
+//
+// Traces (seeds/001 §3.2.2): where the exposed surface crosses a joint plane, i.e. where the
+// block behind the surface changes. A joint is open (a visible trace) where its persistence noise
+// is above a threshold (`persistence` = open share of the plane) or next to a pull-out.
+//
+// Curvature (per-vertex `curvature`, 1/m): the signed mean curvature of the face as a depth map,
+// positive where the surface bulges toward the tunnel (protrusion), negative in hollows.
+// Analytic (central differences of D at 1 mm, D being C2) where the vertex and its 8 grid
+// neighbours lie on one smooth surface; 0 inside joint facets; at edges and steps a discrete
+// estimate from central differences of the grid depths at the mesh step. Walls and roof carry the
+// curvature of the smooth design contour (0 on straight walls, -1/(2 R) on a circular arch of
+// radius R); the floor 0.
+#pragma once
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "tk/core/progress.hpp"
+#include "tk/io/point_cloud.hpp"
+
+namespace tk::synth {
+
+struct JointSetSpec {
+  double dip_deg = 60.0;
+  double dip_direction_deg = 180.0;
+  double spacing_m = 0.5;
+};
+
+// Parses "DIP/DIPDIR/SPACING" (degrees, degrees, metres), e.g. "60/180/0.5". Throws
+// tk::UsageError naming the text when it is malformed.
+JointSetSpec ParseJointSet(const std::string& text);
+
+struct FaceSceneOptions {
+  double width_m = 4.0;    // excavation width (span of the walls)
+  double height_m = 3.0;   // excavation height (floor to crown)
+  double axis_azimuth_deg = 0.0;
+  std::vector<JointSetSpec> joint_sets = {{60.0, 180.0, 0.45}, {70.0, 30.0, 0.6},
+                                          {80.0, 340.0, 0.7}};
+  double mesh_step_m = 0.02;
+  double roughness_m = 0.015;             // amplitude of the longest roughness wavelength
+  double roughness_wavelength_m = 0.8;    // longest wavelength; halves per octave down to 4 steps
+  double pullout_probability = 0.45;      // share of blocks cut by the fracture that fall out
+  double pullout_depth_m = 0.25;          // deepest pull-out behind the fracture surface
+  double persistence = 0.6;               // open share of each joint plane (visible traces)
+  int zones = 3;                          // zones of protrusion / undercut
+  double protrusion_m = 0.25;             // peak of the first zone, toward the tunnel
+  double undercut_m = 0.2;                // peak of the second zone, into the rock
+  double wall_length_m = 6.0;             // tunnel wall/roof/floor stub in front of the face
+  double overbreak_m = 0.05;              // largest outward roughness of the wall contour
+  int markers = 4;                        // flat circular targets (control points) on the face
+  double marker_radius_m = 0.05;
+  std::uint64_t seed = 1;
+
+  bool Check(std::string* why) const;
+};
+
+struct TunnelFrame {
+  Eigen::Vector3d t, r, u;  // see the header comment
+  Eigen::Vector3d World(double a, double s, double h) const { return a * r + s * t + h * u; }
+};
+
+struct JointSetTruth {
+  int id = 0;  // 1..K
+  JointSetSpec spec;
+  Eigen::Vector3d normal;  // upward unit normal
+  double offset_m = 0.0;   // plane i: normal . x = offset_m + i * spacing_m
+  double area_m2 = 0.0;    // measured on the mesh: faces with this set_id
+  double area_share = 0.0; // area_m2 / face area (region 0)
+};
+
+struct TracePolyline {
+  int set_id = 0;
+  std::int64_t plane_index = 0;
+  std::vector<Eigen::Vector3d> points;
+  double length_m = 0.0;
+};
+
+struct ControlPoint {
+  int id = 0;
+  Eigen::Vector3d center;  // world, on the face surface
+  Eigen::Vector3d normal;  // the marker faces this way (toward the tunnel)
+  double radius_m = 0.0;
+};
+
+struct Zone {
+  double a_m = 0.0, h_m = 0.0;  // centre in tunnel coordinates
+  double radius_m = 0.0;        // Gaussian sigma
+  double amplitude_m = 0.0;     // > 0 protrusion toward the tunnel, < 0 undercut into the rock
+};
+
+// Labels of the surface kinds (see the header comment).
+inline constexpr int kSetFaceOther = -1;
+inline constexpr int kSetWall = -2;
+inline constexpr int kSetFloor = -3;
+inline constexpr int kRegionFace = 0;
+inline constexpr int kRegionWall = 1;
+inline constexpr int kRegionFloor = 2;
+
+struct FaceScene {
+  FaceSceneOptions options;
+  TunnelFrame frame;
+  std::vector<JointSetTruth> sets;
+  std::vector<Zone> zones;
+  std::vector<ControlPoint> control_points;
+  // Vertices with normals and the `curvature` field; faces with `set_id` and `region` fields.
+  tk::io::TriangleMesh mesh;
+  std::vector<float> vertex_open;  // 1 where a trace next to this vertex is open (rendering)
+  std::vector<TracePolyline> traces;
+  double face_area_m2 = 0.0;       // region 0
+  double trace_length_m = 0.0;
+  double open_threshold = 0.0;     // persistence noise level above which a joint is open
+
+  // Depth s of the face surface at tunnel coordinates (a, h); label as in set_id.
+  double Depth(double a, double h, int* label = nullptr) const;
+  // Whether the joint of set index k (0-based), plane `plane_index`, is open at world point p.
+  bool JointOpen(int k, std::int64_t plane_index, const Eigen::Vector3d& p) const;
+  // The block (cell) behind a world point: a hash of its plane indices.
+  std::uint64_t BlockHash(const Eigen::Vector3d& p) const;
+  // Tunnel-contour test: whether (a, h) lies inside the design cross-section.
+  bool InsideContour(double a, double h) const;
+};
+
+// Builds the whole scene. Deterministic in options.seed. Throws tk::UsageError when
+// options.Check fails.
+FaceScene BuildFaceScene(const FaceSceneOptions& options,
+                         tk::core::Progress& progress = tk::core::NullProgress());
+
+// Dip and dip direction (degrees) of the plane with unit normal n (either sign).
+void DipAndDipDirection(const Eigen::Vector3d& n, double* dip_deg, double* dip_direction_deg);
+// Upward unit normal of a plane with the given dip and dip direction.
+Eigen::Vector3d NormalFromDip(double dip_deg, double dip_direction_deg);
+
+}  // namespace tk::synth

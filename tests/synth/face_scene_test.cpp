@@ -1,0 +1,218 @@
+#include "tk/synth/face_scene.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "tk/core/error.hpp"
+
+namespace tk::synth {
+namespace {
+
+// Facet vertices lie exactly on their plane (double precision), so facet normals match the set
+// normal to rounding; 0.05 deg leaves room for nothing but float noise.
+constexpr double kFacetNormalTolDeg = 0.05;
+constexpr double kAreaTolRel = 1e-9;  // the same sum computed twice
+
+FaceSceneOptions SmallOptions() {
+  FaceSceneOptions o;
+  o.width_m = 3.0;
+  o.height_m = 2.5;
+  o.mesh_step_m = 0.03;
+  o.wall_length_m = 2.0;
+  o.seed = 7;
+  return o;
+}
+
+const FaceScene& SmallScene() {
+  static const FaceScene scene = BuildFaceScene(SmallOptions());
+  return scene;
+}
+
+double AngleDeg(const Eigen::Vector3d& x, const Eigen::Vector3d& y) {
+  const double c = std::abs(x.normalized().dot(y.normalized()));
+  return std::acos(std::min(1.0, c)) * 180.0 / M_PI;
+}
+
+TEST(DipTest, RoundTripsAndFollowsTheConvention) {
+  double dip = 0, dd = 0;
+  DipAndDipDirection(NormalFromDip(60, 180), &dip, &dd);
+  EXPECT_NEAR(dip, 60, 1e-9);
+  EXPECT_NEAR(dd, 180, 1e-9);
+  DipAndDipDirection(-NormalFromDip(35, 300), &dip, &dd);  // downward normal: same plane
+  EXPECT_NEAR(dip, 35, 1e-9);
+  EXPECT_NEAR(dd, 300, 1e-9);
+  // A plane dipping east has its upward normal pointing east: (sin d, 0, cos d).
+  const Eigen::Vector3d n = NormalFromDip(30, 90);
+  EXPECT_NEAR(n.x(), 0.5, 1e-12);
+  EXPECT_NEAR(n.y(), 0.0, 1e-12);
+}
+
+TEST(ParseJointSetTest, ParsesAndRejects) {
+  const JointSetSpec s = ParseJointSet("45/120/0.3");
+  EXPECT_DOUBLE_EQ(s.dip_deg, 45);
+  EXPECT_DOUBLE_EQ(s.dip_direction_deg, 120);
+  EXPECT_DOUBLE_EQ(s.spacing_m, 0.3);
+  EXPECT_THROW(ParseJointSet("45/120"), tk::UsageError);
+  EXPECT_THROW(ParseJointSet("45,120,0.3"), tk::UsageError);
+  EXPECT_THROW(ParseJointSet("45/120/0.3x"), tk::UsageError);
+}
+
+TEST(FaceSceneTest, FacetNormalsMatchTheirJointSet) {
+  const FaceScene& scene = SmallScene();
+  const auto& mesh = scene.mesh;
+  const auto* set_id = mesh.FindFaceField("set_id");
+  ASSERT_NE(set_id, nullptr);
+  std::vector<int> count(scene.sets.size() + 1, 0);
+  for (std::size_t f = 0; f < mesh.faces.size(); ++f) {
+    const int id = static_cast<int>(set_id->values[f]);
+    if (id <= 0) continue;
+    const auto& t = mesh.faces[f];
+    const auto& p = mesh.vertices.positions;
+    const Eigen::Vector3d n = (p[t[1]] - p[t[0]]).cross(p[t[2]] - p[t[0]]);
+    ASSERT_LT(AngleDeg(n, scene.sets[id - 1].normal), kFacetNormalTolDeg) << "face " << f;
+    // Facets face the tunnel (outward normal toward the cameras, -t).
+    EXPECT_LT(n.dot(scene.frame.t), 0.0);
+    ++count[id];
+  }
+  for (std::size_t k = 0; k < scene.sets.size(); ++k) {
+    EXPECT_GT(count[k + 1], 100) << "set " << k + 1 << " has almost no facets";
+  }
+}
+
+TEST(FaceSceneTest, AreaSharesAreTheMeshAreasPerSet) {
+  const FaceScene& scene = SmallScene();
+  const auto& mesh = scene.mesh;
+  const auto* set_id = mesh.FindFaceField("set_id");
+  const auto* region = mesh.FindFaceField("region");
+  ASSERT_NE(region, nullptr);
+  std::vector<double> area(scene.sets.size() + 1, 0.0);
+  double total = 0.0;
+  for (std::size_t f = 0; f < mesh.faces.size(); ++f) {
+    if (region->values[f] != kRegionFace) continue;
+    const auto& t = mesh.faces[f];
+    const auto& p = mesh.vertices.positions;
+    const double a = 0.5 * (p[t[1]] - p[t[0]]).cross(p[t[2]] - p[t[0]]).norm();
+    total += a;
+    const int id = static_cast<int>(set_id->values[f]);
+    if (id > 0) area[id] += a;
+  }
+  EXPECT_NEAR(total, scene.face_area_m2, kAreaTolRel * total);
+  double share_sum = 0.0;
+  for (const JointSetTruth& s : scene.sets) {
+    EXPECT_NEAR(s.area_m2, area[s.id], kAreaTolRel * total);
+    EXPECT_NEAR(s.area_share, area[s.id] / total, 1e-12);
+    EXPECT_GT(s.area_share, 0.01);
+    share_sum += s.area_share;
+  }
+  EXPECT_LT(share_sum, 1.0);
+  // The face area is at least the design cross-section (roughness only adds area).
+  EXPECT_GT(total, 0.95 * 3.0 * 2.5 * 0.85);
+}
+
+TEST(FaceSceneTest, MeshIsValidAndLabelled) {
+  const FaceScene& scene = SmallScene();
+  EXPECT_NO_THROW(scene.mesh.Validate("scene"));
+  const auto* curv = scene.mesh.vertices.FindField("curvature");
+  ASSERT_NE(curv, nullptr);
+  int walls = 0, floors = 0;
+  const auto* set_id = scene.mesh.FindFaceField("set_id");
+  for (double v : set_id->values) {
+    walls += v == kSetWall;
+    floors += v == kSetFloor;
+  }
+  EXPECT_GT(walls, 100);
+  EXPECT_GT(floors, 100);
+  for (double c : curv->values) ASSERT_TRUE(std::isfinite(c));
+}
+
+TEST(FaceSceneTest, CurvatureIsZeroInsideFacetsAndOfTheRightSignOnTheProtrusion) {
+  FaceSceneOptions o = SmallOptions();
+  o.roughness_m = 0.0;
+  o.pullout_probability = 0.0;
+  o.zones = 1;  // one Gaussian protrusion
+  o.markers = 0;
+  const FaceScene scene = BuildFaceScene(o);
+  const Zone& z = scene.zones[0];
+  // Mean curvature at the top of a Gaussian bump s = -A exp(-d^2 / 2 sigma^2): the depth map has
+  // D_aa = D_hh = A / sigma^2 there and zero slope, so H = A / sigma^2 (> 0, convex).
+  const double expected = z.amplitude_m / (z.radius_m * z.radius_m);
+  const auto* curv = scene.mesh.vertices.FindField("curvature");
+  double best = 1e9, at = 0;
+  for (std::size_t v = 0; v < scene.mesh.vertices.positions.size(); ++v) {
+    const Eigen::Vector3d& p = scene.mesh.vertices.positions[v];
+    const double d = std::hypot(p.dot(scene.frame.r) - z.a_m, p.dot(scene.frame.u) - z.h_m);
+    if (d < best) {
+      best = d;
+      at = curv->values[v];
+    }
+  }
+  ASSERT_LT(best, o.mesh_step_m);
+  EXPECT_NEAR(at, expected, 0.02 * expected);
+}
+
+TEST(FaceSceneTest, TracesLieOnTheirJointPlanes) {
+  const FaceScene& scene = SmallScene();
+  ASSERT_FALSE(scene.traces.empty());
+  double total = 0.0;
+  for (const TracePolyline& line : scene.traces) {
+    const JointSetTruth& set = scene.sets[line.set_id - 1];
+    const double level = set.offset_m + line.plane_index * set.spec.spacing_m;
+    for (const Eigen::Vector3d& p : line.points) {
+      // Points are interpolated on mesh edges that straddle the plane: within an edge of it.
+      ASSERT_NEAR(set.normal.dot(p), level, 1.5 * scene.options.mesh_step_m);
+    }
+    total += line.length_m;
+  }
+  EXPECT_NEAR(total, scene.trace_length_m, 1e-9);
+  EXPECT_GT(total, 5.0);
+}
+
+TEST(FaceSceneTest, ControlPointsSitOnTheSurface) {
+  const FaceScene& scene = SmallScene();
+  ASSERT_EQ(scene.control_points.size(), 4u);
+  for (const ControlPoint& cp : scene.control_points) {
+    const double a = cp.center.dot(scene.frame.r), h = cp.center.dot(scene.frame.u);
+    EXPECT_TRUE(scene.InsideContour(a, h));
+    EXPECT_NEAR(scene.Depth(a, h), cp.center.dot(scene.frame.t), 1e-12);
+    // The disc is flat: the surface a radius away has the same depth.
+    EXPECT_NEAR(scene.Depth(a + cp.radius_m, h), cp.center.dot(scene.frame.t), 1e-12);
+  }
+}
+
+TEST(FaceSceneTest, SameSeedSameSceneOtherSeedOtherScene) {
+  const FaceScene again = BuildFaceScene(SmallOptions());
+  const FaceScene& scene = SmallScene();
+  ASSERT_EQ(again.mesh.vertices.positions.size(), scene.mesh.vertices.positions.size());
+  for (std::size_t v = 0; v < again.mesh.vertices.positions.size(); ++v) {
+    ASSERT_EQ(again.mesh.vertices.positions[v], scene.mesh.vertices.positions[v]);
+  }
+  FaceSceneOptions o = SmallOptions();
+  o.seed = 8;
+  const FaceScene other = BuildFaceScene(o);
+  EXPECT_NE(other.sets[0].offset_m, scene.sets[0].offset_m);
+}
+
+TEST(FaceSceneTest, AzimuthRotatesTheFrame) {
+  FaceSceneOptions o = SmallOptions();
+  o.axis_azimuth_deg = 90;  // tunnel heading east
+  o.mesh_step_m = 0.06;
+  const FaceScene scene = BuildFaceScene(o);
+  EXPECT_NEAR(scene.frame.t.x(), 1.0, 1e-12);
+  EXPECT_NEAR(scene.frame.r.y(), -1.0, 1e-12);
+}
+
+TEST(FaceSceneTest, BadOptionsAreUsageErrors) {
+  FaceSceneOptions o = SmallOptions();
+  o.joint_sets.resize(1);
+  EXPECT_THROW(BuildFaceScene(o), tk::UsageError);
+  o = SmallOptions();
+  o.width_m = 0;
+  EXPECT_THROW(BuildFaceScene(o), tk::UsageError);
+  o = SmallOptions();
+  o.joint_sets[0].spacing_m = 0.001;
+  EXPECT_THROW(BuildFaceScene(o), tk::UsageError);
+}
+
+}  // namespace
+}  // namespace tk::synth
