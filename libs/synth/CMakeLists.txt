@@ -1,6 +1,8 @@
 tk_library(synth
   SOURCES
+    src/chessboard.cpp
     src/face_model.cpp
     src/face_scene.cpp
-  PUBLIC_DEPS tk_core tk_io Eigen3::Eigen
-  PRIVATE_DEPS nlohmann_json::nlohmann_json)
+  PUBLIC_DEPS tk_core tk_io tk_geometry Eigen3::Eigen
+  PRIVATE_DEPS nlohmann_json::nlohmann_json opencv_core opencv_imgproc opencv_imgcodecs
+               opencv_aruco)

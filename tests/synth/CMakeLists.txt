@@ -2,3 +2,8 @@ tk_test(synth_face_test
   SOURCES face_scene_test.cpp
   DEPS tk_synth
   LABELS unit)
+tk_test(synth_chessboard_test
+  SOURCES chessboard_test.cpp
+  DEPS tk_synth nlohmann_json::nlohmann_json opencv_core opencv_imgproc opencv_imgcodecs
+       opencv_calib3d opencv_aruco
+  LABELS unit)

@@ -9,6 +9,7 @@ int main(int argc, char** argv) {
                           "Each scene is a subcommand; 'synth SCENE --help' lists its options.");
     tk::tools::synth::SceneRunner run;
     // Scene registrations (see commands.hpp) go here.
+    tk::tools::synth::AddChessboardCommand(app, &run);
     app.cli().require_subcommand(1);
     if (!app.Parse(argc, argv)) return 0;
     if (!run) throw tk::UsageError("no scene chosen (see 'synth --help')");
