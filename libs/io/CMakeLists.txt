@@ -2,6 +2,7 @@ tk_library(io
   SOURCES
     src/camera_yaml.cpp
     src/colmap_binary.cpp
+    src/colmap_database.cpp
     src/colmap_model.cpp
     src/colmap_text.cpp
     src/input_file.cpp
@@ -13,4 +14,4 @@ tk_library(io
     src/point_cloud_io.cpp
     src/point_cloud_stream.cpp
   PUBLIC_DEPS tk_core tk_geometry Eigen3::Eigen
-  PRIVATE_DEPS opencv_core)
+  PRIVATE_DEPS opencv_core SQLite::SQLite3)

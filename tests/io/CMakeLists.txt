@@ -8,6 +8,7 @@ tk_test(io_test
 tk_test(io_camera_test
   SOURCES
     camera_yaml_test.cpp
+    colmap_database_test.cpp
     colmap_model_test.cpp
-  DEPS tk_io opencv_core
+  DEPS tk_io opencv_core SQLite::SQLite3
   LABELS unit)
