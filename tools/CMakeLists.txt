@@ -1,2 +1,4 @@
 # One thin executable per pipeline step.
 add_subdirectory(synth)
+add_subdirectory(curvature)
+add_subdirectory(structplanes)

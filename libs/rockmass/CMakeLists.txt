@@ -1,10 +1,11 @@
 tk_library(rockmass
   SOURCES
     src/curvature.cpp
+    src/curvature_run.cpp
     src/discontinuity_sets.cpp
     src/flatness.cpp
     src/mesh_measures.cpp
     src/orientation.cpp
     src/sphere_clustering.cpp
   PUBLIC_DEPS tk_io tk_geometry
-  PRIVATE_DEPS)
+  PRIVATE_DEPS nlohmann_json::nlohmann_json)

@@ -1,0 +1,6 @@
+# Figures (PNG) and, later, the HTML report. OpenCV stays inside src/.
+tk_library(report
+  SOURCES
+    src/figures.cpp
+  PUBLIC_DEPS tk_io
+  PRIVATE_DEPS opencv_core opencv_imgproc opencv_imgcodecs)

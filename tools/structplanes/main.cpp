@@ -1,0 +1,286 @@
+// structplanes: discontinuity sets of a tunnel face (seeds/001 §3.2.1, eq. 2-4). docs/structplanes.md
+#include <Eigen/Geometry>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+#include "tk/core/atomic_file.hpp"
+#include "tk/core/cli.hpp"
+#include "tk/core/error.hpp"
+#include "tk/core/log.hpp"
+#include "tk/core/random.hpp"
+#include "tk/io/ply.hpp"
+#include "tk/report/figures.hpp"
+#include "tk/rockmass/discontinuity_sets.hpp"
+
+namespace {
+
+using tk::rockmass::StructPlanesResult;
+
+struct FrameArgs {
+  std::vector<double> up, north;
+  double tunnel_azimuth_deg = std::numeric_limits<double>::quiet_NaN();
+  std::string frame;  // "", "enu" or "model"
+};
+
+tk::rockmass::LevelFrame ResolveFrame(const FrameArgs& a) {
+  const int given = (!a.up.empty() || !a.north.empty()) + !std::isnan(a.tunnel_azimuth_deg) +
+                    !a.frame.empty();
+  if (given > 1) {
+    throw tk::UsageError("give only one of --up/--north, --tunnel-azimuth and --frame");
+  }
+  if (!a.up.empty() || !a.north.empty()) {
+    if (a.up.size() != 3 || a.north.size() != 3) {
+      throw tk::UsageError("--up and --north go together, each as x,y,z");
+    }
+    return tk::rockmass::FrameFromUpNorth({a.up[0], a.up[1], a.up[2]},
+                                          {a.north[0], a.north[1], a.north[2]});
+  }
+  if (!std::isnan(a.tunnel_azimuth_deg)) {
+    return tk::rockmass::FrameFromTunnelAzimuth(a.tunnel_azimuth_deg);
+  }
+  if (a.frame == "enu") {
+    auto f = tk::rockmass::ModelFrame();
+    f.georeferenced = true;
+    f.description = "mesh coordinates are east, north, up";
+    return f;
+  }
+  if (a.frame == "model") return tk::rockmass::ModelFrame();
+  if (!a.frame.empty()) throw tk::UsageError("--frame must be enu or model");
+  throw tk::Error(
+      "dip and dip direction need a level, north-referenced frame and none was given: pass "
+      "--up X,Y,Z --north X,Y,Z (directions in mesh coordinates), --tunnel-azimuth DEG (mesh z up, "
+      "y along the drive), --frame enu (mesh already x east, y north, z up), or --frame model "
+      "for angles relative to the mesh axes");
+}
+
+std::string SetLabel(const tk::rockmass::DiscontinuitySet& s) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "S%d %02.0f/%03.0f  %.1f %%", s.id + 1, s.mean.dip_deg,
+                s.mean.dip_direction_deg, 100 * s.area_share);
+  return buf;
+}
+
+nlohmann::json ResultsJson(const StructPlanesResult& r, const tk::rockmass::LevelFrame& frame,
+                           const std::string& method) {
+  nlohmann::json sets = nlohmann::json::array();
+  for (const auto& s : r.sets) {
+    sets.push_back({{"id", s.id},
+                    {"dip_deg", s.mean.dip_deg},
+                    {"dip_direction_deg", s.mean.dip_direction_deg},
+                    {"fisher_k", s.fisher_k},
+                    {"cone63_deg", s.cone63_deg},
+                    {"rms_angle_deg", s.rms_angle_deg},
+                    {"area_m2", s.area_m2},
+                    {"area_share", s.area_share},
+                    {"facets", s.facets},
+                    {"centroid", {s.centroid_model.x(), s.centroid_model.y(), s.centroid_model.z()}},
+                    {"centroid_right", s.centroid_right},
+                    {"centroid_up", s.centroid_up},
+                    {"vertical_zone", s.vertical_zone},
+                    {"horizontal_zone", s.horizontal_zone},
+                    {"vertical_share", s.vertical_share},
+                    {"horizontal_share", s.horizontal_share},
+                    {"overlap_ratio", std::isnan(s.overlap_ratio) ? nlohmann::json(nullptr)
+                                                                  : nlohmann::json(s.overlap_ratio)}});
+  }
+  return {{"frame", {{"georeferenced", frame.georeferenced}, {"description", frame.description}}},
+          {"angles", frame.georeferenced ? "true dip / dip direction"
+                                         : "relative to the mesh axes (--frame model)"},
+          {"method", method},
+          {"iterations", r.iterations},
+          {"total_area_m2", r.total_area_m2},
+          {"noise_area_share", r.noise_area_share},
+          {"out_direction", {r.out_direction_model.x(), r.out_direction_model.y(),
+                             r.out_direction_model.z()}},
+          {"sets", sets}};
+}
+
+void WriteCsv(const std::string& path, const StructPlanesResult& r) {
+  std::ostringstream out;
+  out << "set,dip_deg,dip_direction_deg,fisher_k,cone63_deg,area_m2,area_share,facets,"
+         "vertical_zone,horizontal_zone,overlap_ratio\n";
+  for (const auto& s : r.sets) {
+    out << s.id << ',' << s.mean.dip_deg << ',' << s.mean.dip_direction_deg << ',' << s.fisher_k
+        << ',' << s.cone63_deg << ',' << s.area_m2 << ',' << s.area_share << ',' << s.facets << ','
+        << s.vertical_zone << ',' << s.horizontal_zone << ',';
+    if (!std::isnan(s.overlap_ratio)) out << s.overlap_ratio;
+    out << '\n';
+  }
+  tk::core::WriteFileAtomically(path, [&](std::ostream& o) { o << out.str(); });
+}
+
+std::vector<unsigned char> ReadHighMask(const std::string& path, std::size_t faces) {
+  const auto mesh = tk::io::ReadPlyMesh(path);
+  const auto* high = mesh.FindFaceField("high");
+  if (!high) {
+    throw tk::Error(path + ": no per-face `high` field (write it with `curvature -o`)");
+  }
+  if (mesh.faces.size() != faces) {
+    throw tk::Error(path + ": has " + std::to_string(mesh.faces.size()) +
+                    " faces, the input mesh has " + std::to_string(faces) +
+                    " (run curvature on the same mesh)");
+  }
+  std::vector<unsigned char> mask(faces);
+  for (std::size_t f = 0; f < faces; ++f) mask[f] = high->values[f] != 0;
+  return mask;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  return tk::core::RunTool("structplanes", [&] {
+    tk::core::ToolApp app(
+        "structplanes",
+        "Discontinuity (joint) sets of a tunnel-face mesh (seeds/001 §3.2.1): facet poles clustered\n"
+        "on the sphere, per set Fisher mean dip / dip direction, area proportion P_j = A_j / A\n"
+        "(eq. 3), face zone, and overlap O_j with the high-curvature region (eq. 4).\n"
+        "  structplanes face.ply --frame enu --high-mask face_curvature.ply -o sets.ply \\\n"
+        "               --csv sets.csv --stereonet-png net.png --report structplanes.json");
+    tk::rockmass::StructPlaneOptions options;
+    auto& co = options.clustering;
+    std::string input, output, csv, stereonet_png, face_png, mask_path, method = "isodata";
+    std::vector<double> out_dir;
+    FrameArgs frame_args;
+    auto& cli = app.cli();
+    cli.add_option("input", input, "Face mesh (PLY)")->required();
+    cli.add_option("-o,--output", output,
+                   "Output PLY: the mesh with per-face `set_id`, `dip`, `dip_direction` and the "
+                   "normal-to-HSV colour of Figure 10 (red green blue)");
+    cli.add_option("--up", frame_args.up, "Up direction in mesh coordinates (x,y,z)")
+        ->delimiter(',')
+        ->expected(3);
+    cli.add_option("--north", frame_args.north, "North direction in mesh coordinates (x,y,z)")
+        ->delimiter(',')
+        ->expected(3);
+    cli.add_option("--tunnel-azimuth", frame_args.tunnel_azimuth_deg,
+                   "Azimuth of the drive direction [deg from north]; mesh z up, y along the drive");
+    cli.add_option("--frame", frame_args.frame,
+                   "enu: mesh is x east, y north, z up; model: angles relative to the mesh axes");
+    cli.add_option("--method", method, "isodata | kmeans | density")->capture_default_str();
+    cli.add_option("--initial-sets", co.initial_clusters, "ISODATA start / k-means k")
+        ->capture_default_str();
+    cli.add_option("--max-sets", co.max_clusters, "ISODATA / density: at most this many sets")
+        ->capture_default_str();
+    cli.add_option("--split-spread", co.split_spread_deg,
+                   "ISODATA: split a set whose RMS angle exceeds this [deg]")
+        ->capture_default_str();
+    cli.add_option("--merge-angle", co.merge_angle_deg, "Merge sets closer than this [deg]")
+        ->capture_default_str();
+    cli.add_option("--min-set-share", co.min_cluster_share,
+                   "Discard sets holding less of the area than this [0-1]")
+        ->capture_default_str();
+    cli.add_option("--noise-angle", co.noise_angle_deg,
+                   "Facets farther than this from every set mean are noise [deg]")
+        ->capture_default_str();
+    cli.add_option("--bandwidth", co.bandwidth_deg, "density: kernel width on the sphere [deg]")
+        ->capture_default_str();
+    cli.add_option("--min-peak-density", co.min_peak_density,
+                   "density: a peak must exceed this x the uniform density")
+        ->capture_default_str();
+    cli.add_option("--max-iterations", co.max_iterations, "ISODATA / k-means iterations")
+        ->capture_default_str();
+    cli.add_option("--out-direction", out_dir,
+                   "Direction out of the rock, towards the tunnel (x,y,z); default: mean normal")
+        ->delimiter(',')
+        ->expected(3);
+    cli.add_option("--high-mask", mask_path,
+                   "PLY from `curvature -o` on the same mesh: its per-face `high` gives eq. 4");
+    cli.add_option("--csv", csv, "Write the table of sets as CSV");
+    cli.add_option("--stereonet-png", stereonet_png, "Write the equal-area stereonet as PNG");
+    cli.add_option("--face-png", face_png, "Write the face coloured by set as PNG (Figure 11)");
+    if (!app.Parse(argc, argv)) return 0;
+
+    co.method = tk::rockmass::ClusterMethodFromName(method);
+    if (out_dir.size() == 3) options.out_direction_model = {out_dir[0], out_dir[1], out_dir[2]};
+    std::string why;
+    if (!options.Check(&why)) throw tk::UsageError(why);
+    const auto frame = ResolveFrame(frame_args);
+
+    std::vector<std::string> notes;
+    tk::io::TriangleMesh mesh = tk::io::ReadPlyMesh(input, &notes);
+    app.report().AddInput(input);
+    for (const auto& n : notes) app.report().AddWarning(input + ": " + n);
+    if (mesh.faces.empty()) {
+      throw tk::Error(input + ": has no faces; structplanes needs a triangle mesh (run poisson "
+                              "on the cloud first)");
+    }
+    std::vector<unsigned char> mask;
+    if (!mask_path.empty()) {
+      mask = ReadHighMask(mask_path, mesh.faces.size());
+      app.report().AddInput(mask_path);
+    }
+    const auto measures = tk::rockmass::ComputeMeshMeasures(mesh);
+    if (measures.degenerate_faces > 0) {
+      const std::string w = std::to_string(measures.degenerate_faces) +
+                            " degenerate (zero-area) faces are labelled noise";
+      tk::core::LogWarning(w);
+      app.report().AddWarning(w);
+    }
+    if (!frame.georeferenced) {
+      const std::string w = "angles are relative to the mesh axes (--frame model)";
+      tk::core::LogWarning(w);
+      app.report().AddWarning(w);
+    }
+    tk::core::Rng rng(app.common().seed);
+    const StructPlanesResult result = tk::rockmass::AnalyseDiscontinuities(
+        mesh, measures, frame, options, mask.empty() ? nullptr : &mask, rng);
+    app.report().results() = ResultsJson(result, frame, method);
+
+    if (!output.empty()) {
+      auto& set_id = mesh.AddFaceField("set_id", tk::io::ScalarType::kInt16);
+      auto& dip = mesh.AddFaceField("dip", tk::io::ScalarType::kFloat32);
+      auto& dd = mesh.AddFaceField("dip_direction", tk::io::ScalarType::kFloat32);
+      auto& red = mesh.AddFaceField("red", tk::io::ScalarType::kUInt8);
+      auto& green = mesh.AddFaceField("green", tk::io::ScalarType::kUInt8);
+      auto& blue = mesh.AddFaceField("blue", tk::io::ScalarType::kUInt8);
+      for (std::size_t f = 0; f < mesh.faces.size(); ++f) {
+        set_id.values[f] = result.face_set[f];
+        dip.values[f] = result.face_orientation[f].dip_deg;
+        dd.values[f] = result.face_orientation[f].dip_direction_deg;
+        const auto c = tk::rockmass::OrientationColour(result.face_orientation[f]);
+        red.values[f] = c[0], green.values[f] = c[1], blue.values[f] = c[2];
+      }
+      tk::io::WritePlyMesh(output, mesh);
+      app.report().AddOutput(output);
+    }
+    if (!csv.empty()) {
+      WriteCsv(csv, result);
+      app.report().AddOutput(csv);
+    }
+    if (!stereonet_png.empty()) {
+      tk::report::Stereonet net;
+      net.title = "Facet poles and discontinuity sets";
+      for (std::size_t f = 0; f < mesh.faces.size(); ++f) {
+        if (measures.face_areas[f] <= 0) continue;
+        net.poles.push_back(tk::rockmass::NormalFromOrientation(result.face_orientation[f]));
+        net.weights.push_back(measures.face_areas[f]);
+        net.pole_set.push_back(result.face_set[f]);
+      }
+      for (const auto& s : result.sets) {
+        net.sets.push_back({tk::rockmass::NormalFromOrientation(s.mean), SetLabel(s)});
+      }
+      tk::report::WriteStereonetPng(stereonet_png, net);
+      app.report().AddOutput(stereonet_png);
+    }
+    if (!face_png.empty()) {
+      tk::report::FaceView view;
+      view.title = "Discontinuity sets (seen from the tunnel)";
+      const Eigen::Vector3d out = result.out_direction_model;
+      const Eigen::Vector3d up = frame.enu_from_model.transpose() * Eigen::Vector3d::UnitZ();
+      Eigen::Vector3d right = up.cross(out);
+      if (right.norm() < 1e-9) right = out.unitOrthogonal();
+      view.right = right.normalized();
+      view.up = out.cross(view.right);
+      for (std::size_t f = 0; f < mesh.faces.size(); ++f) {
+        view.face_colours.push_back(tk::report::CategoryColour(result.face_set[f]));
+      }
+      for (const auto& s : result.sets) view.legend.emplace_back(SetLabel(s), tk::report::CategoryColour(s.id));
+      view.legend.emplace_back("noise", tk::report::CategoryColour(-1));
+      tk::report::WriteFaceViewPng(face_png, mesh, view);
+      app.report().AddOutput(face_png);
+    }
+    app.FinishReport();
+    for (const auto& s : result.sets) tk::core::LogInfo(SetLabel(s));
+    return 0;
+  });
+}
