@@ -4,6 +4,7 @@
 #include <iostream>
 #include <nlohmann/json.hpp>
 
+#include "tk/core/atomic_file.hpp"
 #include "tk/core/cli.hpp"
 #include "tk/core/error.hpp"
 #include "tk/core/log.hpp"

@@ -59,7 +59,7 @@ Rgb CategoryColour(int index) {
 }
 
 void WriteBarChartPng(const std::filesystem::path& path, const BarChart& chart) {
-  const int w = 900, h = 520, left = 80, right = 30, top = 50, bottom = 70;
+  const int w = 900, h = 530, left = 80, right = 30, top = 60, bottom = 70;
   cv::Mat img(h, w, CV_8UC3, kWhite);
   const double vmax = chart.values.empty()
                           ? 1.0
@@ -89,9 +89,9 @@ void WriteBarChartPng(const std::filesystem::path& path, const BarChart& chart) 
     const int x = left + pw * t / 5;
     Text(img, Format(chart.x_min + span * t / 5), {x - 12, top + ph + 20}, 0.45);
   }
-  Text(img, chart.title, {left, 30}, 0.65, kInk, 2);
+  Text(img, chart.title, {left, 26}, 0.65, kInk, 2);
   Text(img, chart.x_label, {left + pw / 2 - 80, h - 20}, 0.55);
-  Text(img, chart.y_label, {8, top - 12}, 0.5);
+  Text(img, chart.y_label, {8, top - 10}, 0.5);
   WritePng(path, img);
 }
 
@@ -169,7 +169,7 @@ void WriteStereonetPng(const std::filesystem::path& path, const Stereonet& net) 
     }
     const cv::Point2d p = EqualArea(pole, radius, c);
     cv::drawMarker(img, p, colour, cv::MARKER_TRIANGLE_UP, 14, 2);
-    const int ly = 80 + 26 * static_cast<int>(s);
+    const int ly = 100 + 26 * static_cast<int>(s);
     cv::circle(img, {size + 20, ly - 5}, 7, colour, cv::FILLED);
     Text(img, net.sets[s].label, {size + 34, ly}, 0.55);
   }
@@ -179,7 +179,8 @@ void WriteStereonetPng(const std::filesystem::path& path, const Stereonet& net) 
   Text(img, "N", {static_cast<int>(c.x) - 7, static_cast<int>(c.y - radius) - 8}, 0.7, kInk, 2);
   Text(img, net.title, {20, 28}, 0.65, kInk, 2);
   Text(img, "equal-area, lower hemisphere", {size + 20, 40}, 0.45);
-  Text(img, "poles, density contours,", {size + 20, 56}, 0.45);
+  Text(img, "facet poles, density contours,", {size + 20, 56}, 0.45);
+  Text(img, "set great circles and mean poles", {size + 20, 72}, 0.45);
   WritePng(path, img);
 }
 
