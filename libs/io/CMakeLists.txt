@@ -6,6 +6,9 @@ tk_library(io
     src/colmap_model.cpp
     src/colmap_text.cpp
     src/input_file.cpp
+    src/las_format.cpp
+    src/las_reader.cpp
+    src/las_writer.cpp
     src/ply_header.cpp
     src/ply_reader.cpp
     src/ply_stream_writer.cpp

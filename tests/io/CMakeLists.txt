@@ -1,6 +1,7 @@
 tk_test(io_test
   SOURCES
     point_cloud_test.cpp
+    las_test.cpp
     ply_test.cpp
     ply_writer_test.cpp
   DEPS tk_io

@@ -10,6 +10,7 @@
 #include <limits>
 #include <string>
 
+#include "expect_io_error.hpp"
 #include "tk/core/error.hpp"
 #include "tk/io/point_cloud_stream.hpp"
 #include "tk/testing/temp_dir.hpp"
@@ -217,19 +218,11 @@ TEST(PlyReader, SkipsUnknownBinaryElementsOfBothKinds) {
   }
 }
 
-// Every bad input gives a tk::Error naming the file and containing `what`.
 void ExpectError(const std::filesystem::path& path, const std::string& what, bool mesh = false) {
-  try {
-    if (mesh) {
-      ReadPlyMesh(path);
-    } else {
-      ReadPly(path);
-    }
-    FAIL() << "no error for " << path << " (expected '" << what << "')";
-  } catch (const tk::Error& e) {
-    const std::string message = e.what();
-    EXPECT_NE(message.find(path.string()), std::string::npos) << message;
-    EXPECT_NE(message.find(what), std::string::npos) << message;
+  if (mesh) {
+    ExpectIoError([](const auto& p) { ReadPlyMesh(p); }, path, what);
+  } else {
+    ExpectIoError([](const auto& p) { ReadPly(p); }, path, what);
   }
 }
 
@@ -238,13 +231,8 @@ const std::string kXyzFloat =
 
 TEST(PlyReaderBadInput, MissingEmptyAndWrongMagic) {
   TempDir dir;
-  ExpectError(dir / "missing.ply", "no such file");
-  WriteBytes(dir / "empty.ply", "");
-  ExpectError(dir / "empty.ply", "empty file");
-  WriteBytes(dir / "las.ply", "LASF\x01\x02 and more");
-  ExpectError(dir / "las.ply", "not a PLY file");
-  std::filesystem::create_directory(dir / "dir.ply");
-  ExpectError(dir / "dir.ply", "not a regular file");
+  ExpectCommonBadFiles([](const auto& p) { ReadPly(p); }, dir.path(), ".ply",
+                       "LASF\x01\x02 and more", "not a PLY file");
 }
 
 TEST(PlyReaderBadInput, TruncatedHeader) {

@@ -12,36 +12,51 @@ CloudFormat CloudFormatFromPath(const std::filesystem::path& path) {
   std::transform(ext.begin(), ext.end(), ext.begin(),
                  [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
   if (ext == ".ply") return CloudFormat::kPly;
-  throw Error(path.string() + ": unknown point cloud format '" + ext + "' (known: .ply)");
+  if (ext == ".las") return CloudFormat::kLas;
+  if (ext == ".laz") {
+    throw Error(path.string() +
+                ": compressed LAS (LAZ) is not supported; decompress with `laszip` or `pdal "
+                "translate` first");
+  }
+  throw Error(path.string() + ": unknown point cloud format '" + ext + "' (known: .ply .las)");
 }
 
 const char* CloudFormatName(CloudFormat format) {
   switch (format) {
     case CloudFormat::kPly:
-      break;
+      return "ply";
+    case CloudFormat::kLas:
+      return "las";
   }
-  return "ply";
+  return "?";
 }
 
-bool PointCloudWriteOptions::Check(std::string* why) const { return ply.Check(why); }
+bool PointCloudWriteOptions::Check(std::string* why) const {
+  return ply.Check(why) && las.Check(why);
+}
 
 PointCloud ReadPointCloud(const std::filesystem::path& path) {
   switch (CloudFormatFromPath(path)) {
     case CloudFormat::kPly:
-      break;
+      return ReadPly(path);
+    case CloudFormat::kLas:
+      return ReadLas(path);
   }
-  return ReadPly(path);
+  return {};
 }
 
 void WritePointCloud(const std::filesystem::path& path, const PointCloud& cloud,
-                     const PointCloudWriteOptions& options) {
+                     const PointCloudWriteOptions& options, std::vector<std::string>* notes) {
   std::string why;
   if (!options.Check(&why)) throw UsageError(path.string() + ": " + why);
   switch (CloudFormatFromPath(path)) {
     case CloudFormat::kPly:
-      break;
+      WritePly(path, cloud, options.ply);
+      return;
+    case CloudFormat::kLas:
+      WriteLas(path, cloud, options.las, notes);
+      return;
   }
-  WritePly(path, cloud, options.ply);
 }
 
 }  // namespace tk::io

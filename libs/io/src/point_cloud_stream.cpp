@@ -40,7 +40,9 @@ class CheckedSink : public PointCloudStreamWriter::Sink {
  public:
   CheckedSink(std::unique_ptr<PointCloudStreamWriter::Sink> inner, PointCloudSchema schema,
               std::string source)
-      : inner_(std::move(inner)), source_(std::move(source)), schema_(std::move(schema)) {}
+      : inner_(std::move(inner)), source_(std::move(source)), schema_(std::move(schema)) {
+    notes = inner_->notes;
+  }
 
   void Append(const PointCloud& chunk) override {
     if (closed_) throw Error(source_ + ": Append after Close");
@@ -80,6 +82,9 @@ PointCloudStreamWriter::PointCloudStreamWriter(const std::filesystem::path& path
     case CloudFormat::kPly:
       inner = detail::MakePlyStreamSink(path, schema, options.ply);
       break;
+    case CloudFormat::kLas:
+      inner = detail::MakeLasStreamSink(path, schema, options.las);
+      break;
   }
   if (!inner) {
     throw Error(path.string() + ": streaming output is not supported for this format");
@@ -92,5 +97,6 @@ PointCloudStreamWriter::~PointCloudStreamWriter() = default;
 void PointCloudStreamWriter::Append(const PointCloud& chunk) { sink_->Append(chunk); }
 void PointCloudStreamWriter::Close() { sink_->Close(); }
 std::uint64_t PointCloudStreamWriter::count() const { return sink_->count; }
+const std::vector<std::string>& PointCloudStreamWriter::notes() const { return sink_->notes; }
 
 }  // namespace tk::io

@@ -4,7 +4,10 @@
 #include <cstdint>
 #include <filesystem>
 #include <memory>
+#include <string>
+#include <vector>
 
+#include "tk/io/las.hpp"
 #include "tk/io/point_cloud_stream.hpp"
 
 namespace tk::io {
@@ -17,6 +20,7 @@ class PointCloudStreamWriter::Sink {
   virtual void Close() = 0;
 
   std::uint64_t count = 0;
+  std::vector<std::string> notes;  // what the format renames or drops
 };
 
 namespace detail {
@@ -24,6 +28,10 @@ namespace detail {
 std::unique_ptr<PointCloudStreamWriter::Sink> MakePlyStreamSink(const std::filesystem::path& path,
                                                                 const PointCloudSchema& schema,
                                                                 const PlyWriteOptions& options);
+
+std::unique_ptr<PointCloudStreamWriter::Sink> MakeLasStreamSink(const std::filesystem::path& path,
+                                                                const PointCloudSchema& schema,
+                                                                const LasWriteOptions& options);
 
 }  // namespace detail
 }  // namespace tk::io

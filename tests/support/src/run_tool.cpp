@@ -52,6 +52,9 @@ ToolResult RunTool(const std::string& tool, const std::vector<std::string>& args
 
 std::filesystem::path SharedDatasetsDir() {
   const char* src = std::getenv("TK_SOURCE_DIR");
+#ifdef TK_DEFAULT_SOURCE_DIR
+  if (!src) src = TK_DEFAULT_SOURCE_DIR;
+#endif
   if (!src) return {};
   const auto dir = std::filesystem::path(src).parent_path() / "shared" / "datasets";
   std::error_code ec;

@@ -1,19 +1,22 @@
 // Reading and writing point clouds by file extension (docs/formats.md).
 //
 //   .ply                 PLY (ply.hpp)
+//   .las                 LAS (las.hpp)
 //
 // Unknown extensions are a tk::Error that lists the known ones.
 #pragma once
 
 #include <filesystem>
 #include <string>
+#include <vector>
 
+#include "tk/io/las.hpp"
 #include "tk/io/ply.hpp"
 #include "tk/io/point_cloud.hpp"
 
 namespace tk::io {
 
-enum class CloudFormat : std::uint8_t { kPly };
+enum class CloudFormat : std::uint8_t { kPly, kLas };
 
 // Throws tk::Error naming the file when the extension is not a known cloud format.
 CloudFormat CloudFormatFromPath(const std::filesystem::path& path);
@@ -22,12 +25,15 @@ const char* CloudFormatName(CloudFormat format);
 // Per-format write settings; each writer looks only at its own.
 struct PointCloudWriteOptions {
   PlyWriteOptions ply;
+  LasWriteOptions las;
 
   bool Check(std::string* why) const;
 };
 
 PointCloud ReadPointCloud(const std::filesystem::path& path);
+// `notes` (optional) receives what the format renamed or could not hold (dropped).
 void WritePointCloud(const std::filesystem::path& path, const PointCloud& cloud,
-                     const PointCloudWriteOptions& options = {});
+                     const PointCloudWriteOptions& options = {},
+                     std::vector<std::string>* notes = nullptr);
 
 }  // namespace tk::io

@@ -1,6 +1,8 @@
 // Writing a point cloud chunk by chunk, for clouds too big for memory (synth writes 80 M points
 // this way). The format follows the extension: .ply (binary little-endian, or as the options say)
-// and .las. The point count is not needed up front: the header is patched on Close().
+// and .las (point format from the schema unless options.las says: 8 with a `nir` field, 2/3 with
+// colours, 0/1 without, by gps_time; offset = the origin rounded to whole km unless given). The
+// point count is not needed up front: the header is patched on Close().
 //
 //   PointCloudSchema schema;             // what every chunk carries
 //   schema.origin = {500000, 4000000, 0};
@@ -59,6 +61,8 @@ class PointCloudStreamWriter {
   void Close();
 
   std::uint64_t count() const;
+  // What the format renamed or dropped (e.g. LAS without extra bytes drops normals).
+  const std::vector<std::string>& notes() const;
 
   class Sink;  // one per format (internal)
 
