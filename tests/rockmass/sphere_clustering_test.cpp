@@ -109,6 +109,23 @@ TEST(SphereClustering, IsodataSplitsAnOverwideStartAndMergesDuplicates) {
             2u);
 }
 
+TEST(SphereClustering, IsodataOpensAClusterForASetNoSeedReached) {
+  // A dominant set and a small one 32 deg away: the small set's members widen the dominant
+  // cluster to ~12 deg RMS, below the split threshold, so only the uncovered-mass step finds it.
+  const std::vector<TrueSet> sets = {{{88, 358}, 5000}, {{60, 180 + 178}, 400}};
+  core::Rng rng(21);
+  std::vector<Eigen::Vector3d> axes;
+  std::vector<int> truth;
+  MakeSets(sets, rng, &axes, &truth);
+  SphereClusterOptions options;
+  options.initial_clusters = 1;
+  core::Rng r(1);
+  const auto result = ClusterAxes(axes, std::vector<double>(axes.size(), 1.0), options, r);
+  ASSERT_EQ(result.clusters.size(), 2u);
+  EXPECT_LT(AngleDeg(result.clusters[1].mean_axis, NormalFromOrientation(sets[1].o)),
+            kMeanToleranceDeg);
+}
+
 TEST(SphereClustering, DeterministicForASeedAndSafeOnEmptyInput) {
   core::Rng rng(3);
   std::vector<Eigen::Vector3d> axes;

@@ -106,6 +106,39 @@ double RmsAngle(const Members& m, const std::vector<int>& label, int c,
   return w > 0 ? std::sqrt(sum / w) : 0.0;
 }
 
+// The densest direction among the vectors farther than `noise_cos` from every mean, when they hold
+// at least `min_weight`; used by ISODATA to open a cluster for a set that no seed reached (a set
+// absorbed by a large neighbour keeps that neighbour's spread below the split threshold).
+bool UncoveredSeed(const Members& m, const std::vector<Eigen::Vector3d>& means, double noise_cos,
+                   double merge_cos, double min_weight, Eigen::Vector3d* seed) {
+  constexpr std::size_t kMaxCandidates = 500;
+  std::vector<std::size_t> outside;
+  double outside_weight = 0;
+  for (std::size_t i = 0; i < m.axes.size(); ++i) {
+    double best = -1;
+    for (const auto& c : means) best = std::max(best, AxialCos(m.axes[i], c));
+    if (best < noise_cos) {
+      outside.push_back(i);
+      outside_weight += m.weights[i];
+    }
+  }
+  if (outside.empty() || outside_weight < min_weight) return false;
+  const std::size_t stride = std::max<std::size_t>(1, outside.size() / kMaxCandidates);
+  double best_mass = -1;
+  for (std::size_t k = 0; k < outside.size(); k += stride) {
+    const auto& candidate = m.axes[outside[k]];
+    double mass = 0;
+    for (std::size_t j : outside) {
+      if (AxialCos(candidate, m.axes[j]) >= merge_cos) mass += m.weights[j];
+    }
+    if (mass > best_mass) {
+      best_mass = mass;
+      *seed = Upward(candidate);
+    }
+  }
+  return best_mass >= min_weight;
+}
+
 // ISODATA iterations; k-means when `adapt` is false.
 std::vector<Eigen::Vector3d> Iterate(const Members& m, const SphereClusterOptions& o, bool adapt,
                                      core::Rng& rng, std::vector<int>* label, int* iterations) {
@@ -153,6 +186,14 @@ std::vector<Eigen::Vector3d> Iterate(const Members& m, const SphereClusterOption
         next_weight.erase(next_weight.begin() + bj);
         changed = true;
       } else if (static_cast<int>(next.size()) < o.max_clusters) {
+        Eigen::Vector3d seed;
+        if (UncoveredSeed(m, next, std::cos(o.noise_angle_deg * kDeg),
+                          std::cos(o.merge_angle_deg * kDeg), o.min_cluster_share * total_weight,
+                          &seed)) {
+          next.push_back(seed);
+          means = std::move(next);
+          continue;
+        }
         // Split the widest cluster whose spread exceeds the threshold.
         Assign(m, next, noise_cos, label);
         int widest = -1;
