@@ -8,6 +8,7 @@
 
 #include "colmap_cli.hpp"
 #include "tk/core/error.hpp"
+#include "tk/core/random.hpp"
 #include "tk/testing/temp_dir.hpp"
 
 namespace tk::io {
@@ -305,6 +306,37 @@ TEST(ColmapModel, EveryTruncationOfABinaryModelIsAnError) {
     EXPECT_NE(ErrorOf(dir / "t").find("trailing"), std::string::npos);
     WriteBytes(dir / "t" / name, bytes);
   }
+}
+
+// Random byte flips: every result is a valid model or a tk::Error, never a crash, another
+// exception or a huge allocation (run under the sanitizer build to see memory errors).
+TEST(ColmapModel, RandomCorruptionsReadOrFailCleanly) {
+  TempDir dir;
+  WriteColmapModel(dir / "m", SyntheticModel(), ColmapFormat::kBinary);
+  tk::core::Rng rng(3);
+  std::filesystem::copy(dir / "m", dir / "t");
+  int accepted = 0, rejected = 0;
+  for (const char* name : {"cameras.bin", "images.bin", "points3D.bin"}) {
+    const std::string bytes = ReadBytes(dir / "m" / name);
+    for (int trial = 0; trial < 150; ++trial) {
+      std::string damaged = bytes;
+      const int flips = 1 + static_cast<int>(rng.Index(3));
+      for (int k = 0; k < flips; ++k) {
+        damaged[rng.Index(damaged.size())] = static_cast<char>(rng.Index(256));
+      }
+      WriteBytes(dir / "t" / name, damaged);
+      try {
+        ReadColmapModel(dir / "t");
+        ++accepted;
+      } catch (const tk::Error&) {
+        ++rejected;
+      }
+    }
+    WriteBytes(dir / "t" / name, bytes);
+  }
+  EXPECT_GT(rejected, 0);
+  RecordProperty("accepted", accepted);
+  RecordProperty("rejected", rejected);
 }
 
 TEST(ColmapModel, HugeCountsAreRejectedBeforeAllocating) {
