@@ -3,6 +3,7 @@
 tk_library(geometry
   SOURCES
     src/camera.cpp
+    src/orientation.cpp
     src/point_index.cpp
     src/rigid3.cpp
   PUBLIC_DEPS tk_core Eigen3::Eigen)

@@ -5,7 +5,6 @@ tk_library(rockmass
     src/discontinuity_sets.cpp
     src/flatness.cpp
     src/mesh_measures.cpp
-    src/orientation.cpp
     src/sphere_clustering.cpp
   PUBLIC_DEPS tk_io tk_geometry
   PRIVATE_DEPS nlohmann_json::nlohmann_json)

@@ -1,5 +1,5 @@
 tk_test(rockmass_test
-  SOURCES test_meshes.cpp curvature_test.cpp flatness_test.cpp orientation_test.cpp
+  SOURCES test_meshes.cpp curvature_test.cpp flatness_test.cpp
           sphere_clustering_test.cpp discontinuity_sets_test.cpp
   DEPS tk_rockmass
   LABELS unit)

@@ -53,7 +53,7 @@ TEST(DiscontinuitySets, SawtoothGivesTwoSetsWithExactSharesAndOrientations) {
   core::Rng rng(1);
   std::vector<unsigned char> high(mesh.faces.size(), 0);
   for (std::size_t f = 0; f < mesh.faces.size(); f += 4) high[f] = high[f + 1] = 1;  // lower facets
-  const auto r = AnalyseDiscontinuities(mesh, measures, ModelFrame(), options, &high, rng);
+  const auto r = AnalyseDiscontinuities(mesh, measures, geometry::ModelFrame(), options, &high, rng);
   ASSERT_EQ(r.sets.size(), 2u);
   // Lower facets (rising out of the face at `a` = 40 deg) face down-south: as planes they dip
   // 90 - 40 = 50 deg to the north; upper facets (60 deg) dip 30 deg to the south. The lower facets

@@ -5,7 +5,7 @@
 #include <Eigen/Geometry>
 #include <cmath>
 
-#include "tk/rockmass/orientation.hpp"
+#include "tk/geometry/orientation.hpp"
 
 namespace tk::rockmass {
 namespace {
@@ -24,7 +24,7 @@ Eigen::Vector3d SampleFisher(const Eigen::Vector3d& mean, double kappa, core::Rn
 }
 
 struct TrueSet {
-  Orientation o;
+  geometry::Orientation o;
   int count;
 };
 
@@ -33,7 +33,7 @@ struct TrueSet {
 void MakeSets(const std::vector<TrueSet>& sets, core::Rng& rng, std::vector<Eigen::Vector3d>* axes,
               std::vector<int>* truth) {
   for (std::size_t s = 0; s < sets.size(); ++s) {
-    const Eigen::Vector3d mean = NormalFromOrientation(sets[s].o);
+    const Eigen::Vector3d mean = geometry::NormalFromOrientation(sets[s].o);
     for (int i = 0; i < sets[s].count; ++i) {
       Eigen::Vector3d v = SampleFisher(mean, kFisherK, rng);
       if (rng.Uniform() < 0.5) v = -v;
@@ -70,7 +70,7 @@ TEST_P(SphereClusteringTest, FindsSetsAcrossNorthAndNearHorizontal) {
   ASSERT_EQ(result.clusters.size(), sets.size()) << ClusterMethodName(GetParam());
   // Clusters come by weight, the sets were made by decreasing count.
   for (std::size_t s = 0; s < sets.size(); ++s) {
-    const Eigen::Vector3d truth_axis = NormalFromOrientation(sets[s].o);
+    const Eigen::Vector3d truth_axis = geometry::NormalFromOrientation(sets[s].o);
     EXPECT_LT(AngleDeg(result.clusters[s].mean_axis, truth_axis), kMeanToleranceDeg)
         << "set " << s << " " << ClusterMethodName(GetParam());
     // Fisher K of the recovered set is of the right order (noise and truncation bias it).
@@ -122,7 +122,7 @@ TEST(SphereClustering, IsodataOpensAClusterForASetNoSeedReached) {
   core::Rng r(1);
   const auto result = ClusterAxes(axes, std::vector<double>(axes.size(), 1.0), options, r);
   ASSERT_EQ(result.clusters.size(), 2u);
-  EXPECT_LT(AngleDeg(result.clusters[1].mean_axis, NormalFromOrientation(sets[1].o)),
+  EXPECT_LT(AngleDeg(result.clusters[1].mean_axis, geometry::NormalFromOrientation(sets[1].o)),
             kMeanToleranceDeg);
 }
 

@@ -22,7 +22,7 @@ struct FrameArgs {
   std::string frame;  // "", "enu" or "model"
 };
 
-tk::rockmass::LevelFrame ResolveFrame(const FrameArgs& a) {
+tk::geometry::LevelFrame ResolveFrame(const FrameArgs& a) {
   const int given = (!a.up.empty() || !a.north.empty()) + !std::isnan(a.tunnel_azimuth_deg) +
                     !a.frame.empty();
   if (given > 1) {
@@ -32,19 +32,19 @@ tk::rockmass::LevelFrame ResolveFrame(const FrameArgs& a) {
     if (a.up.size() != 3 || a.north.size() != 3) {
       throw tk::UsageError("--up and --north go together, each as x,y,z");
     }
-    return tk::rockmass::FrameFromUpNorth({a.up[0], a.up[1], a.up[2]},
+    return tk::geometry::FrameFromUpNorth({a.up[0], a.up[1], a.up[2]},
                                           {a.north[0], a.north[1], a.north[2]});
   }
   if (!std::isnan(a.tunnel_azimuth_deg)) {
-    return tk::rockmass::FrameFromTunnelAzimuth(a.tunnel_azimuth_deg);
+    return tk::geometry::FrameFromTunnelAzimuth(a.tunnel_azimuth_deg);
   }
   if (a.frame == "enu") {
-    auto f = tk::rockmass::ModelFrame();
+    auto f = tk::geometry::ModelFrame();
     f.georeferenced = true;
     f.description = "mesh coordinates are east, north, up";
     return f;
   }
-  if (a.frame == "model") return tk::rockmass::ModelFrame();
+  if (a.frame == "model") return tk::geometry::ModelFrame();
   if (!a.frame.empty()) throw tk::UsageError("--frame must be enu or model");
   throw tk::Error(
       "dip and dip direction need a level, north-referenced frame and none was given: pass "
@@ -60,7 +60,7 @@ std::string SetLabel(const tk::rockmass::DiscontinuitySet& s) {
   return buf;
 }
 
-nlohmann::json ResultsJson(const StructPlanesResult& r, const tk::rockmass::LevelFrame& frame,
+nlohmann::json ResultsJson(const StructPlanesResult& r, const tk::geometry::LevelFrame& frame,
                            const std::string& method) {
   nlohmann::json sets = nlohmann::json::array();
   for (const auto& s : r.sets) {
@@ -252,12 +252,12 @@ int main(int argc, char** argv) {
       net.title = "Facet poles and discontinuity sets";
       for (std::size_t f = 0; f < mesh.faces.size(); ++f) {
         if (measures.face_areas[f] <= 0) continue;
-        net.poles.push_back(tk::rockmass::NormalFromOrientation(result.face_orientation[f]));
+        net.poles.push_back(tk::geometry::NormalFromOrientation(result.face_orientation[f]));
         net.weights.push_back(measures.face_areas[f]);
         net.pole_set.push_back(result.face_set[f]);
       }
       for (const auto& s : result.sets) {
-        net.sets.push_back({tk::rockmass::NormalFromOrientation(s.mean), SetLabel(s)});
+        net.sets.push_back({tk::geometry::NormalFromOrientation(s.mean), SetLabel(s)});
       }
       tk::report::WriteStereonetPng(stereonet_png, net);
       app.report().AddOutput(stereonet_png);

@@ -39,7 +39,7 @@ StructPlanesResult AnalyseDiscontinuities(const io::TriangleMesh& mesh,
     if (n.dot(out) < 0) n = -n;
     const Eigen::Vector3d n_enu = frame.enu_from_model * n;
     poles[f] = n_enu;
-    if (n_enu.norm() > 0) r.face_orientation[f] = OrientationFromNormal(n_enu);
+    if (n_enu.norm() > 0) r.face_orientation[f] = geometry::OrientationFromNormal(n_enu);
   }
   const SphereClustering clustering =
       ClusterAxes(poles, measures.face_areas, options.clustering, rng);
@@ -88,7 +88,7 @@ StructPlanesResult AnalyseDiscontinuities(const io::TriangleMesh& mesh,
     auto& set = r.sets[s];
     const auto& c = clustering.clusters[s];
     set.id = static_cast<int>(s);
-    set.mean = OrientationFromNormal(c.mean_axis);
+    set.mean = geometry::OrientationFromNormal(c.mean_axis);
     set.fisher_k = c.fisher_k;
     set.cone63_deg = c.cone63_deg;
     set.rms_angle_deg = c.rms_angle_deg;

@@ -21,10 +21,13 @@
 #include "tk/core/random.hpp"
 #include "tk/io/point_cloud.hpp"
 #include "tk/rockmass/mesh_measures.hpp"
-#include "tk/rockmass/orientation.hpp"
+#include "tk/geometry/orientation.hpp"
 #include "tk/rockmass/sphere_clustering.hpp"
 
 namespace tk::rockmass {
+
+using geometry::LevelFrame;
+using geometry::Orientation;
 
 struct StructPlaneOptions {
   SphereClusterOptions clustering;

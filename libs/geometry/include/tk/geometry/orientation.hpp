@@ -15,7 +15,7 @@
 #include <Eigen/Core>
 #include <string>
 
-namespace tk::rockmass {
+namespace tk::geometry {
 
 struct Orientation {
   double dip_deg = 0;            // 0 (horizontal) .. 90 (vertical)
@@ -46,4 +46,4 @@ LevelFrame FrameFromTunnelAzimuth(double azimuth_deg);
 // Angles relative to the model axes taken as x = east, y = north, z = up.
 LevelFrame ModelFrame();
 
-}  // namespace tk::rockmass
+}  // namespace tk::geometry

@@ -1,4 +1,4 @@
-#include "tk/rockmass/orientation.hpp"
+#include "tk/geometry/orientation.hpp"
 
 #include <gtest/gtest.h>
 
@@ -8,7 +8,7 @@
 #include "tk/core/error.hpp"
 #include "tk/core/random.hpp"
 
-namespace tk::rockmass {
+namespace tk::geometry {
 namespace {
 
 constexpr double kAngleTolerance = 1e-9;  // degrees; exact formulas
@@ -57,4 +57,4 @@ TEST(LevelFrame, UpNorthAndAzimuth) {
 }
 
 }  // namespace
-}  // namespace tk::rockmass
+}  // namespace tk::geometry

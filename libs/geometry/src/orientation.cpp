@@ -1,11 +1,11 @@
-#include "tk/rockmass/orientation.hpp"
+#include "tk/geometry/orientation.hpp"
 
 #include <Eigen/Geometry>
 #include <cmath>
 
 #include "tk/core/error.hpp"
 
-namespace tk::rockmass {
+namespace tk::geometry {
 namespace {
 constexpr double kDeg = 180.0 / M_PI;
 
@@ -86,4 +86,4 @@ LevelFrame ModelFrame() {
   return f;
 }
 
-}  // namespace tk::rockmass
+}  // namespace tk::geometry
