@@ -2,7 +2,10 @@ tk_library(synth
   SOURCES
     src/chessboard.cpp
     src/face_model.cpp
+    src/face_output.cpp
+    src/face_render.cpp
     src/face_scene.cpp
+    src/rasterizer.cpp
   PUBLIC_DEPS tk_core tk_io tk_geometry Eigen3::Eigen
   PRIVATE_DEPS nlohmann_json::nlohmann_json opencv_core opencv_imgproc opencv_imgcodecs
                opencv_aruco)

@@ -7,3 +7,7 @@ tk_test(synth_chessboard_test
   DEPS tk_synth nlohmann_json::nlohmann_json opencv_core opencv_imgproc opencv_imgcodecs
        opencv_calib3d opencv_aruco
   LABELS unit)
+tk_test(synth_face_render_test
+  SOURCES face_render_test.cpp
+  DEPS tk_synth opencv_core opencv_imgproc opencv_features2d opencv_calib3d
+  LABELS unit)

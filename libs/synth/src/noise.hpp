@@ -43,9 +43,17 @@ inline double SmoothStep(double e0, double e1, double x) {
 
 // Dot product of the lattice gradient at (i, j, k) with the offset (x, y, z). The gradient is
 // one of the 12 cube-edge directions (Perlin 2002).
+// One multiply-xor mix of the lattice coordinates (cheaper than Hash; enough for gradients).
+inline std::uint64_t LatticeHash(std::uint64_t seed, std::int64_t i, std::int64_t j,
+                                 std::int64_t k) {
+  return Mix(seed ^ (static_cast<std::uint64_t>(i) * 0x9E3779B97F4A7C15ULL) ^
+             (static_cast<std::uint64_t>(j) * 0xC2B2AE3D27D4EB4FULL) ^
+             (static_cast<std::uint64_t>(k) * 0x165667B19E3779F9ULL));
+}
+
 inline double Grad(std::uint64_t seed, std::int64_t i, std::int64_t j, std::int64_t k, double x,
                    double y, double z) {
-  switch (Hash(seed, i, j, k) % 12) {
+  switch ((LatticeHash(seed, i, j, k) >> 32) % 12) {
     case 0: return x + y;
     case 1: return -x + y;
     case 2: return x - y;
