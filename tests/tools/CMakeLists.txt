@@ -4,3 +4,10 @@ tk_test(rockmass_tools_test
   DEPS tk_io nlohmann_json::nlohmann_json
   LABELS e2e)
 add_dependencies(rockmass_tools_test curvature structplanes)
+tk_test(synth_face_chessboard_tool_test
+  SOURCES synth_face_chessboard_test.cpp
+  DEPS tk_io nlohmann_json::nlohmann_json
+  LABELS e2e)
+add_dependencies(synth_face_chessboard_tool_test synth)
+target_compile_definitions(synth_face_chessboard_tool_test
+                           PRIVATE TK_SYNTH_TEST_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

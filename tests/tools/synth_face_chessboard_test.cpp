@@ -107,8 +107,9 @@ TEST(SynthFaceTool, SameSeedSameBytes) {
 
 TEST(SynthFaceTool, ReadsSceneSpecs) {
   tk::testing::TempDir dir;
+  const char* env = std::getenv("TK_SOURCE_DIR");
   const std::filesystem::path spec =
-      std::filesystem::path(std::getenv("TK_SOURCE_DIR")) / "datasets/synth/face-small.json";
+      std::filesystem::path(env ? env : TK_SYNTH_TEST_SOURCE_DIR) / "datasets/synth/face-small.json";
   const auto result = RunTool("synth", {"--config", spec.string(), "face", "-o",
                                         (dir / "f").string(), "--width-px", "200", "--stations",
                                         "1", "-q"});
@@ -166,7 +167,7 @@ TEST(SynthChessboardTool, BadOptionsFailClearly) {
   for (const Case& c : {Case{{"--views", "0"}, "--views"},
                         Case{{"--fx-px", "-3"}, "--fx"},
                         Case{{"--fx-px", "5"}, "--fx"},
-                        Case{{"--cols", "40", "--rows", "30"}, "too many squares"},
+                        Case{{"--cols", "60", "--rows", "50"}, "too many squares"},
                         Case{{"--height-px", "200", "--fill", "0.9"}, "cannot be placed"},
                         Case{{"--board", "hexagon"}, "--board"}}) {
     std::vector<std::string> args = {"chessboard", "-o", out};
