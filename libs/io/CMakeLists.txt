@@ -9,6 +9,9 @@ tk_library(io
     src/las_format.cpp
     src/las_reader.cpp
     src/las_writer.cpp
+    src/lzf.cpp
+    src/pcd_reader.cpp
+    src/pcd_writer.cpp
     src/ply_header.cpp
     src/ply_reader.cpp
     src/ply_stream_writer.cpp
@@ -16,5 +19,6 @@ tk_library(io
     src/point_cloud.cpp
     src/point_cloud_io.cpp
     src/point_cloud_stream.cpp
+    src/xyz.cpp
   PUBLIC_DEPS tk_core tk_geometry Eigen3::Eigen
   PRIVATE_DEPS opencv_core SQLite::SQLite3)

@@ -2,8 +2,10 @@ tk_test(io_test
   SOURCES
     point_cloud_test.cpp
     las_test.cpp
+    pcd_test.cpp
     ply_test.cpp
     ply_writer_test.cpp
+    xyz_test.cpp
   DEPS tk_io
   LABELS unit)
 tk_test(io_camera_test

@@ -45,6 +45,13 @@ std::string PlyHeaderText(const PlyWriteOptions& options, const PlyVertexLayout&
                           std::uint64_t vertex_count, const PlyFaceInfo* faces,
                           std::size_t pad_to_bytes = 0);
 
+// The value column `c` writes for point i (global coordinates: origin added).
+double PlyColumnValue(const PointCloud& cloud, const PlyColumn& c, std::size_t i);
+// Throws tk::Error naming `source`, the field and the point when a field value of points
+// [begin, end) does not fit the column's type.
+void CheckPlyFieldsFit(const PointCloud& cloud, const PlyVertexLayout& layout, std::size_t begin,
+                       std::size_t end, const std::string& source);
+
 // Writes vertices [begin, end) of `cloud` in the layout and encoding. `source` names the output
 // in errors (a field value that does not fit its type).
 void WritePlyVertices(std::ostream& out, const PointCloud& cloud, const PlyVertexLayout& layout,

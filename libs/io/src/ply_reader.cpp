@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "byte_order.hpp"
+#include "cloud_decode.hpp"
 #include "input_file.hpp"
 #include "ply_header.hpp"
 #include "text_number.hpp"
@@ -24,12 +25,8 @@ using detail::PlyElement;
 using detail::PlyHeader;
 using detail::PlyProperty;
 
-enum class Target : std::uint8_t { kSkip, kPosition, kNormal, kColor, kField, kFaceIndices };
-
-struct Binding {
-  Target target = Target::kSkip;
-  int index = 0;
-};
+using detail::Binding;
+using detail::Target;
 
 ByteOrder OrderOf(PlyEncoding e) {
   return e == PlyEncoding::kBinaryBigEndian ? ByteOrder::kBig : ByteOrder::kLittle;
@@ -133,42 +130,6 @@ void CheckCountFits(const InputFile& file, const PlyElement& e, PlyEncoding enco
 
 // ---- fixed-size binary vertices, column by column ----
 
-template <typename T, bool kSwap, typename D>
-void DecodeColumn(const unsigned char* src, std::size_t stride, std::size_t n, D* dst,
-                  std::size_t dst_stride) {
-  for (std::size_t i = 0; i < n; ++i) {
-    T v;
-    std::memcpy(&v, src + i * stride, sizeof(T));
-    if constexpr (kSwap) v = detail::ByteSwap(v);
-    dst[i * dst_stride] = static_cast<D>(v);
-  }
-}
-
-template <typename D>
-void DecodeInto(ScalarType type, bool swap, const unsigned char* src, std::size_t stride,
-                std::size_t n, D* dst, std::size_t dst_stride) {
-  detail::VisitScalarType(type, [&](auto tag) {
-    using T = decltype(tag);
-    if (swap) {
-      DecodeColumn<T, true>(src, stride, n, dst, dst_stride);
-    } else {
-      DecodeColumn<T, false>(src, stride, n, dst, dst_stride);
-    }
-  });
-}
-
-bool AllFinite(const Eigen::Vector3d* p, std::size_t n) {
-  const double* v = p->data();
-  bool ok = true;
-  for (std::size_t i = 0; i < 3 * n; ++i)
-    ok &= std::fabs(v[i]) <= std::numeric_limits<double>::max();
-  return ok;
-}
-
-[[noreturn]] void FailNonFinite(const InputFile& file, std::size_t index) {
-  file.Fail("vertex " + std::to_string(index) + " has a NaN or infinite coordinate");
-}
-
 void ReadFixedVertices(BlockReader& reader, const PlyElement& e,
                        const std::vector<Binding>& bindings, ByteOrder order, PointCloud* cloud,
                        const InputFile& file) {
@@ -187,30 +148,10 @@ void ReadFixedVertices(BlockReader& reader, const PlyElement& e,
       const Binding& b = bindings[i];
       const unsigned char* src = block + offsets[i];
       const ScalarType type = e.properties[i].type;
-      switch (b.target) {
-        case Target::kPosition:
-          DecodeInto(type, swap, src, stride, k, cloud->positions[begin].data() + b.index, 3);
-          break;
-        case Target::kNormal:
-          DecodeInto(type, swap, src, stride, k, cloud->normals[begin].data() + b.index, 3);
-          break;
-        case Target::kColor:
-          DecodeInto(type, swap, src, stride, k, cloud->colors[begin].data() + b.index, 3);
-          break;
-        case Target::kField:
-          DecodeInto(type, swap, src, stride, k, cloud->fields[b.index].values.data() + begin, 1);
-          break;
-        case Target::kSkip:
-        case Target::kFaceIndices:
-          break;
-      }
+      detail::DecodeBound(b, type, swap, src, stride, k, begin, cloud);
     }
     reader.Consume(k * stride);
-    if (!AllFinite(&cloud->positions[begin], k)) {
-      for (std::size_t i = begin; i < begin + k; ++i) {
-        if (!cloud->positions[i].allFinite()) FailNonFinite(file, i);
-      }
-    }
+    detail::CheckFinite(*cloud, begin, k, file, "vertex");
   }
 }
 
@@ -377,16 +318,6 @@ void SkipElement(BlockReader& reader, RecordReader& records, const PlyElement& e
   }
 }
 
-// Shifts the cloud to a whole-metre origin at its first point when its coordinates are large.
-void ChooseOrigin(PointCloud* cloud) {
-  if (cloud->empty()) return;
-  const Eigen::Vector3d first = cloud->positions.front();
-  if (first.cwiseAbs().maxCoeff() < kDoubleCoordinatesFrom) return;
-  const Eigen::Vector3d origin(std::round(first.x()), std::round(first.y()), std::round(first.z()));
-  for (auto& p : cloud->positions) p -= origin;
-  cloud->origin = origin;
-}
-
 struct Notes {
   bool polygons = false;
   bool degenerate = false;
@@ -459,7 +390,7 @@ void ReadPlyImpl(const std::filesystem::path& path, PointCloud* cloud, TriangleM
     }
   }
   if (!have_vertices) file.Fail("no vertex element in the PLY header");
-  ChooseOrigin(cloud);
+  detail::ShiftOriginToFirstPoint(cloud);
   if (mesh != nullptr) {
     mesh->Validate(file.name());
     if (notes_out != nullptr) {

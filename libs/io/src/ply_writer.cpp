@@ -44,7 +44,9 @@ ByteOrder OrderOf(PlyEncoding e) {
   return e == PlyEncoding::kBinaryBigEndian ? ByteOrder::kBig : ByteOrder::kLittle;
 }
 
-double ColumnValue(const PointCloud& cloud, const PlyColumn& c, std::size_t i) {
+}  // namespace
+
+double PlyColumnValue(const PointCloud& cloud, const PlyColumn& c, std::size_t i) {
   switch (c.source) {
     case PlyColumn::Source::kPosition:
       return cloud.origin[c.index] + cloud.positions[i][c.index];
@@ -58,15 +60,15 @@ double ColumnValue(const PointCloud& cloud, const PlyColumn& c, std::size_t i) {
   return cloud.fields[c.index].values[i];
 }
 
-[[noreturn]] void ValueDoesNotFit(const std::string& source, const PlyColumn& c, std::size_t i,
-                                  double v) {
+[[noreturn]] static void ValueDoesNotFit(const std::string& source, const PlyColumn& c,
+                                         std::size_t i, double v) {
   throw Error(source + ": cannot write field '" + c.name + "': value " + std::to_string(v) +
               " of point " + std::to_string(i) + " does not fit its type " +
               ScalarTypeName(c.type));
 }
 
-void CheckFieldsFit(const PointCloud& cloud, const PlyVertexLayout& layout, std::size_t begin,
-                    std::size_t end, const std::string& source) {
+void CheckPlyFieldsFit(const PointCloud& cloud, const PlyVertexLayout& layout, std::size_t begin,
+                       std::size_t end, const std::string& source) {
   for (const auto& c : layout.columns) {
     if (c.source != PlyColumn::Source::kField) continue;
     const auto& values = cloud.fields[c.index].values;
@@ -75,6 +77,8 @@ void CheckFieldsFit(const PointCloud& cloud, const PlyVertexLayout& layout, std:
     }
   }
 }
+
+namespace {
 
 template <typename T>
 void EncodeColumn(unsigned char* out, std::size_t stride, const PointCloud& cloud,
@@ -187,7 +191,7 @@ std::string PlyHeaderText(const PlyWriteOptions& options, const PlyVertexLayout&
 void WritePlyVertices(std::ostream& out, const PointCloud& cloud, const PlyVertexLayout& layout,
                       PlyEncoding encoding, const std::string& source) {
   const std::size_t n = cloud.size();
-  CheckFieldsFit(cloud, layout, 0, n, source);
+  CheckPlyFieldsFit(cloud, layout, 0, n, source);
   if (encoding == PlyEncoding::kAscii) {
     std::string line;
     char number[kMaxNumberChars];
@@ -196,7 +200,7 @@ void WritePlyVertices(std::ostream& out, const PointCloud& cloud, const PlyVerte
       for (std::size_t k = 0; k < layout.columns.size(); ++k) {
         if (k > 0) line += ' ';
         const auto& c = layout.columns[k];
-        line.append(number, FormatScalar(number, ColumnValue(cloud, c, i), c.type));
+        line.append(number, FormatScalar(number, PlyColumnValue(cloud, c, i), c.type));
       }
       line += '\n';
       out.write(line.data(), static_cast<std::streamsize>(line.size()));

@@ -13,12 +13,15 @@ CloudFormat CloudFormatFromPath(const std::filesystem::path& path) {
                  [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
   if (ext == ".ply") return CloudFormat::kPly;
   if (ext == ".las") return CloudFormat::kLas;
+  if (ext == ".pcd") return CloudFormat::kPcd;
+  if (ext == ".xyz" || ext == ".txt" || ext == ".csv") return CloudFormat::kXyz;
   if (ext == ".laz") {
     throw Error(path.string() +
                 ": compressed LAS (LAZ) is not supported; decompress with `laszip` or `pdal "
                 "translate` first");
   }
-  throw Error(path.string() + ": unknown point cloud format '" + ext + "' (known: .ply .las)");
+  throw Error(path.string() + ": unknown point cloud format '" + ext +
+              "' (known: .ply .las .pcd .xyz .txt .csv)");
 }
 
 const char* CloudFormatName(CloudFormat format) {
@@ -27,20 +30,30 @@ const char* CloudFormatName(CloudFormat format) {
       return "ply";
     case CloudFormat::kLas:
       return "las";
+    case CloudFormat::kPcd:
+      return "pcd";
+    case CloudFormat::kXyz:
+      return "xyz";
   }
   return "?";
 }
 
 bool PointCloudWriteOptions::Check(std::string* why) const {
-  return ply.Check(why) && las.Check(why);
+  return ply.Check(why) && las.Check(why) && xyz.Check(why);
 }
 
-PointCloud ReadPointCloud(const std::filesystem::path& path) {
+PointCloud ReadPointCloud(const std::filesystem::path& path, const PointCloudReadOptions& options) {
+  std::string why;
+  if (!options.Check(&why)) throw UsageError(path.string() + ": " + why);
   switch (CloudFormatFromPath(path)) {
     case CloudFormat::kPly:
       return ReadPly(path);
     case CloudFormat::kLas:
       return ReadLas(path);
+    case CloudFormat::kPcd:
+      return ReadPcd(path);
+    case CloudFormat::kXyz:
+      return ReadXyz(path, options.xyz);
   }
   return {};
 }
@@ -55,6 +68,12 @@ void WritePointCloud(const std::filesystem::path& path, const PointCloud& cloud,
       return;
     case CloudFormat::kLas:
       WriteLas(path, cloud, options.las, notes);
+      return;
+    case CloudFormat::kPcd:
+      WritePcd(path, cloud, options.pcd);
+      return;
+    case CloudFormat::kXyz:
+      WriteXyz(path, cloud, options.xyz);
       return;
   }
 }

@@ -85,9 +85,12 @@ PointCloudStreamWriter::PointCloudStreamWriter(const std::filesystem::path& path
     case CloudFormat::kLas:
       inner = detail::MakeLasStreamSink(path, schema, options.las);
       break;
+    case CloudFormat::kPcd:
+    case CloudFormat::kXyz:
+      break;
   }
   if (!inner) {
-    throw Error(path.string() + ": streaming output is not supported for this format");
+    throw Error(path.string() + ": streaming output is written as .ply or .las only");
   }
   sink_ = std::make_unique<detail::CheckedSink>(std::move(inner), schema, path.string());
 }

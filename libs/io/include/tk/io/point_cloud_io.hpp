@@ -2,6 +2,8 @@
 //
 //   .ply                 PLY (ply.hpp)
 //   .las                 LAS (las.hpp)
+//   .pcd                 PCD (pcd.hpp)
+//   .xyz .txt .csv       text columns (xyz.hpp)
 //
 // Unknown extensions are a tk::Error that lists the known ones.
 #pragma once
@@ -11,12 +13,14 @@
 #include <vector>
 
 #include "tk/io/las.hpp"
+#include "tk/io/pcd.hpp"
 #include "tk/io/ply.hpp"
 #include "tk/io/point_cloud.hpp"
+#include "tk/io/xyz.hpp"
 
 namespace tk::io {
 
-enum class CloudFormat : std::uint8_t { kPly, kLas };
+enum class CloudFormat : std::uint8_t { kPly, kLas, kPcd, kXyz };
 
 // Throws tk::Error naming the file when the extension is not a known cloud format.
 CloudFormat CloudFormatFromPath(const std::filesystem::path& path);
@@ -26,11 +30,20 @@ const char* CloudFormatName(CloudFormat format);
 struct PointCloudWriteOptions {
   PlyWriteOptions ply;
   LasWriteOptions las;
+  PcdWriteOptions pcd;
+  XyzWriteOptions xyz;
 
   bool Check(std::string* why) const;
 };
 
-PointCloud ReadPointCloud(const std::filesystem::path& path);
+struct PointCloudReadOptions {
+  XyzReadOptions xyz;
+
+  bool Check(std::string* why) const { return xyz.Check(why); }
+};
+
+PointCloud ReadPointCloud(const std::filesystem::path& path,
+                          const PointCloudReadOptions& options = {});
 // `notes` (optional) receives what the format renamed or could not hold (dropped).
 void WritePointCloud(const std::filesystem::path& path, const PointCloud& cloud,
                      const PointCloudWriteOptions& options = {},

@@ -1,0 +1,99 @@
+// Decoding fixed-stride binary records into a PointCloud column by column, shared by the PLY and
+// PCD readers, and the origin rule every reader of large coordinates applies. Private to tk_io.
+#pragma once
+
+#include <cmath>
+#include <cstring>
+#include <limits>
+
+#include "byte_order.hpp"
+#include "input_file.hpp"
+#include "tk/io/ply.hpp"
+#include "tk/io/point_cloud.hpp"
+
+namespace tk::io::detail {
+
+// Where one stored property goes.
+enum class Target : std::uint8_t { kSkip, kPosition, kNormal, kColor, kField, kFaceIndices };
+
+struct Binding {
+  Target target = Target::kSkip;
+  int index = 0;  // axis, channel or field index
+};
+
+template <typename T, bool kSwap, typename D>
+void DecodeColumn(const unsigned char* src, std::size_t stride, std::size_t n, D* dst,
+                  std::size_t dst_stride) {
+  for (std::size_t i = 0; i < n; ++i) {
+    T v;
+    std::memcpy(&v, src + i * stride, sizeof(T));
+    if constexpr (kSwap) v = ByteSwap(v);
+    dst[i * dst_stride] = static_cast<D>(v);
+  }
+}
+
+template <typename D>
+void DecodeInto(ScalarType type, bool swap, const unsigned char* src, std::size_t stride,
+                std::size_t n, D* dst, std::size_t dst_stride) {
+  VisitScalarType(type, [&](auto tag) {
+    using T = decltype(tag);
+    if (swap) {
+      DecodeColumn<T, true>(src, stride, n, dst, dst_stride);
+    } else {
+      DecodeColumn<T, false>(src, stride, n, dst, dst_stride);
+    }
+  });
+}
+
+// Decodes `n` values of one property (stored as `type`, `stride` bytes apart from `src`) into
+// points [begin, begin + n) of `cloud`, wherever the binding says.
+inline void DecodeBound(const Binding& b, ScalarType type, bool swap, const unsigned char* src,
+                        std::size_t stride, std::size_t n, std::size_t begin, PointCloud* cloud) {
+  switch (b.target) {
+    case Target::kPosition:
+      DecodeInto(type, swap, src, stride, n, cloud->positions[begin].data() + b.index, 3);
+      break;
+    case Target::kNormal:
+      DecodeInto(type, swap, src, stride, n, cloud->normals[begin].data() + b.index, 3);
+      break;
+    case Target::kColor:
+      DecodeInto(type, swap, src, stride, n, cloud->colors[begin].data() + b.index, 3);
+      break;
+    case Target::kField:
+      DecodeInto(type, swap, src, stride, n, cloud->fields[b.index].values.data() + begin, 1);
+      break;
+    case Target::kSkip:
+    case Target::kFaceIndices:
+      break;
+  }
+}
+
+// Throws "<file>: point i has a NaN or infinite coordinate" for the first such point in
+// [begin, begin + n). `what` names the element ("vertex", "point").
+inline void CheckFinite(const PointCloud& cloud, std::size_t begin, std::size_t n,
+                        const InputFile& file, const char* what) {
+  const double* v = cloud.positions[begin].data();
+  bool ok = true;
+  for (std::size_t i = 0; i < 3 * n; ++i)
+    ok &= std::fabs(v[i]) <= std::numeric_limits<double>::max();
+  if (ok) return;
+  for (std::size_t i = begin; i < begin + n; ++i) {
+    if (!cloud.positions[i].allFinite()) {
+      file.Fail(std::string(what) + " " + std::to_string(i) + " has a NaN or infinite coordinate");
+    }
+  }
+}
+
+// When the first point has a coordinate of magnitude >= 1e5, moves the origin to that point rounded
+// to whole metres (exact in double: the global coordinates do not change).
+inline void ShiftOriginToFirstPoint(PointCloud* cloud) {
+  if (cloud->empty()) return;
+  const Eigen::Vector3d first = cloud->origin + cloud->positions.front();
+  if (first.cwiseAbs().maxCoeff() < kDoubleCoordinatesFrom) return;
+  const Eigen::Vector3d origin(std::round(first.x()), std::round(first.y()), std::round(first.z()));
+  const Eigen::Vector3d shift = origin - cloud->origin;
+  for (auto& p : cloud->positions) p -= shift;
+  cloud->origin = origin;
+}
+
+}  // namespace tk::io::detail
