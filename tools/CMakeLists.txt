@@ -2,3 +2,4 @@
 add_subdirectory(synth)
 add_subdirectory(curvature)
 add_subdirectory(structplanes)
+add_subdirectory(convert)

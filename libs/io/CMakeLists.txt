@@ -5,6 +5,7 @@ tk_library(io
     src/colmap_database.cpp
     src/colmap_model.cpp
     src/colmap_text.cpp
+    src/convert.cpp
     src/input_file.cpp
     src/las_format.cpp
     src/las_reader.cpp

@@ -11,3 +11,8 @@ tk_test(synth_face_chessboard_tool_test
 add_dependencies(synth_face_chessboard_tool_test synth)
 target_compile_definitions(synth_face_chessboard_tool_test
                            PRIVATE TK_SYNTH_TEST_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+tk_test(convert_tool_test
+  SOURCES convert_test.cpp
+  DEPS tk_io nlohmann_json::nlohmann_json
+  LABELS e2e)
+add_dependencies(convert_tool_test convert)

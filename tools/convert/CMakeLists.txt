@@ -1,0 +1,1 @@
+tk_tool(convert DEPS tk_io nlohmann_json::nlohmann_json)
