@@ -5,6 +5,7 @@
 #include <cmath>
 
 #include "tk/core/error.hpp"
+#include "tk/geometry/orientation.hpp"
 
 namespace tk::synth {
 namespace {
@@ -34,18 +35,17 @@ double AngleDeg(const Eigen::Vector3d& x, const Eigen::Vector3d& y) {
   return std::acos(std::min(1.0, c)) * 180.0 / M_PI;
 }
 
-TEST(DipTest, RoundTripsAndFollowsTheConvention) {
-  double dip = 0, dd = 0;
-  DipAndDipDirection(NormalFromDip(60, 180), &dip, &dd);
-  EXPECT_NEAR(dip, 60, 1e-9);
-  EXPECT_NEAR(dd, 180, 1e-9);
-  DipAndDipDirection(-NormalFromDip(35, 300), &dip, &dd);  // downward normal: same plane
-  EXPECT_NEAR(dip, 35, 1e-9);
-  EXPECT_NEAR(dd, 300, 1e-9);
+TEST(JointSetNormalTest, FollowsTheDipConvention) {
+  FaceSceneOptions o = SmallOptions();
+  o.mesh_step_m = 0.06;
+  o.joint_sets = {{60, 180, 0.5}, {30, 90, 0.5}};
+  const FaceScene scene = BuildFaceScene(o);
   // A plane dipping east has its upward normal pointing east: (sin d, 0, cos d).
-  const Eigen::Vector3d n = NormalFromDip(30, 90);
-  EXPECT_NEAR(n.x(), 0.5, 1e-12);
-  EXPECT_NEAR(n.y(), 0.0, 1e-12);
+  EXPECT_NEAR(scene.sets[1].normal.x(), 0.5, 1e-12);
+  EXPECT_NEAR(scene.sets[1].normal.y(), 0.0, 1e-12);
+  const geometry::Orientation back = geometry::OrientationFromNormal(-scene.sets[0].normal);
+  EXPECT_NEAR(back.dip_deg, 60, 1e-9);
+  EXPECT_NEAR(back.dip_direction_deg, 180, 1e-9);
 }
 
 TEST(ParseJointSetTest, ParsesAndRejects) {

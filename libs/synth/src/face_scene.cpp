@@ -12,6 +12,7 @@
 #include "tk/core/error.hpp"
 #include "tk/core/parallel.hpp"
 #include "tk/core/random.hpp"
+#include "tk/geometry/orientation.hpp"
 
 namespace tk::synth {
 namespace {
@@ -85,21 +86,6 @@ JointSetSpec ParseJointSet(const std::string& text) {
                      "': expected DIP/DIPDIR/SPACING in degrees, degrees, metres, e.g. 60/180/0.5");
   }
   return spec;
-}
-
-Eigen::Vector3d NormalFromDip(double dip_deg, double dip_direction_deg) {
-  const double d = dip_deg * kDeg, a = dip_direction_deg * kDeg;
-  return Eigen::Vector3d(std::sin(d) * std::sin(a), std::sin(d) * std::cos(a), std::cos(d));
-}
-
-void DipAndDipDirection(const Eigen::Vector3d& normal, double* dip_deg,
-                        double* dip_direction_deg) {
-  Eigen::Vector3d n = normal.normalized();
-  if (n.z() < 0) n = -n;
-  *dip_deg = std::acos(std::min(1.0, n.z())) / kDeg;
-  double dd = std::atan2(n.x(), n.y()) / kDeg;
-  if (dd < 0) dd += 360.0;
-  *dip_direction_deg = dd;
 }
 
 bool FaceSceneOptions::Check(std::string* why) const {
@@ -197,7 +183,7 @@ FaceScene BuildFaceScene(const FaceSceneOptions& options, tk::core::Progress& pr
     JointSetTruth set;
     set.id = static_cast<int>(k) + 1;
     set.spec = options.joint_sets[k];
-    set.normal = NormalFromDip(set.spec.dip_deg, set.spec.dip_direction_deg);
+    set.normal = geometry::NormalFromOrientation({set.spec.dip_deg, set.spec.dip_direction_deg});
     set.offset_m = rng.Uniform(0.0, set.spec.spacing_m);
     scene.sets.push_back(set);
   }

@@ -11,8 +11,8 @@
 //
 // The rock mass is cut by 2-4 persistent joint sets; set k is the plane family
 //   n_k . x = offset_k + i spacing_k   (i integer),
-// n_k the upward unit normal of dip / dip direction (dip = acos(n_z), dip direction =
-// atan2(n_x, n_y) mod 360, as FACTS.md and seeds/001 §3.2.1 eq. 2). The planes cut the rock into
+// n_k the upward unit normal of dip / dip direction (tk/geometry/orientation.hpp: dip = acos(n_z),
+// dip direction = atan2(n_x, n_y) mod 360, as FACTS.md and seeds/001 §3.2.1 eq. 2). The planes cut the rock into
 // blocks (cells). The blast breaks the rock along a rough fracture surface s = F(a, h) (design
 // face + zones of protrusion and undercut + multi-scale roughness); some blocks cut by it are
 // pulled out whole (probability `pullout_probability`), down to at most `pullout_depth_m`
@@ -153,10 +153,5 @@ struct FaceScene {
 // options.Check fails.
 FaceScene BuildFaceScene(const FaceSceneOptions& options,
                          tk::core::Progress& progress = tk::core::NullProgress());
-
-// Dip and dip direction (degrees) of the plane with unit normal n (either sign).
-void DipAndDipDirection(const Eigen::Vector3d& n, double* dip_deg, double* dip_direction_deg);
-// Upward unit normal of a plane with the given dip and dip direction.
-Eigen::Vector3d NormalFromDip(double dip_deg, double dip_direction_deg);
 
 }  // namespace tk::synth
