@@ -2,6 +2,7 @@
 // PCD readers, and the origin rule every reader of large coordinates applies. Private to tk_io.
 #pragma once
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <limits>
@@ -65,6 +66,21 @@ inline void DecodeBound(const Binding& b, ScalarType type, bool swap, const unsi
     case Target::kSkip:
     case Target::kFaceIndices:
       break;
+  }
+}
+
+// Column passes over a large read block would each stream it from memory again; slices of this
+// size stay in the L2 cache for all the passes.
+inline constexpr std::size_t kDecodeSliceBytes = std::size_t{128} << 10;
+
+// Calls decode(records, count, first_point) for consecutive slices of the `k` records of `stride`
+// bytes at `block`, whose first record is point `begin`.
+template <typename F>
+void ForEachSlice(const unsigned char* block, std::size_t stride, std::size_t k, std::size_t begin,
+                  F&& decode) {
+  const std::size_t per_slice = std::max<std::size_t>(1, kDecodeSliceBytes / stride);
+  for (std::size_t at = 0; at < k; at += per_slice) {
+    decode(block + at * stride, std::min(per_slice, k - at), begin + at);
   }
 }
 

@@ -61,7 +61,11 @@ void InputFile::ReadExactly(std::uint64_t offset, void* out, std::size_t n,
 void InputFile::Fail(const std::string& message) const { throw Error(name_ + ": " + message); }
 
 BlockReader::BlockReader(const InputFile& file, std::uint64_t offset, std::size_t block_bytes)
-    : file_(file), buffer_(block_bytes), base_(offset) {}
+    : file_(file), base_(offset) {
+  // Small files get a buffer of their size (+1 so that the end of file is seen in one read).
+  const std::uint64_t remaining = file.size() - std::min(file.size(), offset);
+  buffer_.resize(static_cast<std::size_t>(std::min<std::uint64_t>(block_bytes, remaining + 1)));
+}
 
 void BlockReader::Refill(std::size_t want) {
   // Move the unread tail to the front, grow if one request is larger than the buffer, read more.

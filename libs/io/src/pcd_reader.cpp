@@ -388,12 +388,17 @@ PointCloud ReadPcd(const std::filesystem::path& path) {
     for (std::size_t begin = 0; begin < n; begin += per_block) {
       const std::size_t k = std::min(per_block, n - begin);
       const unsigned char* block = reader.Need(k * stride, "point data");
-      DecodeColumns(
-          comps, stride, k, begin,
-          [&](const Component& c) { return block + c.field->offset + c.index * c.field->size; },
-          &cloud);
+      detail::ForEachSlice(block, stride, k, begin,
+                           [&](const unsigned char* records, std::size_t m, std::size_t first) {
+                             DecodeColumns(
+                                 comps, stride, m, first,
+                                 [&](const Component& c) {
+                                   return records + c.field->offset + c.index * c.field->size;
+                                 },
+                                 &cloud);
+                             detail::CheckFinite(cloud, first, m, file, "point");
+                           });
       reader.Consume(k * stride);
-      detail::CheckFinite(cloud, begin, k, file, "point");
     }
   } else {
     // Column-major: all points' values of field 0, then of field 1, ...

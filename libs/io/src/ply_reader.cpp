@@ -144,14 +144,15 @@ void ReadFixedVertices(BlockReader& reader, const PlyElement& e,
   for (std::size_t begin = 0; begin < n; begin += per_block) {
     const std::size_t k = std::min(per_block, n - begin);
     const unsigned char* block = reader.Need(k * stride, "vertex data");
-    for (std::size_t i = 0; i < bindings.size(); ++i) {
-      const Binding& b = bindings[i];
-      const unsigned char* src = block + offsets[i];
-      const ScalarType type = e.properties[i].type;
-      detail::DecodeBound(b, type, swap, src, stride, k, begin, cloud);
-    }
+    detail::ForEachSlice(block, stride, k, begin,
+                         [&](const unsigned char* records, std::size_t m, std::size_t first) {
+                           for (std::size_t i = 0; i < bindings.size(); ++i) {
+                             detail::DecodeBound(bindings[i], e.properties[i].type, swap,
+                                                 records + offsets[i], stride, m, first, cloud);
+                           }
+                           detail::CheckFinite(*cloud, first, m, file, "vertex");
+                         });
     reader.Consume(k * stride);
-    detail::CheckFinite(*cloud, begin, k, file, "vertex");
   }
 }
 
