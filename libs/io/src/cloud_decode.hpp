@@ -2,6 +2,8 @@
 // PCD readers, and the origin rule every reader of large coordinates applies. Private to tk_io.
 #pragma once
 
+#include <sys/mman.h>
+
 #include <algorithm>
 #include <cmath>
 #include <cstring>
@@ -67,6 +69,26 @@ inline void DecodeBound(const Binding& b, ScalarType type, bool swap, const unsi
     case Target::kFaceIndices:
       break;
   }
+}
+
+// Sizes `v` to `n` elements, first asking the kernel for transparent huge pages on the new
+// storage (THP is often in "madvise" mode): a reader's output arrays are written once, and with
+// 4 KiB pages the page faults cost more than decoding (10 M points: ~100 k faults).
+template <typename V>
+void ResizeForOutput(V* v, std::size_t n) {
+  v->reserve(n);
+#ifdef MADV_HUGEPAGE
+  constexpr std::size_t kHuge = std::size_t{2} << 20;
+  const std::size_t bytes = n * sizeof(typename V::value_type);
+  if (bytes >= 2 * kHuge) {
+    const auto begin = reinterpret_cast<std::uintptr_t>(v->data());
+    const std::uintptr_t page = 4096;
+    const std::uintptr_t start = (begin + page - 1) & ~(page - 1);
+    const std::uintptr_t end = (begin + bytes) & ~(page - 1);
+    if (end > start) ::madvise(reinterpret_cast<void*>(start), end - start, MADV_HUGEPAGE);
+  }
+#endif
+  v->resize(n);
 }
 
 // Column passes over a large read block would each stream it from memory again; slices of this

@@ -72,14 +72,15 @@ std::vector<Binding> BindVertices(const PlyElement& e, PointCloud* cloud, const 
       {{"red", "green", "blue"}, {"r", "g", "b"}, {"diffuse_red", "diffuse_green", "diffuse_blue"}},
       Target::kColor, &bindings, true);
   const std::size_t n = static_cast<std::size_t>(e.count);
-  cloud->positions.resize(n);
-  if (normals) cloud->normals.resize(n);
-  if (colors) cloud->colors.resize(n);
+  detail::ResizeForOutput(&cloud->positions, n);
+  if (normals) detail::ResizeForOutput(&cloud->normals, n);
+  if (colors) detail::ResizeForOutput(&cloud->colors, n);
   for (std::size_t i = 0; i < e.properties.size(); ++i) {
     const PlyProperty& p = e.properties[i];
     if (p.is_list || bindings[i].target != Target::kSkip) continue;
     if (cloud->FindField(p.name) != nullptr) continue;  // a repeated name: keep the first
-    cloud->fields.push_back(ScalarField{p.name, p.type, std::vector<double>(n)});
+    cloud->fields.push_back(ScalarField{p.name, p.type, {}});
+    detail::ResizeForOutput(&cloud->fields.back().values, n);
     bindings[i] = Binding{Target::kField, static_cast<int>(cloud->fields.size() - 1)};
   }
   return bindings;
