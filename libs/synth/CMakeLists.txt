@@ -6,6 +6,14 @@ tk_library(synth
     src/face_render.cpp
     src/face_scene.cpp
     src/rasterizer.cpp
+    src/lidar_sampler.cpp
+    src/section_shape.cpp
+    src/tunnel_centreline.cpp
+    src/tunnel_generator.cpp
+    src/tunnel_objects.cpp
+    src/tunnel_profile.cpp
+    src/tunnel_scene.cpp
+    src/value_noise.cpp
   PUBLIC_DEPS tk_core tk_io tk_geometry Eigen3::Eigen
   PRIVATE_DEPS nlohmann_json::nlohmann_json opencv_core opencv_imgproc opencv_imgcodecs
                opencv_aruco)

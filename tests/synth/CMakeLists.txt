@@ -11,3 +11,7 @@ tk_test(synth_face_render_test
   SOURCES face_render_test.cpp
   DEPS tk_synth opencv_core opencv_imgproc opencv_features2d opencv_calib3d
   LABELS unit)
+tk_test(synth_tunnel_test
+  SOURCES tunnel_geometry_test.cpp tunnel_sampling_test.cpp
+  DEPS tk_synth tk_io
+  LABELS unit)

@@ -16,3 +16,10 @@ tk_test(convert_tool_test
   DEPS tk_io nlohmann_json::nlohmann_json
   LABELS e2e)
 add_dependencies(convert_tool_test convert)
+tk_test(synth_tunnel_e2e_test
+  SOURCES synth_tunnel_e2e_test.cpp
+  DEPS tk_io nlohmann_json::nlohmann_json
+  LABELS e2e)
+add_dependencies(synth_tunnel_e2e_test synth)
+# The scene specs in datasets/ are read from the source tree.
+target_compile_definitions(synth_tunnel_e2e_test PRIVATE TK_TEST_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

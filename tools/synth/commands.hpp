@@ -14,7 +14,7 @@ using SceneRunner = std::function<int()>;
 // One line per scene, in the order `synth --help` lists them.
 void AddChessboardCommand(tk::core::ToolApp& app, SceneRunner* run);
 void AddFaceCommand(tk::core::ToolApp& app, SceneRunner* run);
-// void AddTunnelCommand(tk::core::ToolApp& app, SceneRunner* run);
+void AddTunnelCommand(tk::core::ToolApp& app, SceneRunner* run);
 // void AddRoadwayCommand(tk::core::ToolApp& app, SceneRunner* run);
 
 }  // namespace tk::tools::synth
