@@ -7,10 +7,13 @@ tk_library(synth
     src/face_scene.cpp
     src/rasterizer.cpp
     src/lidar_sampler.cpp
+    src/roadway_generator.cpp
+    src/roadway_scene.cpp
     src/section_shape.cpp
     src/tunnel_centreline.cpp
     src/tunnel_generator.cpp
     src/tunnel_objects.cpp
+    src/tunnel_preview.cpp
     src/tunnel_profile.cpp
     src/tunnel_scene.cpp
     src/value_noise.cpp

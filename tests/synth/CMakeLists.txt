@@ -15,3 +15,7 @@ tk_test(synth_tunnel_test
   SOURCES tunnel_geometry_test.cpp tunnel_sampling_test.cpp
   DEPS tk_synth tk_io
   LABELS unit)
+tk_test(synth_roadway_test
+  SOURCES roadway_test.cpp
+  DEPS tk_synth tk_io
+  LABELS unit)

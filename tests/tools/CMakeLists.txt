@@ -23,3 +23,9 @@ tk_test(synth_tunnel_e2e_test
 add_dependencies(synth_tunnel_e2e_test synth)
 # The scene specs in datasets/ are read from the source tree.
 target_compile_definitions(synth_tunnel_e2e_test PRIVATE TK_TEST_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+tk_test(synth_roadway_e2e_test
+  SOURCES synth_roadway_e2e_test.cpp
+  DEPS tk_io tk_geometry nlohmann_json::nlohmann_json opencv_core opencv_imgcodecs
+  LABELS e2e)
+add_dependencies(synth_roadway_e2e_test synth)
+target_compile_definitions(synth_roadway_e2e_test PRIVATE TK_TEST_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

@@ -3,5 +3,6 @@ tk_tool(synth
   SOURCES
     chessboard_command.cpp
     face_command.cpp
+    roadway_command.cpp
     tunnel_command.cpp
   DEPS tk_synth nlohmann_json::nlohmann_json)

@@ -15,6 +15,7 @@ using SceneRunner = std::function<int()>;
 void AddChessboardCommand(tk::core::ToolApp& app, SceneRunner* run);
 void AddFaceCommand(tk::core::ToolApp& app, SceneRunner* run);
 void AddTunnelCommand(tk::core::ToolApp& app, SceneRunner* run);
+void AddRoadwayCommand(tk::core::ToolApp& app, SceneRunner* run);
 // void AddRoadwayCommand(tk::core::ToolApp& app, SceneRunner* run);
 
 }  // namespace tk::tools::synth

@@ -12,6 +12,7 @@ int main(int argc, char** argv) {
     tk::tools::synth::AddChessboardCommand(app, &run);
     tk::tools::synth::AddFaceCommand(app, &run);
     tk::tools::synth::AddTunnelCommand(app, &run);
+    tk::tools::synth::AddRoadwayCommand(app, &run);
     app.cli().require_subcommand(1);
     if (!app.Parse(argc, argv)) return 0;
     if (!run) throw tk::UsageError("no scene chosen (see 'synth --help')");

@@ -69,6 +69,8 @@ void AddTunnelCommand(tk::core::ToolApp& app, SceneRunner* run) {
   cmd->add_option("--format", state->output.cloud_format, "Cloud format: ply or las");
   cmd->add_option("--station-step", state->output.station_step_m,
                   "Chainage step of the wall profile truth [m]");
+  cmd->add_flag("--preview", state->output.preview,
+               "Also write preview_plan.png and preview_view.png of the cloud");
   cmd->add_option("--angle-step", state->output.angle_step_deg,
                   "Polar step of the wall profile truth [deg]");
 

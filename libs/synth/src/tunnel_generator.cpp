@@ -3,6 +3,7 @@
 #include <cmath>
 #include <cstdarg>
 #include <cstdio>
+#include <memory>
 #include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
@@ -12,6 +13,7 @@
 #include "tk/core/parallel.hpp"
 #include "tk/io/ply.hpp"
 #include "tk/io/point_cloud_stream.hpp"
+#include "tk/synth/tunnel_preview.hpp"
 
 namespace tk::synth {
 namespace {
@@ -243,6 +245,8 @@ TunnelSummary RunSynthTunnel(const TunnelOptions& options, const TunnelOutputOpt
     const std::int64_t batch = std::max(1, core::ThreadCount());
     std::vector<io::PointCloud> chunks(static_cast<std::size_t>(batch));
     std::vector<SlabStats> chunk_stats(static_cast<std::size_t>(batch));
+    std::unique_ptr<TunnelPreview> preview;
+    if (output.preview) preview = std::make_unique<TunnelPreview>(scene);
     progress.Start("tunnel slabs", static_cast<std::uint64_t>(summary.slabs));
     for (std::int64_t first = 0; first < summary.slabs; first += batch) {
       if (progress.Cancelled()) throw Error("cancelled");
@@ -257,6 +261,7 @@ TunnelSummary RunSynthTunnel(const TunnelOptions& options, const TunnelOutputOpt
         buffered += chunks[i].size();
         summary.max_slab_points = std::max<std::uint64_t>(summary.max_slab_points, chunks[i].size());
         writer.Append(chunks[i]);
+        if (preview) preview->Add(chunks[i]);
         summary.stats.Add(chunk_stats[i]);
         chunks[i] = io::PointCloud();
       }
@@ -265,6 +270,7 @@ TunnelSummary RunSynthTunnel(const TunnelOptions& options, const TunnelOutputOpt
     }
     writer.Close();
     progress.Finish();
+    if (preview) preview->Write(dir.path() / "preview_plan.png", dir.path() / "preview_view.png");
   }
   summary.points = summary.stats.points();
   const std::uint64_t wall = summary.stats.class_points[0] + summary.stats.class_points[1];

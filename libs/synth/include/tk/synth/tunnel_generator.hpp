@@ -6,6 +6,7 @@
 //   wall_profiles.csv        the rough wall at stations: chainage, angle, x, y, z, radius...
 //   trajectory.csv           the scanner path
 //   scene.json               options, class ids, object list, counts
+//   preview_plan.png, preview_view.png   with `preview`: pictures of the cloud (tunnel_preview.hpp)
 // The cloud is generated in slabs of chainage, `threads` slabs at a time, and appended in slab
 // order, so the bytes do not depend on the thread count and memory stays O(slab).
 #pragma once
@@ -24,6 +25,7 @@ struct TunnelOutputOptions {
   std::string cloud_format = "ply";  // ply or las
   double station_step_m = 5.0;       // wall profile stations
   double angle_step_deg = 1.0;       // polar step of the wall profiles
+  bool preview = false;              // also write preview_plan.png and preview_view.png
 
   bool Check(std::string* why) const;
 };
