@@ -9,6 +9,7 @@
 #include <sstream>
 
 #include "tk/io/ply.hpp"
+#include "tk/io/point_cloud_io.hpp"
 #include "tk/testing/run_tool.hpp"
 #include "tk/testing/temp_dir.hpp"
 
@@ -125,6 +126,33 @@ TEST_F(SynthTunnel, SameBytesWithOneThread) {
   ASSERT_EQ(again.exit_code, 0) << again.err;
   EXPECT_EQ(tk::testing::ReadBytes(dir_->path() / "out" / "cloud.ply"),
             tk::testing::ReadBytes(dir_->path() / "again" / "cloud.ply"));
+}
+
+TEST(SynthTunnelLas, LasCloudKeepsLabelsClassesAndUtmCoordinates) {
+  tk::testing::TempDir dir;
+  const auto result = tk::testing::RunTool(
+      "synth", {"-q", "tunnel", "-o", (dir / "las").string(), "--segment", "straight:8",
+                "--spacing", "0.08", "--offset", "500000", "4000000", "100", "--format", "las"});
+  ASSERT_EQ(result.exit_code, 0) << result.err;
+  std::ifstream scene_file(dir / "las" / "scene.json");
+  const auto scene = nlohmann::json::parse(scene_file);
+  const tk::io::PointCloud cloud = tk::io::ReadPointCloud(dir / "las" / "cloud.las");
+  ASSERT_EQ(cloud.size(), scene["points"].get<std::size_t>());
+  // label is the LAS classification; class travels as an extra-bytes field.
+  const auto* classification = cloud.FindField("classification");
+  const auto* cls = cloud.FindField("class");
+  ASSERT_NE(classification, nullptr);
+  ASSERT_NE(cls, nullptr);
+  std::size_t objects = 0;
+  for (std::size_t i = 0; i < cloud.size(); ++i) {
+    const bool object = cls->values[i] >= 2;
+    ASSERT_EQ(classification->values[i], object ? 1.0 : 0.0) << i;
+    objects += object;
+    const Eigen::Vector3d g = cloud.origin + cloud.positions[i];
+    ASSERT_GT(g.x(), 500000.0 - 1.0);
+    ASSERT_LT(g.x(), 500000.0 + 10.0);
+  }
+  EXPECT_GT(objects, 0u);
 }
 
 TEST(SynthTunnelErrors, BadOptionsAndOutputs) {
