@@ -36,6 +36,9 @@ void ApplyHuangtai(CLI::App& sub, FaceCommandState& s) {
     sc.joint_sets = {{62.0, 175.0, 0.9}, {72.0, 35.0, 1.1}, {78.0, 320.0, 1.3}};
   }
   if (unset("--width-px")) cap.width_px = 1600;
+  // 3 x 3 images per station: with a 3:2 image on a 16.5 x 12 m face this keeps both overlaps in
+  // the paper's 30-50 % and the horizontal field at 8.2 m (5-10 m in seeds/001 §2.2.2).
+  if (unset("--rows")) cap.rows = 3;
 }
 
 }  // namespace
