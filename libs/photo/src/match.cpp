@@ -1,0 +1,752 @@
+#include "tk/photo/match.hpp"
+
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdlib>
+#include <fstream>
+#include <map>
+#include <mutex>
+#include <nlohmann/json.hpp>
+#include <numeric>
+#include <opencv2/calib3d.hpp>
+#include <opencv2/core/eigen.hpp>
+#include <opencv2/features2d.hpp>
+#include <opencv2/flann.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+#include <set>
+#include <sstream>
+
+#include "tk/core/atomic_file.hpp"
+#include "tk/core/error.hpp"
+#include "tk/core/parallel.hpp"
+#include "tk/io/colmap_database.hpp"
+
+namespace tk::photo {
+namespace {
+
+constexpr double kDescriptorScale = 512.0;  // uint8 SIFT descriptors: unit norm x 512
+constexpr double kDefaultFocalFactor = 1.2;  // COLMAP's default focal: 1.2 x the longer side
+constexpr int kMinPointsForF = 8;
+constexpr double kOpenCVSiftUpscaleShiftPx = 0.25;
+
+struct ImageFeatures {
+  int width = 0, height = 0;
+  std::vector<cv::Point2f> points_cv;  // OpenCV pixel convention, original image scale
+  std::vector<io::ColmapKeypoint> keypoints;
+  cv::Mat descriptors_u8;  // rows x 128
+  cv::Mat descriptors_f;   // the same, float, for the searches
+};
+
+Summary Summarize(std::vector<double> v) {
+  Summary s;
+  s.count = static_cast<int>(v.size());
+  if (v.empty()) return s;
+  std::sort(v.begin(), v.end());
+  s.mean = std::accumulate(v.begin(), v.end(), 0.0) / static_cast<double>(v.size());
+  s.median = v.size() % 2 ? v[v.size() / 2] : 0.5 * (v[v.size() / 2 - 1] + v[v.size() / 2]);
+  s.p90 = v[std::min(v.size() - 1, static_cast<std::size_t>(0.9 * static_cast<double>(v.size())))];
+  s.max = v.back();
+  return s;
+}
+
+nlohmann::json SummaryJson(const Summary& s) {
+  return {{"count", s.count}, {"mean", s.mean}, {"median", s.median}, {"p90", s.p90},
+          {"max", s.max}};
+}
+
+ImageFeatures ExtractFeatures(const ImageInput& im, const FeatureOptions& o) {
+  cv::Mat grey = cv::imread(im.path.string(), cv::IMREAD_GRAYSCALE);
+  if (grey.empty()) throw Error("cannot read image '" + im.path.string() + "'");
+  ImageFeatures f;
+  f.width = grey.cols;
+  f.height = grey.rows;
+  double scale = 1.0;  // original px per working px
+  if (o.max_image_size_px > 0 && std::max(grey.cols, grey.rows) > o.max_image_size_px) {
+    scale = static_cast<double>(std::max(grey.cols, grey.rows)) / o.max_image_size_px;
+    cv::Mat small;
+    cv::resize(grey, small,
+               cv::Size(static_cast<int>(std::lround(grey.cols / scale)),
+                        static_cast<int>(std::lround(grey.rows / scale))),
+               0, 0, cv::INTER_AREA);
+    grey = small;
+  }
+  cv::Ptr<cv::SIFT> sift = cv::SIFT::create(o.max_features, o.octave_layers,
+                                            o.contrast_threshold, o.edge_threshold, o.sigma);
+  std::vector<cv::KeyPoint> kps;
+  cv::Mat desc;
+  sift->detectAndCompute(grey, cv::noArray(), kps, desc);
+  // OpenCV's order depends on its internal threading: sort for reproducible ids, and cap (its
+  // retainBest keeps ties beyond nfeatures).
+  std::vector<int> order(kps.size());
+  std::iota(order.begin(), order.end(), 0);
+  std::sort(order.begin(), order.end(), [&](int a, int b) {
+    const cv::KeyPoint &ka = kps[a], &kb = kps[b];
+    if (ka.response != kb.response) return ka.response > kb.response;
+    if (ka.pt.y != kb.pt.y) return ka.pt.y < kb.pt.y;
+    if (ka.pt.x != kb.pt.x) return ka.pt.x < kb.pt.x;
+    if (ka.size != kb.size) return ka.size < kb.size;
+    return ka.angle < kb.angle;
+  });
+  if (o.max_features > 0 && static_cast<int>(order.size()) > o.max_features) {
+    order.resize(static_cast<std::size_t>(o.max_features));
+  }
+  const int n = static_cast<int>(order.size());
+  f.descriptors_u8.create(n, 128, CV_8U);
+  for (int r = 0; r < n; ++r) {
+    const cv::KeyPoint& kp = kps[order[r]];
+    const float* src = desc.ptr<float>(order[r]);
+    std::uint8_t* dst = f.descriptors_u8.ptr<std::uint8_t>(r);
+    if (o.root_sift) {
+      double l1 = 0;
+      for (int k = 0; k < 128; ++k) l1 += std::abs(src[k]);
+      l1 = std::max(l1, 1e-12);
+      for (int k = 0; k < 128; ++k) {
+        dst[k] = cv::saturate_cast<std::uint8_t>(kDescriptorScale * std::sqrt(std::abs(src[k]) / l1));
+      }
+    } else {
+      for (int k = 0; k < 128; ++k) dst[k] = cv::saturate_cast<std::uint8_t>(src[k]);
+    }
+    // OpenCV 4.6's SIFT upsamples the image 2x with a plain linear resize for its first octave
+    // and halves the coordinates back, so its keypoints sit 0.25 px right of and below the
+    // true position (measured on Gaussian blobs: +0.23..0.28 px; OpenCV 4.8 added
+    // enable_precise_upscale for this). Undo it, then to COLMAP's convention (+0.5) and to the
+    // original image (COLMAP coordinates scale exactly: pixel edges on integers).
+    const double xc = (kp.pt.x - kOpenCVSiftUpscaleShiftPx + 0.5) * scale;
+    const double yc = (kp.pt.y - kOpenCVSiftUpscaleShiftPx + 0.5) * scale;
+    f.points_cv.emplace_back(static_cast<float>(xc - 0.5), static_cast<float>(yc - 0.5));
+    f.keypoints.push_back(io::ColmapKeypoint::FromScaleOrientation(
+        static_cast<float>(xc), static_cast<float>(yc), static_cast<float>(0.5 * kp.size * scale),
+        static_cast<float>(kp.angle * M_PI / 180.0)));
+  }
+  f.descriptors_u8.convertTo(f.descriptors_f, CV_32F);
+  return f;
+}
+
+// Two nearest neighbours of each query row in `train` (indices, L2 distances).
+struct Knn {
+  cv::Mat indices;  // CV_32S rows x 2
+  cv::Mat dists;    // CV_32F rows x 2, L2 (not squared)
+};
+
+class Searcher {
+ public:
+  Searcher(const cv::Mat& train, const MatchOptions& o, std::uint64_t seed) : train_(train), o_(o) {
+    if (o.search == NeighbourSearch::kBrute || train.rows < 2) return;
+    // FLANN randomises its trees with std::rand: seed it here, indices are built one at a time.
+    std::srand(static_cast<unsigned>(seed & 0x7fffffff));
+    const int trees = o.search == NeighbourSearch::kKdTree ? 1 : o.trees;
+    index_ = std::make_unique<cv::flann::Index>(train, cv::flann::KDTreeIndexParams(trees),
+                                                cvflann::FLANN_DIST_L2);
+  }
+
+  Knn Search(const cv::Mat& queries) const {
+    Knn out;
+    if (train_.rows < 2 || queries.rows == 0) return out;
+    if (!index_) {
+      cv::BFMatcher bf(cv::NORM_L2);
+      std::vector<std::vector<cv::DMatch>> m;
+      bf.knnMatch(queries, train_, m, 2);
+      out.indices.create(queries.rows, 2, CV_32S);
+      out.dists.create(queries.rows, 2, CV_32F);
+      for (int r = 0; r < queries.rows; ++r) {
+        for (int k = 0; k < 2; ++k) {
+          out.indices.at<int>(r, k) = m[r][k].trainIdx;
+          out.dists.at<float>(r, k) = m[r][k].distance;
+        }
+      }
+      return out;
+    }
+    const int checks = o_.search == NeighbourSearch::kKdTree ? cvflann::FLANN_CHECKS_UNLIMITED
+                                                             : o_.checks;
+    index_->knnSearch(queries, out.indices, out.dists, 2, cv::flann::SearchParams(checks));
+    cv::sqrt(out.dists, out.dists);  // FLANN's L2 is squared
+    return out;
+  }
+
+ private:
+  cv::Mat train_;
+  MatchOptions o_;
+  std::unique_ptr<cv::flann::Index> index_;
+};
+
+struct Tentative {
+  int i1, i2;
+  double ratio, distance;  // distance in unit-norm descriptor scale
+};
+
+std::vector<Tentative> MatchPair(const ImageFeatures& f1, const ImageFeatures& f2,
+                                 const Searcher& s1, const Searcher& s2, const MatchOptions& o) {
+  std::vector<Tentative> out;
+  if (f1.descriptors_f.rows < 2 || f2.descriptors_f.rows < 2) return out;
+  const Knn fwd = s2.Search(f1.descriptors_f);
+  auto passes = [&](float d1, float d2) {
+    if (!(d1 < o.ratio * d2)) return false;
+    return o.max_distance <= 0 || d1 / kDescriptorScale <= o.max_distance;
+  };
+  std::vector<Tentative> candidates;
+  for (int r = 0; r < f1.descriptors_f.rows; ++r) {
+    const float d1 = fwd.dists.at<float>(r, 0), d2 = fwd.dists.at<float>(r, 1);
+    const int j = fwd.indices.at<int>(r, 0);
+    if (j < 0 || !passes(d1, d2)) continue;
+    candidates.push_back({r, j, d2 > 0 ? d1 / d2 : 0.0, d1 / kDescriptorScale});
+  }
+  if (!o.cross_check) return candidates;
+  // Reverse search for the candidates' partners only, with the same ratio test.
+  std::vector<int> partners;
+  for (const auto& c : candidates) partners.push_back(c.i2);
+  std::sort(partners.begin(), partners.end());
+  partners.erase(std::unique(partners.begin(), partners.end()), partners.end());
+  cv::Mat q(static_cast<int>(partners.size()), 128, CV_32F);
+  for (std::size_t k = 0; k < partners.size(); ++k) {
+    f2.descriptors_f.row(partners[k]).copyTo(q.row(static_cast<int>(k)));
+  }
+  const Knn rev = s1.Search(q);
+  std::map<int, int> back;  // image-2 index -> image-1 index
+  for (std::size_t k = 0; k < partners.size(); ++k) {
+    const int r = static_cast<int>(k);
+    if (passes(rev.dists.at<float>(r, 0), rev.dists.at<float>(r, 1))) {
+      back[partners[k]] = rev.indices.at<int>(r, 0);
+    }
+  }
+  for (const auto& c : candidates) {
+    const auto it = back.find(c.i2);
+    if (it != back.end() && it->second == c.i1) out.push_back(c);
+  }
+  return out;
+}
+
+Eigen::Matrix3d ToEigen(const cv::Mat& m) {
+  Eigen::Matrix3d e;
+  cv::cv2eigen(m, e);
+  return e;
+}
+
+// T maps OpenCV pixels to COLMAP pixels (x + 0.5).
+const Eigen::Matrix3d& ColmapFromCv() {
+  static const Eigen::Matrix3d T = (Eigen::Matrix3d() << 1, 0, 0.5, 0, 1, 0.5, 0, 0, 1).finished();
+  return T;
+}
+
+double SampsonPx(const Eigen::Matrix3d& F, const Eigen::Vector3d& x1, const Eigen::Vector3d& x2) {
+  const Eigen::Vector3d Fx1 = F * x1, Ftx2 = F.transpose() * x2;
+  const double num = x2.dot(Fx1);
+  const double den = Fx1(0) * Fx1(0) + Fx1(1) * Fx1(1) + Ftx2(0) * Ftx2(0) + Ftx2(1) * Ftx2(1);
+  return den > 0 ? std::abs(num) / std::sqrt(den) : 0.0;
+}
+
+struct Verified {
+  io::ColmapTwoViewGeometry geometry;
+  std::vector<char> inlier;  // per tentative match
+  std::string model;
+  std::vector<double> residuals_px;
+};
+
+Verified Verify(const ImageFeatures& f1, const ImageFeatures& f2,
+                const std::vector<Tentative>& matches, const MatchRunOptions& options,
+                const cv::Mat& K, const cv::Mat& dist) {
+  Verified v;
+  v.inlier.assign(matches.size(), 0);
+  const VerifyOptions& o = options.verify;
+  if (static_cast<int>(matches.size()) < std::max(o.min_inliers, kMinPointsForF)) {
+    v.geometry.config = io::ColmapTwoViewConfig::kDegenerate;
+    return v;
+  }
+  std::vector<cv::Point2f> p1, p2;
+  for (const auto& m : matches) {
+    p1.push_back(f1.points_cv[static_cast<std::size_t>(m.i1)]);
+    p2.push_back(f2.points_cv[static_cast<std::size_t>(m.i2)]);
+  }
+  cv::Mat mask_f, mask_h, mask_e;
+  const cv::Mat F = cv::findFundamentalMat(p1, p2, cv::FM_RANSAC, o.max_error_px, o.confidence,
+                                           o.max_iterations, mask_f);
+  const int nf = F.rows == 3 ? cv::countNonZero(mask_f) : 0;
+  if (nf < o.min_inliers) {
+    v.geometry.config = io::ColmapTwoViewConfig::kDegenerate;
+    return v;
+  }
+  const cv::Mat H = cv::findHomography(p1, p2, cv::RANSAC, o.max_error_px, mask_h,
+                                       o.max_iterations, o.confidence);
+  const int nh = H.empty() ? 0 : cv::countNonZero(mask_h);
+  const Eigen::Matrix3d T = ColmapFromCv(), Ti = T.inverse();
+  Eigen::Matrix3d Fe = ToEigen(F);
+  const Eigen::Matrix3d He = H.empty() ? Eigen::Matrix3d::Zero() : ToEigen(H);
+  v.geometry.F = Ti.transpose() * Fe * Ti;
+  if (!H.empty()) v.geometry.H = T * He * Ti;
+  const bool planar = nh > o.planar_ratio * nf;
+  const cv::Mat* mask = &mask_f;
+  v.model = "F";
+  v.geometry.config = io::ColmapTwoViewConfig::kUncalibrated;
+
+  bool calibrated = false;
+  std::vector<cv::Point2f> n1, n2;
+  double focal = 1;
+  if (!K.empty()) {
+    cv::undistortPoints(p1, n1, K, dist);
+    cv::undistortPoints(p2, n2, K, dist);
+    focal = 0.5 * (K.at<double>(0, 0) + K.at<double>(1, 1));
+    const cv::Mat E = cv::findEssentialMat(n1, n2, cv::Mat::eye(3, 3, CV_64F), cv::RANSAC,
+                                           o.confidence, o.max_error_px / focal, mask_e);
+    if (E.rows == 3) {
+      const int ne = cv::countNonZero(mask_e);
+      constexpr double kMinEFInlierRatio = 0.95;  // COLMAP's min_E_F_inlier_ratio
+      if (ne >= o.min_inliers && ne >= kMinEFInlierRatio * nf) {
+        cv::Mat R, t, pose_mask = mask_e.clone();
+        cv::recoverPose(E, n1, n2, cv::Mat::eye(3, 3, CV_64F), R, t, pose_mask);
+        Eigen::Matrix3d Re;
+        cv::cv2eigen(R, Re);
+        v.geometry.E = ToEigen(E);
+        v.geometry.cam2_from_cam1 = geometry::Rigid3d(
+            Eigen::Quaterniond(Re), Eigen::Vector3d(t.at<double>(0), t.at<double>(1), t.at<double>(2)));
+        Eigen::Matrix3d Kc;
+        cv::cv2eigen(K, Kc);
+        Kc = T * Kc;  // COLMAP-convention camera matrix
+        v.geometry.F = Kc.inverse().transpose() * v.geometry.E * Kc.inverse();
+        v.geometry.config = io::ColmapTwoViewConfig::kCalibrated;
+        v.model = "E";
+        mask = &mask_e;
+        calibrated = true;
+        if (nh > o.planar_ratio * ne) {
+          v.geometry.config = io::ColmapTwoViewConfig::kPlanar;
+        }
+      }
+    }
+  }
+  if (!calibrated && planar) {
+    v.geometry.config = io::ColmapTwoViewConfig::kPlanarOrPanoramic;
+    v.model = "H";
+    mask = &mask_h;
+  }
+  for (std::size_t k = 0; k < matches.size(); ++k) {
+    if (!mask->at<std::uint8_t>(static_cast<int>(k))) continue;
+    v.inlier[k] = 1;
+    v.geometry.inlier_matches.push_back({static_cast<std::uint32_t>(matches[k].i1),
+                                         static_cast<std::uint32_t>(matches[k].i2)});
+    if (v.model == "E") {
+      const Eigen::Vector3d x1(n1[k].x, n1[k].y, 1), x2(n2[k].x, n2[k].y, 1);
+      v.residuals_px.push_back(focal * SampsonPx(v.geometry.E, x1, x2));
+    } else if (v.model == "H") {
+      const Eigen::Vector3d x1(p1[k].x, p1[k].y, 1);
+      const Eigen::Vector3d y = He * x1;
+      v.residuals_px.push_back(std::hypot(y(0) / y(2) - p2[k].x, y(1) / y(2) - p2[k].y));
+    } else {
+      const Eigen::Vector3d x1(p1[k].x, p1[k].y, 1), x2(p2[k].x, p2[k].y, 1);
+      v.residuals_px.push_back(SampsonPx(Fe, x1, x2));
+    }
+  }
+  return v;
+}
+
+std::vector<std::pair<int, int>> SelectPairs(const MatchRunOptions& o,
+                                             const std::vector<ImageInput>& images) {
+  std::vector<std::pair<int, int>> pairs;
+  const int n = static_cast<int>(images.size());
+  if (o.pairs == PairMode::kExhaustive) {
+    for (int i = 0; i < n; ++i) {
+      for (int j = i + 1; j < n; ++j) pairs.emplace_back(i, j);
+    }
+  } else if (o.pairs == PairMode::kSequential) {
+    for (int i = 0; i < n; ++i) {
+      for (int j = i + 1; j <= std::min(n - 1, i + o.sequential_window); ++j) {
+        pairs.emplace_back(i, j);
+      }
+    }
+  } else {
+    std::map<std::string, int> by_name;
+    for (int i = 0; i < n; ++i) by_name[images[static_cast<std::size_t>(i)].name] = i;
+    std::ifstream in(o.pair_list);
+    if (!in) throw Error("cannot open pair list '" + o.pair_list.string() + "'");
+    std::string line;
+    int line_no = 0;
+    std::set<std::pair<int, int>> seen;
+    while (std::getline(in, line)) {
+      ++line_no;
+      const auto hash = line.find('#');
+      if (hash != std::string::npos) line.resize(hash);
+      std::istringstream ls(line);
+      std::string a, b, extra;
+      if (!(ls >> a)) continue;
+      const std::string where = o.pair_list.string() + ":" + std::to_string(line_no);
+      if (!(ls >> b) || (ls >> extra)) {
+        throw Error(where + ": expected two image names separated by white space");
+      }
+      for (const auto* name : {&a, &b}) {
+        if (!by_name.count(*name)) throw Error(where + ": image '" + *name + "' is not an input");
+      }
+      int i = by_name[a], j = by_name[b];
+      if (i == j) throw Error(where + ": an image cannot be paired with itself");
+      if (i > j) std::swap(i, j);
+      if (seen.insert({i, j}).second) pairs.emplace_back(i, j);
+    }
+    if (pairs.empty()) throw Error("pair list '" + o.pair_list.string() + "' names no pair");
+  }
+  return pairs;
+}
+
+std::vector<double> Histogram(const std::vector<double>& values, int bins) {
+  std::vector<double> h(static_cast<std::size_t>(bins), 0.0);
+  for (double v : values) {
+    const int b = std::clamp(static_cast<int>(v * bins), 0, bins - 1);
+    h[static_cast<std::size_t>(b)] += 1;
+  }
+  return h;
+}
+
+}  // namespace
+
+std::string DatabaseSummaryJsonText(const std::filesystem::path& database) {
+  io::ColmapDatabase db(database, io::ColmapDatabaseMode::kReadOnly);
+  nlohmann::json j;
+  std::map<std::uint32_t, std::string> names;
+  long keypoints = 0;
+  nlohmann::json images = nlohmann::json::array();
+  for (const auto& im : db.ReadImages()) {
+    names[im.image_id] = im.name;
+    const auto n = db.ReadKeypoints(im.image_id).size();
+    keypoints += static_cast<long>(n);
+    images.push_back({{"image", im.name}, {"image_id", im.image_id}, {"keypoints", n}});
+  }
+  nlohmann::json pairs = nlohmann::json::array();
+  long inliers = 0;
+  int verified = 0;
+  for (const auto& [pair_id, g] : db.ReadAllTwoViewGeometries()) {
+    const auto [a, b] = io::ColmapImageIdsFromPairId(pair_id);
+    const auto n = g.inlier_matches.size();
+    inliers += static_cast<long>(n);
+    verified += n > 0;
+    pairs.push_back({{"image1", names[a]}, {"image2", names[b]}, {"inliers", n},
+                     {"config", static_cast<int>(g.config)}});
+  }
+  long tentative = 0;
+  for (const auto& [pair_id, m] : db.ReadAllMatches()) tentative += static_cast<long>(m.size());
+  j["images"] = images;
+  j["keypoints_total"] = keypoints;
+  j["pairs"] = pairs;
+  j["pairs_verified"] = verified;
+  j["tentative_total"] = tentative;
+  j["inliers_total"] = inliers;
+  return j.dump(1);
+}
+
+NeighbourSearch NeighbourSearchFromName(const std::string& name) {
+  if (name == "brute") return NeighbourSearch::kBrute;
+  if (name == "kdtree") return NeighbourSearch::kKdTree;
+  if (name == "bbf") return NeighbourSearch::kBbf;
+  throw UsageError("unknown --search '" + name + "' (brute, kdtree, bbf)");
+}
+
+bool MatchRunOptions::Check(std::string* why) const {
+  auto fail = [&](const std::string& w) {
+    if (why) *why = w;
+    return false;
+  };
+  if (features.max_features < 1) return fail("--max-features must be >= 1");
+  if (features.octave_layers < 1) return fail("--octave-layers must be >= 1");
+  if (!(features.contrast_threshold > 0)) return fail("--contrast-threshold must be > 0");
+  if (!(features.edge_threshold > 0)) return fail("--edge-threshold must be > 0");
+  if (!(features.sigma > 0)) return fail("--sigma must be > 0");
+  if (features.max_image_size_px < 0) return fail("--max-image-size must be >= 0");
+  if (matching.trees < 1 || matching.trees > 64) return fail("--trees must be in [1, 64]");
+  if (matching.checks < 1) return fail("--checks must be >= 1");
+  if (!(matching.ratio > 0 && matching.ratio <= 1)) return fail("--ratio must be in (0, 1]");
+  if (matching.max_distance < 0) return fail("--max-distance must be >= 0");
+  if (!(verify.max_error_px > 0)) return fail("--max-error must be > 0");
+  if (!(verify.confidence > 0 && verify.confidence < 1)) return fail("--confidence must be in (0, 1)");
+  if (verify.max_iterations < 1) return fail("--max-iterations must be >= 1");
+  if (verify.min_inliers < kMinPointsForF) return fail("--min-inliers must be >= 8");
+  if (!(verify.planar_ratio > 0)) return fail("--planar-ratio must be > 0");
+  if (pairs == PairMode::kSequential && sequential_window < 1) {
+    return fail("--sequential must be >= 1");
+  }
+  if (pairs == PairMode::kList && pair_list.empty()) return fail("--pairs FILE is empty");
+  if (distance_histogram_bins < 1) return fail("histogram bins must be >= 1");
+  return true;
+}
+
+MatchRun RunMatch(const MatchRunOptions& options, const std::vector<ImageInput>& images,
+                  const std::filesystem::path& database, core::Progress& progress) {
+  std::string why;
+  if (!options.Check(&why)) throw UsageError(why);
+  if (images.size() < 2) throw Error("matching needs at least two images");
+  const auto pairs = SelectPairs(options, images);
+  MatchRun run;
+
+  const auto t0 = std::chrono::steady_clock::now();
+  std::vector<ImageFeatures> features(images.size());
+  progress.Start("SIFT features", images.size());
+  core::ParallelFor(0, static_cast<std::int64_t>(images.size()), [&](std::int64_t i) {
+    features[static_cast<std::size_t>(i)] =
+        ExtractFeatures(images[static_cast<std::size_t>(i)], options.features);
+    progress.Advance();
+  });
+  progress.Finish();
+  cv::Mat K, dist;
+  if (options.camera) {
+    const auto& c = *options.camera;
+    for (std::size_t i = 0; i < images.size(); ++i) {
+      if (features[i].width != c.image_width || features[i].height != c.image_height) {
+        throw Error("image '" + images[i].path.string() + "' is " +
+                    std::to_string(features[i].width) + " x " + std::to_string(features[i].height) +
+                    " px but --camera is for " + std::to_string(c.image_width) + " x " +
+                    std::to_string(c.image_height) + " px");
+      }
+    }
+    cv::eigen2cv(c.camera_matrix, K);
+    cv::eigen2cv(c.distortion_coefficients, dist);
+  }
+  for (std::size_t i = 0; i < images.size(); ++i) {
+    run.keypoints.emplace_back(images[i].name, static_cast<int>(features[i].keypoints.size()));
+  }
+  const auto t1 = std::chrono::steady_clock::now();
+
+  std::vector<std::unique_ptr<Searcher>> searchers;
+  for (std::size_t i = 0; i < images.size(); ++i) {
+    searchers.push_back(std::make_unique<Searcher>(features[i].descriptors_f, options.matching,
+                                                   options.seed * 1000003ULL + i));
+  }
+  std::vector<std::vector<Tentative>> tentative(pairs.size());
+  std::vector<Verified> verified(pairs.size());
+  run.pairs.resize(pairs.size());
+  progress.Start("matching + RANSAC", pairs.size());
+  core::ParallelFor(0, static_cast<std::int64_t>(pairs.size()), [&](std::int64_t p) {
+    const auto [a, b] = pairs[static_cast<std::size_t>(p)];
+    const auto& f1 = features[static_cast<std::size_t>(a)];
+    const auto& f2 = features[static_cast<std::size_t>(b)];
+    auto& t = tentative[static_cast<std::size_t>(p)];
+    t = MatchPair(f1, f2, *searchers[static_cast<std::size_t>(a)],
+                  *searchers[static_cast<std::size_t>(b)], options.matching);
+    auto& v = verified[static_cast<std::size_t>(p)];
+    v = Verify(f1, f2, t, options, K, dist);
+    PairStats& s = run.pairs[static_cast<std::size_t>(p)];
+    s.name1 = images[static_cast<std::size_t>(a)].name;
+    s.name2 = images[static_cast<std::size_t>(b)].name;
+    s.image_id1 = static_cast<std::uint32_t>(a + 1);
+    s.image_id2 = static_cast<std::uint32_t>(b + 1);
+    s.tentative = static_cast<int>(t.size());
+    s.inliers = static_cast<int>(v.geometry.inlier_matches.size());
+    s.inlier_ratio = t.empty() ? 0.0 : static_cast<double>(s.inliers) / static_cast<double>(t.size());
+    s.config = static_cast<int>(v.geometry.config);
+    s.model = v.model;
+    std::vector<double> rb, ra, db, da;
+    for (std::size_t k = 0; k < t.size(); ++k) {
+      rb.push_back(t[k].ratio);
+      db.push_back(t[k].distance);
+      if (v.inlier[k]) {
+        ra.push_back(t[k].ratio);
+        da.push_back(t[k].distance);
+      }
+    }
+    s.ratio_before = Summarize(rb);
+    s.ratio_after = Summarize(ra);
+    s.distance_before = Summarize(db);
+    s.distance_after = Summarize(da);
+    s.residual_px = Summarize(v.residuals_px);
+    progress.Advance();
+  });
+  progress.Finish();
+  const auto t2 = std::chrono::steady_clock::now();
+  run.seconds_features = std::chrono::duration<double>(t1 - t0).count();
+  run.seconds_matching = std::chrono::duration<double>(t2 - t1).count();
+  std::vector<double> all_t, all_i;
+  for (std::size_t p = 0; p < pairs.size(); ++p) {
+    for (std::size_t k = 0; k < tentative[p].size(); ++k) {
+      all_t.push_back(tentative[p][k].distance);
+      if (verified[p].inlier[k]) all_i.push_back(tentative[p][k].distance);
+    }
+  }
+  run.distance_hist_tentative = Histogram(all_t, options.distance_histogram_bins);
+  run.distance_hist_inliers = Histogram(all_i, options.distance_histogram_bins);
+
+  // Database: written beside the target and renamed over it only when complete.
+  const std::filesystem::path temp =
+      database.parent_path() /
+      ("." + database.filename().string() + ".tmp." + std::to_string(::getpid()));
+  std::error_code ec;
+  std::filesystem::remove(temp, ec);
+  try {
+    {
+      io::ColmapDatabase db(temp, io::ColmapDatabaseMode::kCreate);
+      db.BeginTransaction();
+      std::map<std::pair<int, int>, std::uint32_t> camera_by_size;
+      std::uint32_t shared_camera = 0;
+      if (options.camera) {
+        shared_camera = db.AddCamera(io::CameraFromIntrinsics(*options.camera), true);
+      }
+      for (std::size_t i = 0; i < images.size(); ++i) {
+        const auto& f = features[i];
+        std::uint32_t camera_id = shared_camera;
+        if (!options.camera) {
+          const auto key = std::make_pair(f.width, f.height);
+          auto it = camera_by_size.find(key);
+          if (it == camera_by_size.end()) {
+            const auto cam = geometry::Camera::Create(
+                geometry::CameraModel::kSimpleRadial,
+                kDefaultFocalFactor * std::max(f.width, f.height), f.width, f.height);
+            it = camera_by_size.emplace(key, db.AddCamera(cam, false)).first;
+          }
+          camera_id = it->second;
+        }
+        io::ColmapDatabaseImage im;
+        im.image_id = static_cast<std::uint32_t>(i + 1);
+        im.name = images[i].name;
+        im.camera_id = camera_id;
+        db.AddImage(im, true);
+        db.WriteKeypoints(im.image_id, f.keypoints);
+        io::ColmapDescriptors d(f.descriptors_u8.rows, 128);
+        for (int r = 0; r < f.descriptors_u8.rows; ++r) {
+          std::copy_n(f.descriptors_u8.ptr<std::uint8_t>(r), 128, d.row(r).data());
+        }
+        db.WriteDescriptors(im.image_id, d);
+      }
+      for (std::size_t p = 0; p < pairs.size(); ++p) {
+        const auto id1 = static_cast<std::uint32_t>(pairs[p].first + 1);
+        const auto id2 = static_cast<std::uint32_t>(pairs[p].second + 1);
+        std::vector<io::ColmapMatch> m;
+        for (const auto& t : tentative[p]) {
+          m.push_back({static_cast<std::uint32_t>(t.i1), static_cast<std::uint32_t>(t.i2)});
+        }
+        db.WriteMatches(id1, id2, m);
+        db.WriteTwoViewGeometry(id1, id2, verified[p].geometry);
+      }
+      db.Commit();
+    }
+    std::filesystem::rename(temp, database, ec);
+    if (ec) throw Error("cannot write '" + database.string() + "': " + ec.message());
+  } catch (...) {
+    std::filesystem::remove(temp, ec);
+    throw;
+  }
+  return run;
+}
+
+std::string MatchResultsJsonText(const MatchRun& run, const MatchRunOptions& options) {
+  nlohmann::json j;
+  nlohmann::json kp = nlohmann::json::array();
+  long total_kp = 0;
+  for (const auto& [name, n] : run.keypoints) {
+    kp.push_back({{"image", name}, {"keypoints", n}});
+    total_kp += n;
+  }
+  j["images"] = kp;
+  j["keypoints_total"] = total_kp;
+  nlohmann::json rows = nlohmann::json::array();
+  long tentative = 0, inliers = 0;
+  int verified = 0;
+  for (const auto& p : run.pairs) {
+    rows.push_back({{"image1", p.name1},
+                    {"image2", p.name2},
+                    {"image_id1", p.image_id1},
+                    {"image_id2", p.image_id2},
+                    {"tentative", p.tentative},
+                    {"inliers", p.inliers},
+                    {"inlier_ratio", p.inlier_ratio},
+                    {"config", p.config},
+                    {"model", p.model},
+                    {"ratio_before", SummaryJson(p.ratio_before)},
+                    {"ratio_after", SummaryJson(p.ratio_after)},
+                    {"distance_before", SummaryJson(p.distance_before)},
+                    {"distance_after", SummaryJson(p.distance_after)},
+                    {"residual_px", SummaryJson(p.residual_px)}});
+    tentative += p.tentative;
+    inliers += p.inliers;
+    verified += p.inliers > 0;
+  }
+  j["pairs"] = rows;
+  j["pairs_total"] = run.pairs.size();
+  j["pairs_verified"] = verified;
+  j["tentative_total"] = tentative;
+  j["inliers_total"] = inliers;
+  j["distance_histogram"] = {{"range", {0.0, 1.0}},
+                             {"unit", "descriptor L2 distance / 512 (unit-norm descriptors)"},
+                             {"bins", options.distance_histogram_bins},
+                             {"tentative", run.distance_hist_tentative},
+                             {"inliers", run.distance_hist_inliers}};
+  j["seconds_features"] = run.seconds_features;
+  j["seconds_matching"] = run.seconds_matching;
+  return j.dump();
+}
+
+std::string MatchPairsCsv(const MatchRun& run) {
+  std::ostringstream out;
+  out.precision(6);
+  out << "image1,image2,tentative,inliers,inlier_ratio,config,model,ratio_mean_before,"
+         "ratio_mean_after,distance_mean_before,distance_mean_after,distance_median_before,"
+         "distance_median_after,residual_mean_px,residual_median_px,residual_max_px\n";
+  for (const auto& p : run.pairs) {
+    out << p.name1 << ',' << p.name2 << ',' << p.tentative << ',' << p.inliers << ','
+        << p.inlier_ratio << ',' << p.config << ',' << p.model << ',' << p.ratio_before.mean << ','
+        << p.ratio_after.mean << ',' << p.distance_before.mean << ',' << p.distance_after.mean
+        << ',' << p.distance_before.median << ',' << p.distance_after.median << ','
+        << p.residual_px.mean << ',' << p.residual_px.median << ',' << p.residual_px.max << '\n';
+  }
+  return out.str();
+}
+
+void WriteMatchPairPng(const std::filesystem::path& path, const std::filesystem::path& database,
+                       const ImageInput& image1, const ImageInput& image2) {
+  io::ColmapDatabase db(database, io::ColmapDatabaseMode::kReadOnly);
+  const auto im1 = db.FindImage(image1.name), im2 = db.FindImage(image2.name);
+  if (!im1 || !im2) {
+    throw Error("--draw-pair: '" + (!im1 ? image1.name : image2.name) + "' is not in '" +
+                database.string() + "'");
+  }
+  const auto kp1 = db.ReadKeypoints(im1->image_id), kp2 = db.ReadKeypoints(im2->image_id);
+  const auto tentative = db.ReadMatches(im1->image_id, im2->image_id);
+  const auto tvg = db.ReadTwoViewGeometry(im1->image_id, im2->image_id);
+  std::set<std::pair<std::uint32_t, std::uint32_t>> inliers;
+  if (tvg) {
+    for (const auto& m : tvg->inlier_matches) inliers.insert({m.point2D_idx1, m.point2D_idx2});
+  }
+  cv::Mat a = cv::imread(image1.path.string(), cv::IMREAD_COLOR);
+  cv::Mat b = cv::imread(image2.path.string(), cv::IMREAD_COLOR);
+  if (a.empty()) throw Error("cannot read image '" + image1.path.string() + "'");
+  if (b.empty()) throw Error("cannot read image '" + image2.path.string() + "'");
+  const int h = std::max(a.rows, b.rows);
+  cv::Mat canvas(h, a.cols + b.cols, CV_8UC3, cv::Scalar(255, 255, 255));
+  a.copyTo(canvas(cv::Rect(0, 0, a.cols, a.rows)));
+  b.copyTo(canvas(cv::Rect(a.cols, 0, b.cols, b.rows)));
+  const int thick = std::max(1, static_cast<int>(std::lround(canvas.cols / 1600.0)));
+  auto draw = [&](const io::ColmapMatch& m, const cv::Scalar& colour) {
+    if (m.point2D_idx1 >= kp1.size() || m.point2D_idx2 >= kp2.size()) return;
+    const auto& k1 = kp1[m.point2D_idx1];
+    const auto& k2 = kp2[m.point2D_idx2];
+    const cv::Point2d p(k1.x - 0.5, k1.y - 0.5), q(k2.x - 0.5 + a.cols, k2.y - 0.5);
+    cv::line(canvas, p, q, colour, thick, cv::LINE_AA);
+    cv::circle(canvas, p, 2 * thick, colour, thick, cv::LINE_AA);
+    cv::circle(canvas, q, 2 * thick, colour, thick, cv::LINE_AA);
+  };
+  // At most kMaxDrawn lines of each kind, evenly subsampled, so the figure stays legible.
+  constexpr std::size_t kMaxDrawn = 250;
+  std::vector<io::ColmapMatch> rejected;
+  for (const auto& m : tentative) {
+    if (!inliers.count({m.point2D_idx1, m.point2D_idx2})) rejected.push_back(m);
+  }
+  const std::vector<io::ColmapMatch> kept =
+      tvg ? tvg->inlier_matches : std::vector<io::ColmapMatch>();
+  auto draw_some = [&](const std::vector<io::ColmapMatch>& list, const cv::Scalar& colour) {
+    const std::size_t step = std::max<std::size_t>(1, (list.size() + kMaxDrawn - 1) / kMaxDrawn);
+    for (std::size_t k = 0; k < list.size(); k += step) draw(list[k], colour);
+  };
+  draw_some(rejected, cv::Scalar(40, 40, 220));
+  draw_some(kept, cv::Scalar(60, 180, 60));
+  char label[240];
+  std::snprintf(label, sizeof label,
+                "%s - %s: %zu tentative, %zu inliers (green), %zu rejected (red)%s",
+                image1.name.c_str(), image2.name.c_str(), tentative.size(), inliers.size(),
+                rejected.size(),
+                std::max(rejected.size(), kept.size()) > kMaxDrawn ? "; subsampled" : "");
+  cv::putText(canvas, label, cv::Point(10, 10 + 20 * thick), cv::FONT_HERSHEY_SIMPLEX,
+              0.6 * thick, cv::Scalar(0, 0, 0), 3 * thick, cv::LINE_AA);
+  cv::putText(canvas, label, cv::Point(10, 10 + 20 * thick), cv::FONT_HERSHEY_SIMPLEX,
+              0.6 * thick, cv::Scalar(255, 255, 255), thick, cv::LINE_AA);
+  std::vector<unsigned char> png;
+  if (!cv::imencode(".png", canvas, png)) throw Error("cannot encode '" + path.string() + "'");
+  core::WriteFileAtomically(path, [&](std::ostream& out) {
+    out.write(reinterpret_cast<const char*>(png.data()), static_cast<std::streamsize>(png.size()));
+  });
+}
+
+}  // namespace tk::photo

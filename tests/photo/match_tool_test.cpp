@@ -1,0 +1,294 @@
+// End-to-end tests of `match` on a rendered 3D scene with exact truth (wedge_scene.hpp), and
+// `colmap mapper` on the database it writes (when colmap is installed).
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdlib>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+#include <set>
+
+#include "tk/io/camera_yaml.hpp"
+#include "tk/io/colmap_database.hpp"
+#include "tk/io/colmap_model.hpp"
+#include "tk/testing/run_tool.hpp"
+#include "tk/testing/temp_dir.hpp"
+#include "wedge_scene.hpp"
+
+namespace {
+
+using tk::testing::RunTool;
+using tk::testing::TempDir;
+
+// The bars: >= 95 % of verified inliers within 2 px of the true transfer, >= 100 inliers
+// between adjacent views.
+constexpr double kTrueCorrespondencePx = 2.0;
+constexpr double kMinTrueShare = 0.95;
+constexpr int kMinAdjacentInliers = 100;
+// SIFT localises an isolated Gaussian blob to a few hundredths of a pixel: a wrong pixel
+// convention (0.5 px) cannot hide under this.
+constexpr double kBlobCentreTolPx = 0.1;
+// Randomized kd-trees with 128 checks find the exact nearest neighbour for most queries; the
+// ratio test keeps a similar number of matches.
+constexpr double kBbfShareOfExact = 0.85;
+
+nlohmann::json ReadJson(const std::filesystem::path& p) {
+  std::ifstream in(p);
+  return nlohmann::json::parse(in);
+}
+
+const tk::photo::testing::WedgeScene& Scene() {
+  static const tk::photo::testing::WedgeScene scene;
+  return scene;
+}
+
+// Shares of inliers of each pair that are true correspondences.
+struct PairCheck {
+  int inliers = 0;
+  double true_share = 0;
+};
+
+PairCheck CheckPair(const tk::io::ColmapDatabase& db, std::uint32_t id1, std::uint32_t id2) {
+  const auto kp1 = db.ReadKeypoints(id1), kp2 = db.ReadKeypoints(id2);
+  const auto g = db.ReadTwoViewGeometry(id1, id2);
+  PairCheck c;
+  if (!g) return c;
+  int good = 0;
+  for (const auto& m : g->inlier_matches) {
+    const auto& a = kp1[m.point2D_idx1];
+    const auto& b = kp2[m.point2D_idx2];
+    // Database keypoints are COLMAP pixels: OpenCV = COLMAP - 0.5.
+    const auto hit = Scene().Cast(static_cast<int>(id1) - 1, {a.x - 0.5, a.y - 0.5});
+    if (!hit) continue;
+    const Eigen::Vector2d q = Scene().Project(static_cast<int>(id2) - 1, *hit);
+    good += (q - Eigen::Vector2d(b.x - 0.5, b.y - 0.5)).norm() <= kTrueCorrespondencePx;
+  }
+  c.inliers = static_cast<int>(g->inlier_matches.size());
+  c.true_share = c.inliers ? static_cast<double>(good) / c.inliers : 0.0;
+  return c;
+}
+
+class MatchTool : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    dir_ = new TempDir();
+    std::filesystem::create_directories(*dir_ / "images");
+    Scene().Render(*dir_ / "images");
+  }
+  static void TearDownTestSuite() {
+    delete dir_;
+    dir_ = nullptr;
+  }
+  static std::filesystem::path Images() { return *dir_ / "images"; }
+  static TempDir* dir_;
+};
+TempDir* MatchTool::dir_ = nullptr;
+
+TEST_F(MatchTool, InliersAreTrueCorrespondences) {
+  TempDir dir;
+  const auto res = RunTool("match", {Images().string(), "-o", (dir / "db.db").string(), "--report",
+                                     (dir / "r.json").string(), "--csv", (dir / "p.csv").string(),
+                                     "--draw-pair", "view_01.png,view_02.png", "-q"});
+  ASSERT_EQ(res.exit_code, 0) << res.err;
+  tk::io::ColmapDatabase db(dir / "db.db", tk::io::ColmapDatabaseMode::kReadOnly);
+  ASSERT_EQ(db.NumImages(), 5u);
+  const auto images = db.ReadImages();
+  EXPECT_EQ(images[0].name, "view_00.png");
+  const auto report = ReadJson(dir / "r.json")["results"];
+  ASSERT_EQ(report["pairs"].size(), 10u);  // exhaustive
+  for (std::uint32_t i = 1; i <= 5; ++i) {
+    for (std::uint32_t j = i + 1; j <= 5; ++j) {
+      const PairCheck c = CheckPair(db, i, j);
+      std::printf("pair %u-%u: %d inliers, %.1f %% true\n", i, j, c.inliers, 100 * c.true_share);
+      if (j == i + 1) {
+        EXPECT_GE(c.inliers, kMinAdjacentInliers) << i << "-" << j;
+      }
+      if (c.inliers > 0) {
+        EXPECT_GE(c.true_share, kMinTrueShare) << i << "-" << j;
+      }
+    }
+  }
+  // Table 2 fields and their consistency.
+  for (const auto& p : report["pairs"]) {
+    const int tentative = p["tentative"], inliers = p["inliers"];
+    EXPECT_LE(inliers, tentative);
+    if (tentative > 0) {
+      EXPECT_NEAR(p["inlier_ratio"].get<double>(), double(inliers) / tentative, 1e-12);
+    }
+    if (inliers > 0) {
+      // OpenCV's F-RANSAC scores epipolar distance, the report Sampson distance, and the final F
+      // is refit on the inliers: the residuals stay near, not strictly under, the threshold.
+      EXPECT_LE(p["residual_px"]["max"].get<double>(), 2 * 4.0);
+      EXPECT_LT(p["residual_px"]["median"].get<double>(), 1.0);
+      EXPECT_LT(p["ratio_after"]["mean"].get<double>(), 0.8);
+    }
+  }
+  std::ifstream csv(dir / "p.csv");
+  std::string header;
+  std::getline(csv, header);
+  EXPECT_EQ(header.rfind("image1,image2,tentative,inliers,inlier_ratio", 0), 0u);
+  EXPECT_TRUE(std::filesystem::exists(dir / "db.view_01-view_02.png"));
+}
+
+TEST_F(MatchTool, ExactSearchesAgreeAndBbfIsClose) {
+  TempDir dir;
+  const std::vector<std::string> common = {(Images() / "view_01.png").string(),
+                                           (Images() / "view_02.png").string(), "-q",
+                                           "--max-features", "2000"};
+  std::map<std::string, long> tentative;
+  std::map<std::string, std::vector<tk::io::ColmapMatch>> matches;
+  for (const std::string search : {"brute", "kdtree", "bbf"}) {
+    auto args = common;
+    for (const std::string& a : {std::string("--search"), search, std::string("-o"),
+                                 (dir / (search + ".db")).string(), std::string("--report"),
+                                 (dir / (search + ".json")).string()}) {
+      args.push_back(a);
+    }
+    const auto res = RunTool("match", args);
+    ASSERT_EQ(res.exit_code, 0) << res.err;
+    tentative[search] = ReadJson(dir / (search + ".json"))["results"]["tentative_total"];
+    tk::io::ColmapDatabase db(dir / (search + ".db"), tk::io::ColmapDatabaseMode::kReadOnly);
+    matches[search] = db.ReadMatches(1, 2);
+  }
+  EXPECT_EQ(matches["brute"], matches["kdtree"]);  // both exact
+  EXPECT_GE(tentative["bbf"], kBbfShareOfExact * tentative["brute"]);
+  EXPECT_GT(tentative["brute"], 200);
+}
+
+TEST_F(MatchTool, KeypointsUseColmapPixelConvention) {
+  TempDir dir;
+  // Isolated Gaussian blobs at known OpenCV pixel centres on a flat background.
+  const std::vector<cv::Point2d> centres = {{60, 50}, {150.25, 70.5}, {90.5, 140}};
+  for (const char* name : {"a.png", "b.png"}) {
+    cv::Mat img(200, 220, CV_32F, cv::Scalar(40));
+    for (int y = 0; y < img.rows; ++y) {
+      for (int x = 0; x < img.cols; ++x) {
+        for (const auto& c : centres) {
+          img.at<float>(y, x) += static_cast<float>(
+              180 * std::exp(-((x - c.x) * (x - c.x) + (y - c.y) * (y - c.y)) / (2 * 4.0 * 4.0)));
+        }
+      }
+    }
+    cv::Mat u8;
+    img.convertTo(u8, CV_8U);
+    cv::imwrite((dir / name).string(), u8);
+  }
+  const auto res = RunTool("match", {(dir / "a.png").string(), (dir / "b.png").string(), "-o",
+                                     (dir / "db.db").string(), "-q"});
+  ASSERT_EQ(res.exit_code, 0) << res.err;
+  tk::io::ColmapDatabase db(dir / "db.db", tk::io::ColmapDatabaseMode::kReadOnly);
+  const auto kps = db.ReadKeypoints(1);
+  for (const auto& c : centres) {
+    double best = 1e9;
+    for (const auto& k : kps) best = std::min(best, std::hypot(k.x - (c.x + 0.5), k.y - (c.y + 0.5)));
+    EXPECT_LT(best, kBlobCentreTolPx) << c;
+
+  }
+}
+
+TEST_F(MatchTool, SequentialAndListPairs) {
+  TempDir dir;
+  auto res = RunTool("match", {Images().string(), "-o", (dir / "s.db").string(), "--sequential",
+                               "1", "--report", (dir / "s.json").string(), "-q",
+                               "--max-features", "1000"});
+  ASSERT_EQ(res.exit_code, 0) << res.err;
+  EXPECT_EQ(ReadJson(dir / "s.json")["results"]["pairs"].size(), 4u);
+  tk::testing::WriteBytes(dir / "pairs.txt", "# stations\nview_00.png view_02.png\n\nview_03.png view_01.png\n");
+  res = RunTool("match", {Images().string(), "-o", (dir / "l.db").string(), "--pairs",
+                          (dir / "pairs.txt").string(), "--report", (dir / "l.json").string(), "-q",
+                          "--max-features", "1000"});
+  ASSERT_EQ(res.exit_code, 0) << res.err;
+  const auto pairs = ReadJson(dir / "l.json")["results"]["pairs"];
+  ASSERT_EQ(pairs.size(), 2u);
+  EXPECT_EQ(pairs[1]["image1"], "view_01.png");
+  EXPECT_EQ(pairs[1]["image2"], "view_03.png");
+}
+
+TEST_F(MatchTool, CalibratedPairsGetEssentialMatrixAndPose) {
+  TempDir dir;
+  tk::io::CameraIntrinsicsFile cam;
+  cam.image_width = Scene().width_px;
+  cam.image_height = Scene().height_px;
+  cam.camera_matrix << Scene().f_px, 0, Scene().cx_px, 0, Scene().f_px, Scene().cy_px, 0, 0, 1;
+  tk::io::WriteCameraYaml(dir / "camera.yml", cam);
+  const auto res = RunTool("match", {(Images() / "view_01.png").string(),
+                                     (Images() / "view_02.png").string(), "-o",
+                                     (dir / "db.db").string(), "--camera",
+                                     (dir / "camera.yml").string(), "-q"});
+  ASSERT_EQ(res.exit_code, 0) << res.err;
+  tk::io::ColmapDatabase db(dir / "db.db", tk::io::ColmapDatabaseMode::kReadOnly);
+  EXPECT_EQ(db.NumCameras(), 1u);
+  const auto g = db.ReadTwoViewGeometry(1, 2);
+  ASSERT_TRUE(g);
+  EXPECT_EQ(g->config, tk::io::ColmapTwoViewConfig::kCalibrated);
+  // Camera 2 sits 0.6 m to the right of camera 1: cam2_from_cam1 translates by -x (unit length).
+  const Eigen::Vector3d t = g->cam2_from_cam1.translation.normalized();
+  EXPECT_GT(-t.x(), 0.99) << t.transpose();
+  // The cameras do not rotate; the 5-point RANSAC model (OpenCV does not refine E on its
+  // inliers) leaves ~1 deg on this short baseline (0.6 m at 4-5.8 m).
+  constexpr double kRotationTolRad = 0.035;
+  EXPECT_LT(Eigen::AngleAxisd(g->cam2_from_cam1.rotation).angle(), kRotationTolRad);
+}
+
+TEST_F(MatchTool, BadInputs) {
+  TempDir dir;
+  // Unreadable image: exit 1, names the file, no database left behind.
+  tk::testing::WriteBytes(dir / "broken.png", "not a png");
+  auto res = RunTool("match", {(Images() / "view_00.png").string(), (dir / "broken.png").string(),
+                               "-o", (dir / "db.db").string(), "-q"});
+  EXPECT_EQ(res.exit_code, 1);
+  EXPECT_NE(res.err.find("broken.png"), std::string::npos) << res.err;
+  EXPECT_FALSE(std::filesystem::exists(dir / "db.db"));
+  // Pair list naming an unknown image.
+  tk::testing::WriteBytes(dir / "pairs.txt", "view_00.png nope.png\n");
+  res = RunTool("match", {Images().string(), "-o", (dir / "db.db").string(), "--pairs",
+                          (dir / "pairs.txt").string(), "-q"});
+  EXPECT_EQ(res.exit_code, 1);
+  EXPECT_NE(res.err.find("pairs.txt:1"), std::string::npos) << res.err;
+  EXPECT_FALSE(std::filesystem::exists(dir / "db.db"));
+  // Empty folder, missing file.
+  std::filesystem::create_directories(dir / "empty");
+  res = RunTool("match", {(dir / "empty").string(), "-o", (dir / "db.db").string(), "-q"});
+  EXPECT_EQ(res.exit_code, 1);
+  EXPECT_NE(res.err.find("empty"), std::string::npos) << res.err;
+  // Camera file for another image size.
+  tk::io::CameraIntrinsicsFile cam;
+  cam.image_width = 640;
+  cam.image_height = 480;
+  cam.camera_matrix << 500, 0, 320, 0, 500, 240, 0, 0, 1;
+  tk::io::WriteCameraYaml(dir / "camera.yml", cam);
+  res = RunTool("match", {Images().string(), "-o", (dir / "db.db").string(), "--camera",
+                          (dir / "camera.yml").string(), "-q"});
+  EXPECT_EQ(res.exit_code, 1);
+  EXPECT_NE(res.err.find("view_00.png"), std::string::npos) << res.err;
+  // Usage errors.
+  res = RunTool("match", {Images().string(), "-o", (dir / "db.db").string(), "--ratio", "1.5"});
+  EXPECT_EQ(res.exit_code, 2);
+  EXPECT_FALSE(std::filesystem::exists(dir / "db.db"));
+}
+
+bool HaveColmap() { return std::system("command -v colmap > /dev/null 2>&1") == 0; }
+
+TEST_F(MatchTool, ColmapMapperReconstructsFromOurDatabase) {
+  if (!HaveColmap()) GTEST_SKIP() << "colmap is not installed";
+  TempDir dir;
+  auto res = RunTool("match", {Images().string(), "-o", (dir / "db.db").string(), "-q",
+                               "--max-features", "3000"});
+  ASSERT_EQ(res.exit_code, 0) << res.err;
+  std::filesystem::create_directories(dir / "sparse");
+  const std::string cmd = "QT_QPA_PLATFORM=offscreen colmap mapper --database_path '" +
+                          (dir / "db.db").string() + "' --image_path '" + Images().string() +
+                          "' --output_path '" + (dir / "sparse").string() +
+                          "' --Mapper.num_threads 2 > '" + (dir / "mapper.log").string() +
+                          "' 2>&1";
+  ASSERT_EQ(std::system(cmd.c_str()), 0) << tk::testing::ReadBytes(dir / "mapper.log");
+  ASSERT_TRUE(std::filesystem::exists(dir / "sparse" / "0"))
+      << tk::testing::ReadBytes(dir / "mapper.log");
+  const auto model = tk::io::ReadColmapModel(dir / "sparse" / "0");
+  EXPECT_EQ(model.images.size(), 5u);
+  EXPECT_GT(model.points3D.size(), 200u);
+}
+
+}  // namespace

@@ -1,0 +1,1 @@
+tk_tool(enhance DEPS tk_photo nlohmann_json::nlohmann_json)

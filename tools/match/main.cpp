@@ -1,0 +1,167 @@
+// match: SIFT + kd-tree/BBF matching + ratio test + RANSAC into a COLMAP database
+// (seeds/001 §2.4, Table 2). docs/match.md
+#include <iostream>
+#include <nlohmann/json.hpp>
+
+#include "tk/core/atomic_file.hpp"
+#include "tk/core/cli.hpp"
+#include "tk/core/error.hpp"
+#include "tk/core/log.hpp"
+#include "tk/io/camera_yaml.hpp"
+#include "tk/photo/match.hpp"
+
+int main(int argc, char** argv) {
+  return tk::core::RunTool("match", [&] {
+    tk::core::ToolApp app(
+        "match",
+        "SIFT features (§2.4.1), nearest neighbours by kd-tree / best-bin-first search with\n"
+        "Lowe's ratio test (§2.4.2), RANSAC verification (§2.4.3) with Table 2's statistics per\n"
+        "pair, written as a COLMAP 3.8 database that `colmap mapper` reconstructs from.\n"
+        "  match photos/ -o matches.db --sequential 3 --report match.json --csv pairs.csv\n"
+        "  match photos/ -o m.db --camera camera.yml --draw-pair a.jpg,b.jpg --draw-png ab.png");
+    tk::photo::MatchRunOptions o;
+    std::vector<std::string> inputs;
+    std::string output, search = "bbf", camera, pair_list, csv, draw_pair, draw_png;
+    int sequential = 0;
+    bool no_cross = false;
+    auto& cli = app.cli();
+    cli.add_option("images", inputs, "Images, or folders of them (sorted by name; names in the "
+                                     "database are relative to their folder)")
+;
+    cli.add_option("-o,--output", output, "COLMAP database to write (replaced atomically)");
+    std::string inspect;
+    cli.add_option("--inspect", inspect,
+                   "Print a JSON summary (images, keypoints, inliers per pair) of any COLMAP "
+                   "database, ours or COLMAP's, to stdout, and do nothing else");
+    cli.add_option("--max-features", o.features.max_features,
+                   "Strongest SIFT features kept per image (COLMAP's default)")
+        ->capture_default_str();
+    cli.add_option("--contrast-threshold", o.features.contrast_threshold,
+                   "cv::SIFT contrast threshold")
+        ->capture_default_str();
+    cli.add_option("--edge-threshold", o.features.edge_threshold, "cv::SIFT edge threshold")
+        ->capture_default_str();
+    cli.add_option("--octave-layers", o.features.octave_layers, "cv::SIFT layers per octave")
+        ->capture_default_str();
+    cli.add_flag("--root-sift", o.features.root_sift, "RootSIFT descriptors (Arandjelovic 2012)");
+    cli.add_option("--max-image-size", o.features.max_image_size_px,
+                   "Downscale images to this longer side [px] for extraction (0 = full size; "
+                   "keypoints are stored in full-size pixels)")
+        ->capture_default_str();
+    cli.add_option("--search", search,
+                   "brute (exact), kdtree (exact single kd-tree), bbf (randomized kd-trees, "
+                   "best-bin-first with --checks; §2.4.2)")
+        ->check(CLI::IsMember({"brute", "kdtree", "bbf"}))
+        ->capture_default_str();
+    cli.add_option("--trees", o.matching.trees, "bbf: randomized kd-trees")->capture_default_str();
+    cli.add_option("--checks", o.matching.checks, "bbf: maximum leaves checked per query")
+        ->capture_default_str();
+    cli.add_option("--ratio", o.matching.ratio,
+                   "Lowe's ratio d1/d2 below which a match is kept (COLMAP's 0.8; seeds/001 "
+                   "gives no value)")
+        ->capture_default_str();
+    cli.add_flag("--no-cross-check", no_cross, "Skip the mutual nearest-neighbour check");
+    cli.add_option("--max-distance", o.matching.max_distance,
+                   "Reject matches farther than this (descriptor L2 / 512; 0 = off; COLMAP 0.7)")
+        ->capture_default_str();
+    cli.add_option("--max-error", o.verify.max_error_px,
+                   "RANSAC threshold [px] (epipolar distance; COLMAP's 4)")
+        ->capture_default_str();
+    cli.add_option("--confidence", o.verify.confidence, "RANSAC confidence")->capture_default_str();
+    cli.add_option("--max-iterations", o.verify.max_iterations, "RANSAC iterations at most")
+        ->capture_default_str();
+    cli.add_option("--min-inliers", o.verify.min_inliers,
+                   "Fewer inliers: the pair is degenerate, no verified matches (COLMAP's 15)")
+        ->capture_default_str();
+    cli.add_option("--planar-ratio", o.verify.planar_ratio,
+                   "H inliers / F (or E) inliers above this: planar pair (COLMAP's 0.8)")
+        ->capture_default_str();
+    cli.add_option("--camera", camera,
+                   "Calibrated camera (calibrate's camera.yml): one shared OPENCV camera, "
+                   "essential-matrix RANSAC and relative poses");
+    cli.add_option("--sequential", sequential,
+                   "Match each image with the next N (ordered stations) instead of all pairs");
+    cli.add_option("--pairs", pair_list, "Match only the pairs in this file: 'name1 name2' per line");
+    cli.add_option("--csv", csv, "Write the per-pair table (Table 2) as CSV");
+    cli.add_option("--draw-pair", draw_pair, "Draw the matches of this pair: NAME1,NAME2");
+    cli.add_option("--draw-png", draw_png,
+                   "PNG for --draw-pair (default: beside the database, <db>.NAME1-NAME2.png)");
+    if (!app.Parse(argc, argv)) return 0;
+    if (!inspect.empty()) {
+      std::cout << tk::photo::DatabaseSummaryJsonText(inspect) << "\n";
+      return 0;
+    }
+    if (inputs.empty()) throw tk::UsageError("no input images (see 'match --help')");
+    if (output.empty()) throw tk::UsageError("-o is required");
+    if (sequential > 0 && !pair_list.empty()) {
+      throw tk::UsageError("--sequential and --pairs exclude each other");
+    }
+    o.matching.search = tk::photo::NeighbourSearchFromName(search);
+    o.matching.cross_check = !no_cross;
+    if (sequential > 0) {
+      o.pairs = tk::photo::PairMode::kSequential;
+      o.sequential_window = sequential;
+    } else if (cli.count("--sequential")) {
+      throw tk::UsageError("--sequential must be >= 1");
+    }
+    if (!pair_list.empty()) {
+      o.pairs = tk::photo::PairMode::kList;
+      o.pair_list = pair_list;
+    }
+    o.seed = app.common().seed;
+    std::string why;
+    if (!o.Check(&why)) throw tk::UsageError(why);
+    const auto images = tk::photo::ExpandImageInputs(inputs);
+    const tk::photo::ImageInput* draw1 = nullptr;
+    const tk::photo::ImageInput* draw2 = nullptr;
+    if (!draw_pair.empty()) {
+      const auto comma = draw_pair.find(',');
+      if (comma == std::string::npos) throw tk::UsageError("--draw-pair needs NAME1,NAME2");
+      const std::string a = draw_pair.substr(0, comma), b = draw_pair.substr(comma + 1);
+      for (const auto& im : images) {
+        if (im.name == a) draw1 = &im;
+        if (im.name == b) draw2 = &im;
+      }
+      if (!draw1 || !draw2 || draw1 == draw2) {
+        throw tk::UsageError("--draw-pair: '" + (!draw1 ? a : b) + "' is not an input image name "
+                             "(or both names are the same)");
+      }
+      if (draw_png.empty()) {
+        auto stem = std::filesystem::path(output);
+        stem.replace_extension();
+        draw_png = stem.string() + "." + std::filesystem::path(a).stem().string() + "-" +
+                   std::filesystem::path(b).stem().string() + ".png";
+      }
+    }
+    if (!camera.empty()) {
+      o.camera = tk::io::ReadCameraYaml(camera);
+      app.report().AddInput(camera);
+    }
+    for (const auto& im : images) app.report().AddInput(im.path);
+    const auto run = tk::photo::RunMatch(o, images, output, app.progress());
+    app.report().AddOutput(output);
+    app.report().AddStage("features", run.seconds_features);
+    app.report().AddStage("matching", run.seconds_matching);
+    app.report().results() = nlohmann::json::parse(tk::photo::MatchResultsJsonText(run, o));
+    if (!csv.empty()) {
+      const std::string table = tk::photo::MatchPairsCsv(run);
+      tk::core::WriteFileAtomically(csv, [&](std::ostream& out) { out << table; });
+      app.report().AddOutput(csv);
+    }
+    if (draw1) {
+      tk::photo::WriteMatchPairPng(draw_png, output, *draw1, *draw2);
+      app.report().AddOutput(draw_png);
+    }
+    app.FinishReport();
+    long inliers = 0;
+    int verified = 0;
+    for (const auto& p : run.pairs) {
+      inliers += p.inliers;
+      verified += p.inliers > 0;
+    }
+    tk::core::LogInfo(std::to_string(images.size()) + " images, " + std::to_string(verified) + "/" +
+                      std::to_string(run.pairs.size()) + " pairs verified, " +
+                      std::to_string(inliers) + " inlier matches -> " + output);
+    return 0;
+  });
+}
