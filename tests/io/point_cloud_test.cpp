@@ -20,6 +20,15 @@ TEST(PointCloud, FieldsAndValidation) {
   EXPECT_THROW(cloud.Validate("t.ply"), tk::Error);
 }
 
+TEST(PointCloud, AddFieldReferencesSurviveFurtherFields) {
+  PointCloud cloud;
+  cloud.positions = {{0, 0, 0}};
+  auto& first = cloud.AddField("region", ScalarType::kUInt8);
+  for (int i = 0; i < 31; ++i) cloud.AddField("f" + std::to_string(i), ScalarType::kFloat32);
+  first.values[0] = 7;  // would write freed memory if `fields` had moved
+  EXPECT_EQ(cloud.FindField("region")->values[0], 7);
+}
+
 TEST(TriangleMesh, IndexOutOfRangeIsReported) {
   TriangleMesh mesh;
   mesh.vertices.positions = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}};

@@ -30,14 +30,14 @@ PointCloud UtmCloud() {
     cloud.colors.push_back(
         {{static_cast<std::uint8_t>(i % 256), static_cast<std::uint8_t>(i / 4), 9}});
   }
-  auto& label = cloud.AddField("label", ScalarType::kUInt8);
-  auto& intensity = cloud.AddField("intensity", ScalarType::kUInt16);
-  auto& curvature = cloud.AddField("curvature", ScalarType::kFloat32);
-  for (int i = 0; i < 1000; ++i) {
-    label.values[i] = i % 7;
-    intensity.values[i] = (i * 61) % 65536;
-    curvature.values[i] = static_cast<float>(0.001 * i);
-  }
+  // AddField returns a reference into `fields`: fill each before adding the next.
+  auto fill = [&](const char* name, ScalarType type, auto value) {
+    auto& f = cloud.AddField(name, type);
+    for (int i = 0; i < 1000; ++i) f.values[i] = value(i);
+  };
+  fill("label", ScalarType::kUInt8, [](int i) { return i % 7; });
+  fill("intensity", ScalarType::kUInt16, [](int i) { return (i * 61) % 65536; });
+  fill("curvature", ScalarType::kFloat32, [](int i) { return static_cast<float>(0.001 * i); });
   return cloud;
 }
 

@@ -40,6 +40,8 @@ const char* ScalarTypeName(ScalarType type) {
 
 namespace {
 
+constexpr std::size_t kFieldsWithoutMove = 32;
+
 template <typename Fields>
 auto* FindIn(Fields& fields, const std::string& name) {
   for (auto& f : fields) {
@@ -51,6 +53,11 @@ auto* FindIn(Fields& fields, const std::string& name) {
 ScalarField& AddTo(std::vector<ScalarField>& fields, std::size_t n, const std::string& name,
                    ScalarType type, double fill) {
   if (ScalarField* existing = FindIn(fields, name)) return *existing;
+  // Room for kFieldsWithoutMove fields up front, so that the reference returned here stays valid
+  // while more fields are added (`auto& a = AddField(..); auto& b = AddField(..);`).
+  if (fields.size() == fields.capacity() && fields.size() < kFieldsWithoutMove) {
+    fields.reserve(kFieldsWithoutMove);
+  }
   fields.push_back(ScalarField{name, type, std::vector<double>(n, fill)});
   return fields.back();
 }

@@ -57,7 +57,9 @@ struct PointCloud {
 
   const ScalarField* FindField(const std::string& name) const;
   ScalarField* FindField(const std::string& name);
-  // Adds a field of size() values set to `fill`, or returns the existing one of that name.
+  // Adds a field of size() values set to `fill`, or returns the existing one of that name. The
+  // reference stays valid while fields are added up to 32 in all (room is reserved for them);
+  // beyond that, look fields up again with FindField.
   ScalarField& AddField(const std::string& name, ScalarType type, double fill = 0.0);
 
   // Throws tk::Error naming `source` when a normal/colour/field array has the wrong length or a
