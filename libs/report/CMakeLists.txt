@@ -2,5 +2,6 @@
 tk_library(report
   SOURCES
     src/figures.cpp
+    src/top_view.cpp
   PUBLIC_DEPS tk_io
   PRIVATE_DEPS opencv_core opencv_imgproc opencv_imgcodecs)

@@ -29,3 +29,8 @@ tk_test(synth_roadway_e2e_test
   LABELS e2e)
 add_dependencies(synth_roadway_e2e_test synth)
 target_compile_definitions(synth_roadway_e2e_test PRIVATE TK_TEST_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+tk_test(sfm_tool_test
+  SOURCES sfm_tool_test.cpp
+  DEPS tk_io tk_sfm_testing nlohmann_json::nlohmann_json
+  LABELS e2e)
+add_dependencies(sfm_tool_test sfm)

@@ -1,0 +1,83 @@
+// Incremental structure from motion (seeds/001 §2.5(1)): initial pair by the essential matrix,
+// then one image at a time by PnP, triangulation of the new tracks, local bundle adjustment after
+// each registration and global adjustment as the model grows and at the end, with outlier
+// filtering by reprojection error and triangulation angle and retriangulation of the tracks that
+// failed earlier.
+//
+// Works on a Reconstruction whose images, keypoints, cameras and pairs are filled and whose tracks
+// were built (BuildTracks). Failure: throws tk::Error with what to do when there is no pair with
+// enough verified matches or no pair passes the initial-pair tests; images that cannot be
+// registered are left unregistered and listed in the summary (the model split).
+#pragma once
+
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "tk/core/progress.hpp"
+#include "tk/sfm/bundle_adjustment.hpp"
+#include "tk/sfm/reconstruction.hpp"
+
+namespace tk::sfm {
+
+struct MapperOptions {
+  int min_num_matches = 15;            // pairs with fewer verified matches are ignored
+  // Initial pair.
+  int init_min_num_inliers = 100;      // essential-matrix inliers
+  double init_min_tri_angle_deg = 4.0; // median triangulation angle of the pair's points
+  double init_max_homography_ratio = 0.95;  // H inliers / E inliers above this: no baseline
+  int init_max_pairs_tried = 40;       // candidate pairs, most matches first
+  std::optional<std::pair<std::string, std::string>> init_pair;  // image names given by the user
+  // Registration.
+  double abs_pose_max_error_px = 8.0;  // PnP RANSAC threshold
+  int abs_pose_min_num_inliers = 30;
+  double abs_pose_min_inlier_ratio = 0.25;
+  int max_registration_trials = 2;     // failed PnP attempts per image before it is given up
+  // Triangulation and filtering.
+  double max_reproj_error_px = 4.0;    // an observation further from its point is an outlier
+  double min_tri_angle_deg = 1.5;      // a point seen under less (max over its views) is dropped
+  double essential_max_error_px = 4.0; // RANSAC threshold of the initial essential matrix
+  // Bundle adjustment.
+  int local_ba_num_images = 6;         // the new image and its best-connected neighbours
+  double global_ba_images_ratio = 1.1; // global BA when the model grew by this factor
+  int global_ba_min_new_images = 5;    // ... or by this many images
+  int local_ba_max_iterations = 25;
+  int global_ba_max_iterations = 50;
+  int retriangulate_rounds = 2;        // final rounds of retriangulation + global BA
+  BundleAdjustmentOptions ba;
+  std::uint64_t seed = 1;
+
+  bool Check(std::string* why) const;
+};
+
+struct InitialPairInfo {
+  std::string image1, image2;
+  std::size_t num_matches = 0;
+  std::size_t num_essential_inliers = 0;
+  double homography_ratio = 0.0;
+  double median_tri_angle_deg = 0.0;
+  std::size_t num_points = 0;
+};
+
+struct MapperSummary {
+  InitialPairInfo initial_pair;
+  std::vector<std::string> unregistered_images;  // non-empty: the model split
+  int local_ba_runs = 0;
+  int global_ba_runs = 0;
+  int local_ba_iterations = 0;
+  int global_ba_iterations = 0;
+  double local_ba_seconds = 0.0;
+  double global_ba_seconds = 0.0;
+  double registration_seconds = 0.0;   // PnP
+  double triangulation_seconds = 0.0;  // triangulation, filtering, retriangulation
+  std::size_t num_filtered_observations = 0;
+  std::size_t num_retriangulated = 0;
+  std::vector<std::string> warnings;
+};
+
+MapperSummary RunIncrementalMapper(const MapperOptions& options, core::Progress& progress,
+                                   Reconstruction* reconstruction);
+
+}  // namespace tk::sfm

@@ -1,0 +1,482 @@
+// Ceres lives in this file only. GCC 12 reports -Warray-bounds false positives inside Ceres' Jet
+// autodiff (ceres/jet.h, inlined into our cost functors); they are not ours to fix.
+#pragma GCC diagnostic ignored "-Warray-bounds"
+#include "tk/sfm/bundle_adjustment.hpp"
+
+#include <ceres/ceres.h>
+
+#include <Eigen/Geometry>
+#include <algorithm>
+#include <array>
+#include <chrono>
+#include <cmath>
+#include <map>
+#include <set>
+
+#include "tk/core/error.hpp"
+#include "tk/sfm/estimators.hpp"
+
+namespace tk::sfm {
+namespace {
+
+using geometry::CameraModel;
+
+// Pixel from normalised coordinates for the COLMAP models (camera.hpp gives the formulas).
+template <typename T>
+void ImgFromCam(CameraModel model, const T* p, const T& x, const T& y, T* u, T* v) {
+  T fx, fy, cx, cy, k1 = T(0), k2 = T(0), p1 = T(0), p2 = T(0), k3 = T(0), k4 = T(0), k5 = T(0),
+                    k6 = T(0);
+  switch (model) {
+    case CameraModel::kSimplePinhole:
+      fx = fy = p[0]; cx = p[1]; cy = p[2];
+      break;
+    case CameraModel::kPinhole:
+      fx = p[0]; fy = p[1]; cx = p[2]; cy = p[3];
+      break;
+    case CameraModel::kSimpleRadial:
+      fx = fy = p[0]; cx = p[1]; cy = p[2]; k1 = p[3];
+      break;
+    case CameraModel::kRadial:
+      fx = fy = p[0]; cx = p[1]; cy = p[2]; k1 = p[3]; k2 = p[4];
+      break;
+    case CameraModel::kOpenCV:
+      fx = p[0]; fy = p[1]; cx = p[2]; cy = p[3]; k1 = p[4]; k2 = p[5]; p1 = p[6]; p2 = p[7];
+      break;
+    case CameraModel::kFullOpenCV:
+    default:
+      fx = p[0]; fy = p[1]; cx = p[2]; cy = p[3]; k1 = p[4]; k2 = p[5]; p1 = p[6]; p2 = p[7];
+      k3 = p[8]; k4 = p[9]; k5 = p[10]; k6 = p[11];
+      break;
+  }
+  const T r2 = x * x + y * y;
+  const T radial = (T(1) + r2 * (k1 + r2 * (k2 + r2 * k3))) / (T(1) + r2 * (k4 + r2 * (k5 + r2 * k6)));
+  const T xd = x * radial + T(2) * p1 * x * y + p2 * (r2 + T(2) * x * x);
+  const T yd = y * radial + p1 * (r2 + T(2) * y * y) + T(2) * p2 * x * y;
+  *u = fx * xd + cx;
+  *v = fy * yd + cy;
+}
+
+template <int kNumParams>
+struct ReprojectionCost {
+  CameraModel model;
+  double observed_x, observed_y;
+
+  template <typename T>
+  bool operator()(const T* rotation, const T* translation, const T* point, const T* intrinsics,
+                  T* residual) const {
+    const Eigen::Map<const Eigen::Quaternion<T>> q(rotation);
+    const Eigen::Map<const Eigen::Matrix<T, 3, 1>> t(translation);
+    const Eigen::Map<const Eigen::Matrix<T, 3, 1>> X(point);
+    const Eigen::Matrix<T, 3, 1> p = q * X + t;
+    const T x = p.x() / p.z();
+    const T y = p.y() / p.z();
+    T u, v;
+    ImgFromCam(model, intrinsics, x, y, &u, &v);
+    residual[0] = u - T(observed_x);
+    residual[1] = v - T(observed_y);
+    return true;
+  }
+};
+
+// Intrinsics held: captured as constants, so the Jets carry only the pose and the point.
+struct FixedIntrinsicsCost {
+  CameraModel model;
+  std::array<double, 12> intrinsics;
+  double observed_x, observed_y;
+
+  template <typename T>
+  bool operator()(const T* rotation, const T* translation, const T* point, T* residual) const {
+    const Eigen::Map<const Eigen::Quaternion<T>> q(rotation);
+    const Eigen::Map<const Eigen::Matrix<T, 3, 1>> t(translation);
+    const Eigen::Map<const Eigen::Matrix<T, 3, 1>> X(point);
+    const Eigen::Matrix<T, 3, 1> p = q * X + t;
+    T params[12];
+    for (int i = 0; i < 12; ++i) params[i] = T(intrinsics[static_cast<std::size_t>(i)]);
+    T u, v;
+    ImgFromCam(model, params, p.x() / p.z(), p.y() / p.z(), &u, &v);
+    residual[0] = u - T(observed_x);
+    residual[1] = v - T(observed_y);
+    return true;
+  }
+};
+
+// Pose and intrinsics held (an image outside a local adjustment window): only the point moves.
+struct FixedPoseCost {
+  CameraModel model;
+  std::array<double, 12> intrinsics;
+  Eigen::Matrix3d R;
+  Eigen::Vector3d t;
+  double observed_x, observed_y;
+
+  template <typename T>
+  bool operator()(const T* point, T* residual) const {
+    const Eigen::Map<const Eigen::Matrix<T, 3, 1>> X(point);
+    const Eigen::Matrix<T, 3, 1> p = R.cast<T>() * X + t.cast<T>();
+    T params[12];
+    for (int i = 0; i < 12; ++i) params[i] = T(intrinsics[static_cast<std::size_t>(i)]);
+    T u, v;
+    ImgFromCam(model, params, p.x() / p.z(), p.y() / p.z(), &u, &v);
+    residual[0] = u - T(observed_x);
+    residual[1] = v - T(observed_y);
+    return true;
+  }
+};
+
+std::array<double, 12> Padded(const std::vector<double>& params) {
+  std::array<double, 12> out{};
+  std::copy(params.begin(), params.end(), out.begin());
+  return out;
+}
+
+ceres::CostFunction* MakeCost(CameraModel model, const Eigen::Vector2d& pixel) {
+  switch (geometry::NumParams(model)) {
+    case 3:
+      return new ceres::AutoDiffCostFunction<ReprojectionCost<3>, 2, 4, 3, 3, 3>(
+          new ReprojectionCost<3>{model, pixel.x(), pixel.y()});
+    case 4:
+      return new ceres::AutoDiffCostFunction<ReprojectionCost<4>, 2, 4, 3, 3, 4>(
+          new ReprojectionCost<4>{model, pixel.x(), pixel.y()});
+    case 5:
+      return new ceres::AutoDiffCostFunction<ReprojectionCost<5>, 2, 4, 3, 3, 5>(
+          new ReprojectionCost<5>{model, pixel.x(), pixel.y()});
+    case 8:
+      return new ceres::AutoDiffCostFunction<ReprojectionCost<8>, 2, 4, 3, 3, 8>(
+          new ReprojectionCost<8>{model, pixel.x(), pixel.y()});
+    case 12:
+      return new ceres::AutoDiffCostFunction<ReprojectionCost<12>, 2, 4, 3, 3, 12>(
+          new ReprojectionCost<12>{model, pixel.x(), pixel.y()});
+    default:
+      throw Error("bundle adjustment: unsupported camera model");
+  }
+}
+
+ceres::LossFunction* MakeLoss(RobustLoss loss, double scale) {
+  switch (loss) {
+    case RobustLoss::kHuber: return new ceres::HuberLoss(scale);
+    case RobustLoss::kCauchy: return new ceres::CauchyLoss(scale);
+    case RobustLoss::kTrivial:
+    default: return nullptr;
+  }
+}
+
+// Indices of the intrinsics held constant, given what is refined.
+std::vector<int> ConstantIntrinsics(CameraModel model, const BundleAdjustmentOptions& o) {
+  const bool two_focals = model == CameraModel::kPinhole || model == CameraModel::kOpenCV ||
+                          model == CameraModel::kFullOpenCV;
+  const int n = static_cast<int>(geometry::NumParams(model));
+  const int focal_end = two_focals ? 2 : 1;
+  const int pp_end = focal_end + 2;
+  std::vector<int> constant;
+  for (int i = 0; i < n; ++i) {
+    const bool refine = i < focal_end ? o.refine_focal_length
+                        : i < pp_end  ? o.refine_principal_point
+                                      : o.refine_distortion;
+    if (!refine) constant.push_back(i);
+  }
+  return constant;
+}
+
+struct PoseBlock {
+  double q[4];  // x y z w (Eigen's storage order)
+  double t[3];
+};
+
+struct SampsonCost {
+  Eigen::Vector2d x1, x2;
+  template <typename T>
+  bool operator()(const T* rotation, const T* translation, T* residual) const {
+    const Eigen::Map<const Eigen::Quaternion<T>> q(rotation);
+    const Eigen::Matrix<T, 3, 1> t(translation[0], translation[1], translation[2]);
+    Eigen::Matrix<T, 3, 3> tx;
+    tx << T(0), -t.z(), t.y(), t.z(), T(0), -t.x(), -t.y(), t.x(), T(0);
+    const Eigen::Matrix<T, 3, 3> E = tx * q.toRotationMatrix();
+    const Eigen::Matrix<T, 3, 1> a(T(x1.x()), T(x1.y()), T(1));
+    const Eigen::Matrix<T, 3, 1> b(T(x2.x()), T(x2.y()), T(1));
+    const Eigen::Matrix<T, 3, 1> Ea = E * a;
+    const Eigen::Matrix<T, 3, 1> Etb = E.transpose() * b;
+    const T num = b.dot(Ea);
+    const T den = Ea.x() * Ea.x() + Ea.y() * Ea.y() + Etb.x() * Etb.x() + Etb.y() * Etb.y();
+    residual[0] = num / ceres::sqrt(den + T(1e-30));
+    return true;
+  }
+};
+
+}  // namespace
+
+void RefineRelativePose(const std::vector<Eigen::Vector2d>& points1,
+                        const std::vector<Eigen::Vector2d>& points2, double max_error,
+                        RelativePose* pose) {
+  Eigen::Quaterniond q = pose->cam2_from_cam1.rotation.normalized();
+  double qv[4] = {q.x(), q.y(), q.z(), q.w()};
+  Eigen::Vector3d t = pose->cam2_from_cam1.translation.normalized();
+  double tv[3] = {t.x(), t.y(), t.z()};
+  ceres::Problem problem;
+  for (std::size_t i = 0; i < points1.size(); ++i) {
+    if (!pose->inlier_mask[i]) continue;
+    problem.AddResidualBlock(new ceres::AutoDiffCostFunction<SampsonCost, 1, 4, 3>(
+                                 new SampsonCost{points1[i], points2[i]}),
+                             new ceres::CauchyLoss(max_error), qv, tv);
+  }
+  if (problem.NumResidualBlocks() < 6) return;
+  problem.SetManifold(qv, new ceres::EigenQuaternionManifold);
+  problem.SetManifold(tv, new ceres::SphereManifold<3>);
+  ceres::Solver::Options options;
+  options.linear_solver_type = ceres::DENSE_QR;
+  options.logging_type = ceres::SILENT;
+  options.max_num_iterations = 50;
+  ceres::Solver::Summary summary;
+  ceres::Solve(options, &problem, &summary);
+  if (!summary.IsSolutionUsable()) return;
+  q = Eigen::Quaterniond(qv[3], qv[0], qv[1], qv[2]).normalized();
+  t = Eigen::Vector3d(tv[0], tv[1], tv[2]).normalized();
+  pose->cam2_from_cam1 = geometry::Rigid3d(q, t);
+  Eigen::Matrix3d tx;
+  tx << 0, -t.z(), t.y(), t.z(), 0, -t.x(), -t.y(), t.x(), 0;
+  pose->essential = tx * q.toRotationMatrix();
+}
+
+RobustLoss RobustLossFromName(const std::string& name) {
+  if (name == "trivial" || name == "none") return RobustLoss::kTrivial;
+  if (name == "huber") return RobustLoss::kHuber;
+  if (name == "cauchy") return RobustLoss::kCauchy;
+  throw UsageError("unknown robust loss '" + name + "' (trivial, huber, cauchy)");
+}
+
+BaLinearSolver BaLinearSolverFromName(const std::string& name) {
+  if (name == "auto") return BaLinearSolver::kAuto;
+  if (name == "dense_schur") return BaLinearSolver::kDenseSchur;
+  if (name == "sparse_schur") return BaLinearSolver::kSparseSchur;
+  if (name == "iterative_schur") return BaLinearSolver::kIterativeSchur;
+  throw UsageError("unknown linear solver '" + name +
+                   "' (auto, dense_schur, sparse_schur, iterative_schur)");
+}
+
+const char* BaLinearSolverName(BaLinearSolver solver) {
+  switch (solver) {
+    case BaLinearSolver::kDenseSchur: return "dense_schur";
+    case BaLinearSolver::kSparseSchur: return "sparse_schur";
+    case BaLinearSolver::kIterativeSchur: return "iterative_schur";
+    case BaLinearSolver::kAuto:
+    default: return "auto";
+  }
+}
+
+bool BundleAdjustmentOptions::Check(std::string* why) const {
+  if (!(loss_scale_px > 0) || !std::isfinite(loss_scale_px)) {
+    *why = "the robust loss scale must be a positive number of pixels";
+    return false;
+  }
+  if (max_iterations < 1) {
+    *why = "bundle adjustment needs at least one iteration";
+    return false;
+  }
+  if (!(function_tolerance > 0)) {
+    *why = "the function tolerance must be positive";
+    return false;
+  }
+  return true;
+}
+
+BundleAdjustmentSummary BundleAdjust(const BundleAdjustmentConfig& config,
+                                     const BundleAdjustmentOptions& options,
+                                     Reconstruction* reconstruction) {
+  Reconstruction& rec = *reconstruction;
+  const auto start = std::chrono::steady_clock::now();
+  BundleAdjustmentSummary summary;
+
+  std::set<int> variable(config.variable_images.begin(), config.variable_images.end());
+  std::set<int> constant(config.constant_images.begin(), config.constant_images.end());
+  for (int i : constant) variable.erase(i);
+  std::set<int> track_set(config.tracks.begin(), config.tracks.end());
+  if (config.tracks.empty()) {
+    for (int i : variable) {
+      const SfmImage& image = rec.images[static_cast<std::size_t>(i)];
+      for (int t : image.track_of_keypoint) {
+        if (t >= 0 && rec.tracks[static_cast<std::size_t>(t)].triangulated) track_set.insert(t);
+      }
+    }
+  }
+  const std::set<int> constant_tracks(config.constant_tracks.begin(), config.constant_tracks.end());
+
+  std::map<int, PoseBlock> poses;
+  std::map<std::uint32_t, std::vector<double>> intrinsics;
+  const auto pose_of = [&](int i) -> PoseBlock& {
+    auto it = poses.find(i);
+    if (it != poses.end()) return it->second;
+    PoseBlock block;
+    const auto& pose = rec.images[static_cast<std::size_t>(i)].cam_from_world;
+    const Eigen::Quaterniond q = pose.rotation.normalized();
+    block.q[0] = q.x(); block.q[1] = q.y(); block.q[2] = q.z(); block.q[3] = q.w();
+    for (int c = 0; c < 3; ++c) block.t[c] = pose.translation[c];
+    return poses.emplace(i, block).first->second;
+  };
+
+  const bool refine_intrinsics = options.refine_focal_length || options.refine_principal_point ||
+                                 options.refine_distortion;
+  ceres::Problem::Options problem_options;
+  problem_options.loss_function_ownership = ceres::TAKE_OWNERSHIP;
+  ceres::Problem problem(problem_options);
+  double initial_sq = 0.0;
+  std::set<int> constant_pose_images;
+  for (int t : track_set) {
+    Track& track = rec.tracks[static_cast<std::size_t>(t)];
+    if (!track.triangulated) continue;
+    for (std::size_t e = 0; e < track.elements.size(); ++e) {
+      if (!track.in_point[e]) continue;
+      const TrackElement& el = track.elements[e];
+      const SfmImage& image = rec.images[static_cast<std::size_t>(el.image)];
+      if (!image.registered) continue;
+      if (!image.normalized[static_cast<std::size_t>(el.keypoint)].allFinite()) continue;
+      const bool is_variable = variable.count(el.image) > 0;
+      if (!is_variable) constant_pose_images.insert(el.image);
+      const geometry::Camera& camera = rec.CameraOf(image);
+      const Eigen::Vector2d& pixel = image.keypoints[static_cast<std::size_t>(el.keypoint)];
+      const double err = ReprojectionErrorPx(rec, track, el);
+      if (std::isfinite(err)) initial_sq += err * err;
+      ++summary.num_residuals;
+      if (!refine_intrinsics && !is_variable) {
+        const Eigen::Matrix3d R = image.cam_from_world.rotation.normalized().toRotationMatrix();
+        problem.AddResidualBlock(
+            new ceres::AutoDiffCostFunction<FixedPoseCost, 2, 3>(new FixedPoseCost{
+                camera.model, Padded(camera.params), R, image.cam_from_world.translation,
+                pixel.x(), pixel.y()}),
+            MakeLoss(options.loss, options.loss_scale_px), track.point_in_world.data());
+        continue;
+      }
+      PoseBlock& pose = pose_of(el.image);
+      if (!refine_intrinsics) {
+        problem.AddResidualBlock(
+            new ceres::AutoDiffCostFunction<FixedIntrinsicsCost, 2, 4, 3, 3>(
+                new FixedIntrinsicsCost{camera.model, Padded(camera.params), pixel.x(), pixel.y()}),
+            MakeLoss(options.loss, options.loss_scale_px), pose.q, pose.t,
+            track.point_in_world.data());
+        continue;
+      }
+      auto& params = intrinsics[image.camera_id];
+      if (params.empty()) params = camera.params;
+      problem.AddResidualBlock(MakeCost(camera.model, pixel),
+                               MakeLoss(options.loss, options.loss_scale_px), pose.q, pose.t,
+                               track.point_in_world.data(), params.data());
+    }
+    if (constant_tracks.count(t)) problem.SetParameterBlockConstant(track.point_in_world.data());
+  }
+  if (summary.num_residuals == 0) {
+    summary.message = "no observations to adjust";
+    return summary;
+  }
+  for (auto& [i, pose] : poses) {
+    problem.SetManifold(pose.q, new ceres::EigenQuaternionManifold);
+    if (constant_pose_images.count(i)) {
+      problem.SetParameterBlockConstant(pose.q);
+      problem.SetParameterBlockConstant(pose.t);
+    } else if (i == config.scale_image) {
+      int largest = 0;
+      for (int c = 1; c < 3; ++c) {
+        if (std::abs(pose.t[c]) > std::abs(pose.t[largest])) largest = c;
+      }
+      problem.SetManifold(pose.t, new ceres::SubsetManifold(3, {largest}));
+    }
+  }
+  for (auto& [camera_id, params] : intrinsics) {
+    const geometry::Camera& camera = rec.cameras.at(camera_id);
+    const std::vector<int> held = ConstantIntrinsics(camera.model, options);
+    if (held.size() == params.size()) {
+      problem.SetParameterBlockConstant(params.data());
+    } else if (!held.empty()) {
+      problem.SetManifold(params.data(),
+                          new ceres::SubsetManifold(static_cast<int>(params.size()), held));
+    }
+  }
+
+  ceres::Solver::Options solver_options;
+  BaLinearSolver solver = options.linear_solver;
+  if (solver == BaLinearSolver::kAuto) {
+    solver = variable.size() <= 50 ? BaLinearSolver::kDenseSchur : BaLinearSolver::kSparseSchur;
+  }
+  if (solver == BaLinearSolver::kSparseSchur &&
+      !ceres::IsSparseLinearAlgebraLibraryTypeAvailable(ceres::SUITE_SPARSE) &&
+      !ceres::IsSparseLinearAlgebraLibraryTypeAvailable(ceres::EIGEN_SPARSE)) {
+    solver = BaLinearSolver::kIterativeSchur;
+  }
+  switch (solver) {
+    case BaLinearSolver::kDenseSchur:
+      solver_options.linear_solver_type = ceres::DENSE_SCHUR;
+      break;
+    case BaLinearSolver::kSparseSchur:
+      solver_options.linear_solver_type = ceres::SPARSE_SCHUR;
+      break;
+    default:
+      solver_options.linear_solver_type = ceres::ITERATIVE_SCHUR;
+      solver_options.preconditioner_type = ceres::SCHUR_JACOBI;
+      break;
+  }
+  summary.solver = BaLinearSolverName(solver);
+  solver_options.max_num_iterations = options.max_iterations;
+  solver_options.function_tolerance = options.function_tolerance;
+  solver_options.gradient_tolerance = options.gradient_tolerance;
+  solver_options.parameter_tolerance = options.parameter_tolerance;
+  solver_options.num_threads = std::max(1, options.threads);
+  solver_options.minimizer_progress_to_stdout = false;
+  solver_options.logging_type = ceres::SILENT;
+  ceres::Solver::Summary ceres_summary;
+  ceres::Solve(solver_options, &problem, &ceres_summary);
+
+  for (const auto& [i, pose] : poses) {
+    SfmImage& image = rec.images[static_cast<std::size_t>(i)];
+    image.cam_from_world.rotation =
+        Eigen::Quaterniond(pose.q[3], pose.q[0], pose.q[1], pose.q[2]).normalized();
+    image.cam_from_world.translation = Eigen::Vector3d(pose.t[0], pose.t[1], pose.t[2]);
+  }
+  for (const auto& [camera_id, params] : intrinsics) rec.cameras.at(camera_id).params = params;
+  if (refine_intrinsics) rec.ComputeNormalized();
+
+  double final_sq = 0.0;
+  for (int t : track_set) {
+    const Track& track = rec.tracks[static_cast<std::size_t>(t)];
+    if (!track.triangulated) continue;
+    for (std::size_t e = 0; e < track.elements.size(); ++e) {
+      if (!track.in_point[e]) continue;
+      const double err = ReprojectionErrorPx(rec, track, track.elements[e]);
+      if (std::isfinite(err)) final_sq += err * err;
+    }
+  }
+  const double n = static_cast<double>(summary.num_residuals);
+  summary.initial_rms_px = std::sqrt(initial_sq / n);
+  summary.final_rms_px = std::sqrt(final_sq / n);
+  summary.iterations = static_cast<int>(ceres_summary.iterations.size());
+  summary.usable = ceres_summary.IsSolutionUsable();
+  summary.message = ceres_summary.message;
+  summary.seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return summary;
+}
+
+bool RefinePoint(const Reconstruction& rec,
+                 const std::vector<std::pair<int, Eigen::Vector2d>>& image_and_pixel,
+                 Eigen::Vector3d* point_in_world) {
+  ceres::Problem problem;
+  std::vector<PoseBlock> poses(image_and_pixel.size());
+  std::vector<std::vector<double>> intrinsics(image_and_pixel.size());
+  for (std::size_t j = 0; j < image_and_pixel.size(); ++j) {
+    const SfmImage& image = rec.images[static_cast<std::size_t>(image_and_pixel[j].first)];
+    const Eigen::Quaterniond q = image.cam_from_world.rotation.normalized();
+    poses[j].q[0] = q.x(); poses[j].q[1] = q.y(); poses[j].q[2] = q.z(); poses[j].q[3] = q.w();
+    for (int c = 0; c < 3; ++c) poses[j].t[c] = image.cam_from_world.translation[c];
+    const geometry::Camera& camera = rec.CameraOf(image);
+    intrinsics[j] = camera.params;
+    problem.AddResidualBlock(MakeCost(camera.model, image_and_pixel[j].second), nullptr,
+                             poses[j].q, poses[j].t, point_in_world->data(), intrinsics[j].data());
+    problem.SetParameterBlockConstant(poses[j].q);
+    problem.SetParameterBlockConstant(poses[j].t);
+    problem.SetParameterBlockConstant(intrinsics[j].data());
+  }
+  ceres::Solver::Options solver_options;
+  solver_options.linear_solver_type = ceres::DENSE_QR;
+  solver_options.logging_type = ceres::SILENT;
+  solver_options.max_num_iterations = 50;
+  ceres::Solver::Summary summary;
+  ceres::Solve(solver_options, &problem, &summary);
+  return summary.IsSolutionUsable() && point_in_world->allFinite();
+}
+
+}  // namespace tk::sfm

@@ -1,0 +1,560 @@
+#include "tk/sfm/incremental_mapper.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <map>
+#include <numeric>
+#include <set>
+
+#include "tk/core/error.hpp"
+#include "tk/sfm/estimators.hpp"
+
+namespace tk::sfm {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double Seconds(Clock::time_point start) {
+  return std::chrono::duration<double>(Clock::now() - start).count();
+}
+
+double Median(std::vector<double> values) {
+  if (values.empty()) return 0.0;
+  const auto mid = values.begin() + static_cast<std::ptrdiff_t>(values.size() / 2);
+  std::nth_element(values.begin(), mid, values.end());
+  return *mid;
+}
+
+class Mapper {
+ public:
+  Mapper(const MapperOptions& options, core::Progress& progress, Reconstruction* rec)
+      : options_(options), progress_(progress), rec_(*rec) {}
+
+  MapperSummary Run();
+
+ private:
+  SfmImage& Image(int i) { return rec_.images[static_cast<std::size_t>(i)]; }
+  Track& TrackAt(int t) { return rec_.tracks[static_cast<std::size_t>(t)]; }
+  double Focal(int i) { return rec_.CameraOf(Image(i)).MeanFocalLength(); }
+  Eigen::Vector3d Center(int i) { return geometry::CameraCenterInWorld(Image(i).cam_from_world); }
+
+  void ChooseAndRegisterInitialPair();
+  bool TryInitialPair(const ImagePair& pair, InitialPairInfo* info, geometry::Rigid3d* pose2);
+  std::vector<int> RankCandidates();
+  bool RegisterImage(int i);
+  void ContinueTracks(int i);
+  std::size_t TriangulateImage(int i);
+  bool TriangulateTrack(int t);
+  std::size_t Filter(const std::set<int>& tracks);
+  std::size_t FilterAll();
+  std::size_t Retriangulate();
+  void LocalBundleAdjust(int i);
+  void GlobalBundleAdjust();
+  double MaxTriangulationAngleDeg(const Track& track);
+  std::set<int> TracksOf(const std::vector<int>& images);
+
+  const MapperOptions& options_;
+  core::Progress& progress_;
+  Reconstruction& rec_;
+  MapperSummary summary_;
+  int init1_ = -1, init2_ = -1;
+  std::uint64_t ransac_calls_ = 0;
+};
+
+bool Mapper::TryInitialPair(const ImagePair& pair, InitialPairInfo* info,
+                            geometry::Rigid3d* pose2) {
+  const SfmImage& a = Image(pair.image1);
+  const SfmImage& b = Image(pair.image2);
+  std::vector<Eigen::Vector2d> p1, p2;
+  for (const io::ColmapMatch& m : pair.matches) {
+    const Eigen::Vector2d& x1 = a.normalized[m.point2D_idx1];
+    const Eigen::Vector2d& x2 = b.normalized[m.point2D_idx2];
+    if (!x1.allFinite() || !x2.allFinite()) continue;
+    p1.push_back(x1);
+    p2.push_back(x2);
+  }
+  info->image1 = a.name;
+  info->image2 = b.name;
+  info->num_matches = pair.matches.size();
+  RansacOptions ransac;
+  ransac.max_error =
+      options_.essential_max_error_px / (0.5 * (Focal(pair.image1) + Focal(pair.image2)));
+  ransac.seed = options_.seed + ransac_calls_++;
+  const auto relative = EstimateRelativePose(p1, p2, ransac);
+  if (!relative) return false;
+  info->num_essential_inliers = relative->num_inliers;
+  const std::size_t h_inliers = CountHomographyInliers(p1, p2, ransac);
+  info->homography_ratio =
+      static_cast<double>(h_inliers) / static_cast<double>(std::max<std::size_t>(1, relative->num_inliers));
+  const geometry::Rigid3d identity;
+  const std::vector<geometry::Matrix3x4d> P = {identity.ToMatrix3x4(),
+                                               relative->cam2_from_cam1.ToMatrix3x4()};
+  const Eigen::Vector3d c2 = geometry::CameraCenterInWorld(relative->cam2_from_cam1);
+  std::vector<double> angles;
+  for (std::size_t j = 0; j < p1.size(); ++j) {
+    if (!relative->inlier_mask[j]) continue;
+    const auto X = TriangulatePoint(P, {p1[j], p2[j]});
+    if (!X || !InFront(identity, *X) || !InFront(relative->cam2_from_cam1, *X)) continue;
+    angles.push_back(TriangulationAngleDeg(Eigen::Vector3d::Zero(), c2, *X));
+  }
+  info->num_points = angles.size();
+  info->median_tri_angle_deg = Median(angles);
+  *pose2 = relative->cam2_from_cam1;
+  return static_cast<int>(relative->num_inliers) >= options_.init_min_num_inliers &&
+         info->median_tri_angle_deg >= options_.init_min_tri_angle_deg &&
+         info->homography_ratio <= options_.init_max_homography_ratio;
+}
+
+void Mapper::ChooseAndRegisterInitialPair() {
+  std::vector<const ImagePair*> candidates;
+  for (const ImagePair& pair : rec_.pairs) {
+    if (static_cast<int>(pair.matches.size()) >= options_.min_num_matches) candidates.push_back(&pair);
+  }
+  if (candidates.empty()) {
+    throw Error("too few matches: no image pair has " + std::to_string(options_.min_num_matches) +
+                " or more verified matches; capture the face with more overlap (60-80 % between "
+                "neighbouring images) or check the matching step");
+  }
+  if (options_.init_pair) {
+    const auto& [n1, n2] = *options_.init_pair;
+    const ImagePair* chosen = nullptr;
+    for (const ImagePair* pair : candidates) {
+      const std::string& a = Image(pair->image1).name;
+      const std::string& b = Image(pair->image2).name;
+      if ((a == n1 && b == n2) || (a == n2 && b == n1)) chosen = pair;
+    }
+    if (!chosen) {
+      throw Error("--init-pair " + n1 + "," + n2 + ": these images are not a pair with " +
+                  std::to_string(options_.min_num_matches) +
+                  " or more verified matches in the database; choose another pair");
+    }
+    candidates = {chosen};
+  } else {
+    std::stable_sort(candidates.begin(), candidates.end(),
+                     [](const ImagePair* x, const ImagePair* y) {
+                       return x->matches.size() > y->matches.size();
+                     });
+    if (static_cast<int>(candidates.size()) > options_.init_max_pairs_tried) {
+      candidates.resize(static_cast<std::size_t>(options_.init_max_pairs_tried));
+    }
+  }
+  double best_score = -1.0;
+  const ImagePair* best = nullptr;
+  geometry::Rigid3d best_pose;
+  InitialPairInfo best_info, last_info;
+  for (const ImagePair* pair : candidates) {
+    InitialPairInfo info;
+    geometry::Rigid3d pose2;
+    const bool ok = TryInitialPair(*pair, &info, &pose2);
+    last_info = info;
+    if (!ok) continue;
+    // Many well-triangulated points, saturating in angle at twice the minimum.
+    const double score = static_cast<double>(info.num_points) *
+                         std::min(1.0, info.median_tri_angle_deg / (2.0 * options_.init_min_tri_angle_deg));
+    if (score > best_score) {
+      best_score = score;
+      best = pair;
+      best_pose = pose2;
+      best_info = info;
+    }
+  }
+  if (!best) {
+    char buf[512];
+    std::snprintf(buf, sizeof buf,
+                  "no initial pair: none of the %zu pairs tried has >= %d essential inliers, a "
+                  "median triangulation angle >= %.1f deg and a homography/essential inlier "
+                  "ratio <= %.2f (last tried %s-%s: %zu inliers, %.2f deg, ratio %.2f); take "
+                  "images from further apart (more baseline), or name a pair with --init-pair",
+                  candidates.size(), options_.init_min_num_inliers, options_.init_min_tri_angle_deg,
+                  options_.init_max_homography_ratio, last_info.image1.c_str(),
+                  last_info.image2.c_str(), last_info.num_essential_inliers,
+                  last_info.median_tri_angle_deg, last_info.homography_ratio);
+    throw Error(buf);
+  }
+  init1_ = best->image1;
+  init2_ = best->image2;
+  Image(init1_).cam_from_world = geometry::Rigid3d();
+  Image(init1_).registered = true;
+  Image(init2_).cam_from_world = best_pose;
+  Image(init2_).registered = true;
+  TriangulateImage(init2_);
+  best_info.num_points = rec_.NumPoints();
+  summary_.initial_pair = best_info;
+  GlobalBundleAdjust();
+  FilterAll();
+  progress_.Advance(2);
+}
+
+double Mapper::MaxTriangulationAngleDeg(const Track& track) {
+  std::vector<Eigen::Vector3d> centers;
+  for (std::size_t e = 0; e < track.elements.size(); ++e) {
+    if (track.in_point[e]) centers.push_back(Center(track.elements[e].image));
+  }
+  double best = 0.0;
+  const std::size_t n = std::min<std::size_t>(centers.size(), 24);
+  for (std::size_t a = 0; a < n; ++a) {
+    for (std::size_t b = a + 1; b < centers.size(); ++b) {
+      best = std::max(best, TriangulationAngleDeg(centers[a], centers[b], track.point_in_world));
+    }
+  }
+  return best;
+}
+
+bool Mapper::TriangulateTrack(int t) {
+  Track& track = TrackAt(t);
+  std::vector<std::size_t> obs;
+  for (std::size_t e = 0; e < track.elements.size(); ++e) {
+    const TrackElement& el = track.elements[e];
+    if (Image(el.image).registered &&
+        Image(el.image).normalized[static_cast<std::size_t>(el.keypoint)].allFinite()) {
+      obs.push_back(e);
+    }
+  }
+  if (obs.size() < 2) return false;
+  const auto inliers_of = [&](const Eigen::Vector3d& X) {
+    std::vector<std::size_t> in;
+    Track probe;
+    probe.point_in_world = X;
+    for (std::size_t e : obs) {
+      const TrackElement& el = track.elements[e];
+      if (!InFront(Image(el.image).cam_from_world, X)) continue;
+      if (ReprojectionErrorPx(rec_, probe, el) <= options_.max_reproj_error_px) in.push_back(e);
+    }
+    return in;
+  };
+  const auto dlt = [&](const std::vector<std::size_t>& use) -> std::optional<Eigen::Vector3d> {
+    std::vector<geometry::Matrix3x4d> P;
+    std::vector<Eigen::Vector2d> x;
+    for (std::size_t e : use) {
+      const TrackElement& el = track.elements[e];
+      P.push_back(Image(el.image).cam_from_world.ToMatrix3x4());
+      x.push_back(Image(el.image).normalized[static_cast<std::size_t>(el.keypoint)]);
+    }
+    return TriangulatePoint(P, x);
+  };
+  std::vector<std::size_t> best_inliers;
+  if (const auto X = dlt(obs)) best_inliers = inliers_of(*X);
+  if (best_inliers.size() < obs.size()) {
+    // Some observation is wrong: try every pair of views (capped) and keep the largest consensus.
+    const std::size_t n = std::min<std::size_t>(obs.size(), 12);
+    for (std::size_t a = 0; a < n; ++a) {
+      for (std::size_t b = a + 1; b < n; ++b) {
+        const auto X = dlt({obs[a], obs[b]});
+        if (!X) continue;
+        auto in = inliers_of(*X);
+        if (in.size() > best_inliers.size()) best_inliers = std::move(in);
+      }
+    }
+  }
+  if (best_inliers.size() < 2) return false;
+  const auto X = dlt(best_inliers);
+  if (!X) return false;
+  const std::vector<std::size_t> final_inliers = inliers_of(*X);
+  if (final_inliers.size() < 2) return false;
+  std::fill(track.in_point.begin(), track.in_point.end(), 0);
+  for (std::size_t e : final_inliers) track.in_point[e] = 1;
+  track.point_in_world = *X;
+  if (MaxTriangulationAngleDeg(track) < options_.min_tri_angle_deg) {
+    std::fill(track.in_point.begin(), track.in_point.end(), 0);
+    return false;
+  }
+  track.triangulated = true;
+  return true;
+}
+
+std::size_t Mapper::TriangulateImage(int i) {
+  std::size_t added = 0;
+  for (int t : Image(i).track_of_keypoint) {
+    if (t < 0 || TrackAt(t).triangulated) continue;
+    if (TriangulateTrack(t)) ++added;
+  }
+  return added;
+}
+
+void Mapper::ContinueTracks(int i) {
+  const SfmImage& image = Image(i);
+  for (std::size_t k = 0; k < image.keypoints.size(); ++k) {
+    const int t = image.track_of_keypoint[k];
+    if (t < 0 || !TrackAt(t).triangulated) continue;
+    Track& track = TrackAt(t);
+    for (std::size_t e = 0; e < track.elements.size(); ++e) {
+      if (track.elements[e].image != i) continue;
+      if (InFront(image.cam_from_world, track.point_in_world) &&
+          ReprojectionErrorPx(rec_, track, track.elements[e]) <= options_.max_reproj_error_px) {
+        track.in_point[e] = 1;
+      }
+    }
+  }
+}
+
+std::vector<int> Mapper::RankCandidates() {
+  std::vector<std::pair<double, int>> scored;
+  for (std::size_t i = 0; i < rec_.images.size(); ++i) {
+    const SfmImage& image = rec_.images[i];
+    if (image.registered) continue;
+    const geometry::Camera& camera = rec_.CameraOf(image);
+    std::set<int> cells[3];
+    int visible = 0;
+    for (std::size_t k = 0; k < image.keypoints.size(); ++k) {
+      const int t = image.track_of_keypoint[k];
+      if (t < 0 || !TrackAt(t).triangulated) continue;
+      ++visible;
+      for (int l = 0; l < 3; ++l) {
+        const int dim = 2 << l;  // 2, 4, 8 cells per side
+        const int cx = std::clamp(static_cast<int>(image.keypoints[k].x() / camera.width * dim), 0, dim - 1);
+        const int cy = std::clamp(static_cast<int>(image.keypoints[k].y() / camera.height * dim), 0, dim - 1);
+        cells[l].insert(cy * dim + cx);
+      }
+    }
+    if (visible < options_.abs_pose_min_num_inliers) continue;
+    // COLMAP-like visibility pyramid: occupied cells weighted by the level's resolution.
+    double score = 0.0;
+    for (int l = 0; l < 3; ++l) score += static_cast<double>(cells[l].size()) * (2 << l);
+    scored.emplace_back(score + 1e-6 * visible, static_cast<int>(i));
+  }
+  std::stable_sort(scored.begin(), scored.end(),
+                   [](const auto& a, const auto& b) { return a.first > b.first; });
+  std::vector<int> order;
+  for (const auto& s : scored) order.push_back(s.second);
+  return order;
+}
+
+bool Mapper::RegisterImage(int i) {
+  SfmImage& image = Image(i);
+  std::vector<Eigen::Vector2d> x;
+  std::vector<Eigen::Vector3d> X;
+  for (std::size_t k = 0; k < image.keypoints.size(); ++k) {
+    const int t = image.track_of_keypoint[k];
+    if (t < 0 || !TrackAt(t).triangulated || !image.normalized[k].allFinite()) continue;
+    x.push_back(image.normalized[k]);
+    X.push_back(TrackAt(t).point_in_world);
+  }
+  if (static_cast<int>(x.size()) < options_.abs_pose_min_num_inliers) return false;
+  RansacOptions ransac;
+  ransac.max_error = options_.abs_pose_max_error_px / Focal(i);
+  ransac.seed = options_.seed + ransac_calls_++;
+  const auto pose = EstimateAbsolutePose(x, X, ransac);
+  if (!pose) return false;
+  if (static_cast<int>(pose->num_inliers) < options_.abs_pose_min_num_inliers ||
+      static_cast<double>(pose->num_inliers) <
+          options_.abs_pose_min_inlier_ratio * static_cast<double>(x.size())) {
+    return false;
+  }
+  image.cam_from_world = pose->cam_from_world;
+  image.registered = true;
+  return true;
+}
+
+std::set<int> Mapper::TracksOf(const std::vector<int>& images) {
+  std::set<int> out;
+  for (int i : images) {
+    for (int t : Image(i).track_of_keypoint) {
+      if (t >= 0 && TrackAt(t).triangulated) out.insert(t);
+    }
+  }
+  return out;
+}
+
+std::size_t Mapper::Filter(const std::set<int>& tracks) {
+  std::size_t removed = 0;
+  for (int t : tracks) {
+    Track& track = TrackAt(t);
+    if (!track.triangulated) continue;
+    for (std::size_t e = 0; e < track.elements.size(); ++e) {
+      if (!track.in_point[e]) continue;
+      const TrackElement& el = track.elements[e];
+      if (!InFront(Image(el.image).cam_from_world, track.point_in_world) ||
+          ReprojectionErrorPx(rec_, track, el) > options_.max_reproj_error_px) {
+        track.in_point[e] = 0;
+        ++removed;
+      }
+    }
+    if (track.NumObservations() < 2 || MaxTriangulationAngleDeg(track) < options_.min_tri_angle_deg) {
+      removed += track.NumObservations();
+      std::fill(track.in_point.begin(), track.in_point.end(), 0);
+      track.triangulated = false;
+    }
+  }
+  summary_.num_filtered_observations += removed;
+  return removed;
+}
+
+std::size_t Mapper::FilterAll() {
+  std::set<int> all;
+  for (std::size_t t = 0; t < rec_.tracks.size(); ++t) all.insert(static_cast<int>(t));
+  return Filter(all);
+}
+
+std::size_t Mapper::Retriangulate() {
+  std::size_t count = 0;
+  for (std::size_t t = 0; t < rec_.tracks.size(); ++t) {
+    Track& track = rec_.tracks[t];
+    if (track.triangulated) {
+      // Re-admit observations that fit the adjusted point.
+      for (std::size_t e = 0; e < track.elements.size(); ++e) {
+        const TrackElement& el = track.elements[e];
+        if (track.in_point[e] || !Image(el.image).registered) continue;
+        if (InFront(Image(el.image).cam_from_world, track.point_in_world) &&
+            ReprojectionErrorPx(rec_, track, el) <= options_.max_reproj_error_px) {
+          track.in_point[e] = 1;
+        }
+      }
+    } else if (TriangulateTrack(static_cast<int>(t))) {
+      ++count;
+    }
+  }
+  summary_.num_retriangulated += count;
+  return count;
+}
+
+void Mapper::LocalBundleAdjust(int i) {
+  // Neighbours: the registered images sharing the most points with image i.
+  std::map<int, int> shared;
+  for (int t : Image(i).track_of_keypoint) {
+    if (t < 0 || !TrackAt(t).triangulated) continue;
+    const Track& track = TrackAt(t);
+    for (std::size_t e = 0; e < track.elements.size(); ++e) {
+      if (track.in_point[e] && track.elements[e].image != i) ++shared[track.elements[e].image];
+    }
+  }
+  std::vector<std::pair<int, int>> ranked;
+  for (const auto& [image, count] : shared) ranked.emplace_back(count, image);
+  std::stable_sort(ranked.begin(), ranked.end(),
+                   [](const auto& a, const auto& b) { return a.first > b.first; });
+  BundleAdjustmentConfig config;
+  config.variable_images.push_back(i);
+  for (const auto& r : ranked) {
+    if (static_cast<int>(config.variable_images.size()) >= options_.local_ba_num_images) break;
+    config.variable_images.push_back(r.second);
+  }
+  config.constant_images.push_back(init1_);
+  config.scale_image = init2_;
+  BundleAdjustmentOptions ba = options_.ba;
+  ba.max_iterations = options_.local_ba_max_iterations;
+  // Intrinsics are refined only in global adjustment (a local window would bias them).
+  ba.refine_focal_length = ba.refine_principal_point = ba.refine_distortion = false;
+  const auto result = BundleAdjust(config, ba, &rec_);
+  ++summary_.local_ba_runs;
+  summary_.local_ba_iterations += result.iterations;
+  summary_.local_ba_seconds += result.seconds;
+  const auto start = Clock::now();
+  Filter(TracksOf(config.variable_images));
+  summary_.triangulation_seconds += Seconds(start);
+}
+
+void Mapper::GlobalBundleAdjust() {
+  BundleAdjustmentConfig config;
+  for (std::size_t i = 0; i < rec_.images.size(); ++i) {
+    if (rec_.images[i].registered) config.variable_images.push_back(static_cast<int>(i));
+  }
+  config.constant_images.push_back(init1_);
+  config.scale_image = init2_;
+  BundleAdjustmentOptions ba = options_.ba;
+  ba.max_iterations = options_.global_ba_max_iterations;
+  const auto result = BundleAdjust(config, ba, &rec_);
+  ++summary_.global_ba_runs;
+  summary_.global_ba_iterations += result.iterations;
+  summary_.global_ba_seconds += result.seconds;
+  if (!result.usable) summary_.warnings.push_back("global bundle adjustment: " + result.message);
+}
+
+MapperSummary Mapper::Run() {
+  progress_.Start("register images", rec_.images.size());
+  ChooseAndRegisterInitialPair();
+  std::vector<int> failures(rec_.images.size(), 0);
+  std::size_t registered_at_last_global = rec_.NumRegistered();
+  while (true) {
+    if (progress_.Cancelled()) throw Error("cancelled");
+    auto start = Clock::now();
+    int next = -1;
+    for (int i : RankCandidates()) {
+      if (failures[static_cast<std::size_t>(i)] >= options_.max_registration_trials) continue;
+      if (RegisterImage(i)) {
+        next = i;
+        break;
+      }
+      ++failures[static_cast<std::size_t>(i)];
+    }
+    summary_.registration_seconds += Seconds(start);
+    if (next < 0) break;
+    progress_.Advance();
+    start = Clock::now();
+    ContinueTracks(next);
+    TriangulateImage(next);
+    summary_.triangulation_seconds += Seconds(start);
+    LocalBundleAdjust(next);
+    const std::size_t n = rec_.NumRegistered();
+    if (static_cast<double>(n) >= options_.global_ba_images_ratio * static_cast<double>(registered_at_last_global) ||
+        static_cast<int>(n - registered_at_last_global) >= options_.global_ba_min_new_images) {
+      GlobalBundleAdjust();
+      start = Clock::now();
+      FilterAll();
+      Retriangulate();
+      summary_.triangulation_seconds += Seconds(start);
+      registered_at_last_global = n;
+      // Images that failed before may succeed on the grown model.
+      std::fill(failures.begin(), failures.end(), 0);
+    }
+  }
+  progress_.Finish();
+  for (int round = 0; round < std::max(1, options_.retriangulate_rounds); ++round) {
+    auto start = Clock::now();
+    Retriangulate();
+    summary_.triangulation_seconds += Seconds(start);
+    GlobalBundleAdjust();
+    start = Clock::now();
+    FilterAll();
+    summary_.triangulation_seconds += Seconds(start);
+  }
+  GlobalBundleAdjust();
+  for (Track& track : rec_.tracks) {
+    if (!track.triangulated) continue;
+    double sum = 0.0;
+    std::size_t n = 0;
+    for (std::size_t e = 0; e < track.elements.size(); ++e) {
+      if (!track.in_point[e]) continue;
+      sum += ReprojectionErrorPx(rec_, track, track.elements[e]);
+      ++n;
+    }
+    track.mean_error_px = n ? sum / static_cast<double>(n) : -1.0;
+  }
+  for (const SfmImage& image : rec_.images) {
+    if (!image.registered) summary_.unregistered_images.push_back(image.name);
+  }
+  return summary_;
+}
+
+}  // namespace
+
+bool MapperOptions::Check(std::string* why) const {
+  const auto fail = [&](const std::string& w) {
+    *why = w;
+    return false;
+  };
+  if (min_num_matches < 5) return fail("--min-num-matches must be at least 5");
+  if (init_min_num_inliers < 5) return fail("--init-min-inliers must be at least 5");
+  if (!(init_min_tri_angle_deg >= 0 && init_min_tri_angle_deg < 90)) return fail("--init-min-angle must be in [0, 90) deg");
+  if (!(max_reproj_error_px > 0)) return fail("--max-reproj-error must be positive");
+  if (!(abs_pose_max_error_px > 0)) return fail("--pnp-max-error must be positive");
+  if (!(essential_max_error_px > 0)) return fail("--essential-max-error must be positive");
+  if (!(min_tri_angle_deg >= 0 && min_tri_angle_deg < 90)) return fail("--min-tri-angle must be in [0, 90) deg");
+  if (abs_pose_min_num_inliers < 4) return fail("--pnp-min-inliers must be at least 4");
+  if (local_ba_num_images < 1) return fail("--local-ba-images must be at least 1");
+  if (!(global_ba_images_ratio > 1.0)) return fail("--global-ba-ratio must be above 1");
+  return ba.Check(why);
+}
+
+MapperSummary RunIncrementalMapper(const MapperOptions& options, core::Progress& progress,
+                                   Reconstruction* reconstruction) {
+  std::string why;
+  if (!options.Check(&why)) throw UsageError(why);
+  if (reconstruction->images.size() < 2) {
+    throw Error("structure from motion needs at least two images; the database holds " +
+                std::to_string(reconstruction->images.size()));
+  }
+  Mapper mapper(options, progress, reconstruction);
+  return mapper.Run();
+}
+
+}  // namespace tk::sfm

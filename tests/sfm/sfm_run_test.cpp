@@ -1,0 +1,174 @@
+// The whole sfm step on synthetic correspondence scenes with the tunnel capture geometry: every
+// image registered, poses against the truth after a similarity alignment, reprojection error,
+// scale from a scale bar, the tunnel frame from control points, and the explicit failures.
+#include <gtest/gtest.h>
+
+#include <Eigen/Geometry>
+#include <nlohmann/json.hpp>
+
+#include "synthetic_scene.hpp"
+#include "tk/core/error.hpp"
+#include "tk/core/progress.hpp"
+#include "tk/io/colmap_database.hpp"
+#include "tk/sfm/sfm_run.hpp"
+#include "tk/testing/temp_dir.hpp"
+
+namespace {
+
+// The acceptance bars.
+constexpr double kMaxCenterErrorOfExtent = 0.005;  // camera centres within 0.5 % of the extent
+constexpr double kMaxRotationErrorDeg = 0.2;
+constexpr double kMaxMeanReprojPx = 1.0;
+constexpr double kMaxScaleError = 0.005;
+
+struct PoseErrors {
+  double max_center_error = 0.0;  // in truth units
+  double max_rotation_deg = 0.0;
+  double scale = 1.0;             // of the alignment truth_from_model
+};
+
+PoseErrors Compare(const tk::testing::SyntheticScene& truth, const tk::sfm::SfmRun& run) {
+  std::vector<Eigen::Vector3d> model, world;
+  std::vector<std::pair<std::size_t, std::size_t>> pairs;
+  for (std::size_t i = 0; i < run.reconstruction.images.size(); ++i) {
+    const auto& image = run.reconstruction.images[i];
+    if (!image.registered) continue;
+    const std::size_t t = static_cast<std::size_t>(
+        std::find(truth.names.begin(), truth.names.end(), image.name) - truth.names.begin());
+    model.push_back(tk::geometry::CameraCenterInWorld(image.cam_from_world));
+    world.push_back(tk::geometry::CameraCenterInWorld(truth.cams_from_world[t]));
+    pairs.emplace_back(i, t);
+  }
+  const auto truth_from_model = tk::geometry::EstimateSim3d(model, world, true);
+  PoseErrors e;
+  e.scale = truth_from_model.scale;
+  for (std::size_t j = 0; j < pairs.size(); ++j) {
+    e.max_center_error = std::max(e.max_center_error, (truth_from_model * model[j] - world[j]).norm());
+    const auto aligned = truth_from_model.TransformPose(run.reconstruction.images[pairs[j].first].cam_from_world);
+    e.max_rotation_deg = std::max(
+        e.max_rotation_deg,
+        aligned.rotation.angularDistance(truth.cams_from_world[pairs[j].second].rotation) * 180 / M_PI);
+  }
+  return e;
+}
+
+tk::sfm::SfmOptions Options(const std::filesystem::path& db) {
+  tk::sfm::SfmOptions options;
+  options.database = db;
+  options.mapper.ba.threads = 2;
+  return options;
+}
+
+TEST(RunSfm, DefaultCaptureRegistersEveryImageAccurately) {
+  tk::testing::TempDir dir;
+  tk::testing::SyntheticSceneOptions scene_options;  // 3 stations x 5 images
+  const auto truth = tk::testing::WriteSyntheticScene(scene_options, dir / "db.db",
+                                                      dir / "markers.csv", dir / "control.csv");
+  auto options = Options(dir / "db.db");
+  options.detections_csv = dir / "markers.csv";
+  options.scale_bars.push_back({"1", "2", (truth.markers.at("1") - truth.markers.at("2")).norm()});
+  const auto run = tk::sfm::RunSfm(options, tk::core::NullProgress());
+  EXPECT_EQ(run.reconstruction.NumRegistered(), truth.names.size());
+  EXPECT_TRUE(run.mapper.unregistered_images.empty());
+  const auto e = Compare(truth, run);
+  EXPECT_LT(e.max_center_error / truth.extent_m, kMaxCenterErrorOfExtent);
+  EXPECT_LT(e.max_rotation_deg, kMaxRotationErrorDeg);
+  EXPECT_LT(run.MeanReprojectionErrorPx(), kMaxMeanReprojPx);
+  EXPECT_NEAR(e.scale, 1.0, kMaxScaleError);  // the scale bar put the model in metres
+  EXPECT_EQ(run.frame, "scale_bar");
+  ASSERT_EQ(run.scale_bars.size(), 1u);
+  EXPECT_LT(std::abs(run.scale_bars[0].relative_error), 1e-9);  // the bar defines the scale
+  // 3000 face points, of which ~60 % fall into two or more of the 15 views.
+  EXPECT_GT(run.reconstruction.NumPoints(), 1200u);
+  EXPECT_GT(run.MeanTrackLength(), 3.0);
+  const auto json = tk::sfm::SfmResultsJson(run);
+  EXPECT_EQ(json["images_registered"], truth.names.size());
+  EXPECT_EQ(json["units"], "m");
+  RecordProperty("center_error_of_extent", std::to_string(e.max_center_error / truth.extent_m));
+  RecordProperty("rotation_error_deg", std::to_string(e.max_rotation_deg));
+  RecordProperty("scale_error", std::to_string(e.scale - 1.0));
+  std::printf("default capture: centre %.5f of extent, rotation %.4f deg, reproj %.3f px, scale %.5f\n",
+              e.max_center_error / truth.extent_m, e.max_rotation_deg,
+              run.MeanReprojectionErrorPx(), e.scale - 1.0);
+}
+
+TEST(RunSfm, SixtyImageCaptureWithControlPoints) {
+  tk::testing::TempDir dir;
+  tk::testing::SyntheticSceneOptions scene_options;
+  scene_options.stations = 10;
+  scene_options.images_per_station = 6;
+  scene_options.station_spacing_m = 0.5;
+  scene_options.across_spacing_m = 0.8;
+  scene_options.num_points = 2500;  // ~1500 points in the model; keeps the test near 25 s of CPU
+  scene_options.model = tk::geometry::CameraModel::kSimpleRadial;
+  scene_options.k1 = -0.08;
+  const auto truth = tk::testing::WriteSyntheticScene(scene_options, dir / "db.db",
+                                                      dir / "markers.csv", dir / "control.csv");
+  auto options = Options(dir / "db.db");
+  options.detections_csv = dir / "markers.csv";
+  options.control_points_csv = dir / "control.csv";
+  const auto run = tk::sfm::RunSfm(options, tk::core::NullProgress());
+  EXPECT_EQ(run.reconstruction.NumRegistered(), 60u);
+  const auto e = Compare(truth, run);
+  EXPECT_LT(e.max_center_error / truth.extent_m, kMaxCenterErrorOfExtent);
+  EXPECT_LT(e.max_rotation_deg, kMaxRotationErrorDeg);
+  EXPECT_LT(run.MeanReprojectionErrorPx(), kMaxMeanReprojPx);
+  // Control points put the model into the tunnel frame: the alignment to the truth is ~identity.
+  EXPECT_NEAR(e.scale, 1.0, kMaxScaleError);
+  EXPECT_EQ(run.frame, "control_points");
+  EXPECT_LT(run.control_rms_m, 0.01);
+  std::printf("60 images: centre %.5f of extent, rotation %.4f deg, reproj %.3f px, scale %.5f, "
+              "control rms %.4f m\n",
+              e.max_center_error / truth.extent_m, e.max_rotation_deg,
+              run.MeanReprojectionErrorPx(), e.scale - 1.0, run.control_rms_m);
+}
+
+TEST(RunSfm, WithoutScaleTheModelIsInArbitraryUnits) {
+  tk::testing::TempDir dir;
+  tk::testing::SyntheticSceneOptions scene_options;
+  scene_options.stations = 2;
+  scene_options.images_per_station = 4;
+  scene_options.num_points = 1500;
+  tk::testing::WriteSyntheticScene(scene_options, dir / "db.db");
+  const auto run = tk::sfm::RunSfm(Options(dir / "db.db"), tk::core::NullProgress());
+  EXPECT_EQ(run.frame, "arbitrary");
+  EXPECT_EQ(tk::sfm::SfmResultsJson(run)["units"], "arbitrary");
+  EXPECT_TRUE(std::any_of(run.warnings.begin(), run.warnings.end(), [](const std::string& w) {
+    return w.find("arbitrary units") != std::string::npos;
+  }));
+}
+
+std::string ErrorOf(const tk::sfm::SfmOptions& options) {
+  try {
+    tk::sfm::RunSfm(options, tk::core::NullProgress());
+  } catch (const tk::Error& e) {
+    return e.what();
+  }
+  return "";
+}
+
+TEST(RunSfm, FailuresSayWhatToDo) {
+  tk::testing::TempDir dir;
+  // No verified matches at all.
+  {
+    tk::io::ColmapDatabase db(dir / "empty.db", tk::io::ColmapDatabaseMode::kCreate);
+    const auto cam = db.AddCamera(tk::geometry::Camera::Create(tk::geometry::CameraModel::kPinhole, 1000, 800, 600), true);
+    db.AddImage({0, "a.png", cam, {}, {}});
+    db.AddImage({0, "b.png", cam, {}, {}});
+  }
+  EXPECT_NE(ErrorOf(Options(dir / "empty.db")).find("too few matches"), std::string::npos);
+  // Pure rotation about the centre: every pair fails the baseline test.
+  tk::testing::SyntheticSceneOptions scene_options;
+  scene_options.stations = 1;
+  scene_options.images_per_station = 3;
+  scene_options.across_spacing_m = 0.0;
+  scene_options.num_points = 800;
+  tk::testing::WriteSyntheticScene(scene_options, dir / "rot.db");
+  const std::string rot = ErrorOf(Options(dir / "rot.db"));
+  EXPECT_NE(rot.find("no initial pair"), std::string::npos) << rot;
+  EXPECT_NE(rot.find("baseline"), std::string::npos) << rot;
+  // A missing database.
+  EXPECT_NE(ErrorOf(Options(dir / "missing.db")).find("missing.db"), std::string::npos);
+}
+
+}  // namespace

@@ -1,0 +1,139 @@
+// sfm: incremental structure from motion with bundle adjustment (seeds/001 §2.5(1)). docs/sfm.md
+#include <nlohmann/json.hpp>
+
+#include "tk/core/cli.hpp"
+#include "tk/core/error.hpp"
+#include "tk/core/log.hpp"
+#include "tk/core/parallel.hpp"
+#include "tk/io/colmap_model.hpp"
+#include "tk/sfm/sfm_run.hpp"
+
+int main(int argc, char** argv) {
+  return tk::core::RunTool("sfm", [&] {
+    tk::core::ToolApp app(
+        "sfm",
+        "Incremental structure from motion on a COLMAP match database (written by `match`):\n"
+        "initial pair by the essential matrix, PnP registration, triangulation, Ceres bundle\n"
+        "adjustment (seeds/001 §2.5(1)). Writes a COLMAP model folder, a sparse PLY and a plan view.\n"
+        "  sfm matches.db --camera camera.yml -o sparse --ply sparse.ply --report sfm.json\n"
+        "  sfm matches.db --camera camera.yml -o sparse --detections markers.csv --scale-bar 1,2,2.0");
+    tk::sfm::SfmOptions options;
+    auto& mapper = options.mapper;
+    std::string database, output, format = "binary", ply, png, loss = "cauchy", solver = "auto",
+                camera, images, detections, control, init_pair;
+    std::vector<std::string> scale_bars;
+    auto& cli = app.cli();
+    cli.add_option("database", database, "COLMAP database with verified matches")->required();
+    cli.add_option("-o,--output", output, "Output COLMAP model folder (cameras, images, points3D)");
+    cli.add_option("--format", format, "Model folder format: binary or text")->capture_default_str();
+    cli.add_option("--ply", ply, "Sparse cloud PLY (colour, track_length, error [px])");
+    cli.add_option("--png", png, "Plan view of cameras and points (PNG)");
+    cli.add_option("--camera", camera, "Intrinsics YAML from `calibrate`, shared by every image");
+    cli.add_option("--focal-px", options.focal_px,
+                   "Focal length fallback [px] for the database's cameras (EXIF-like)");
+    cli.add_option("--image-path", images, "Folder of the images (point colours)");
+    cli.add_option("--refine-intrinsics", options.refine_intrinsics,
+                   "Refine focal length and distortion in global bundle adjustment")
+        ->capture_default_str();
+    cli.add_option("--detections", detections, "Marker detections CSV: image,id,x,y [px, COLMAP]");
+    cli.add_option("--scale-bar", scale_bars, "a,b,length: marker ids and distance [m] (repeatable)");
+    cli.add_option("--control-points", control, "Control points CSV: id,x,y,z [m, tunnel frame]");
+    cli.add_option("--init-pair", init_pair, "Initial pair: two image names, comma-separated");
+    cli.add_option("--min-num-matches", mapper.min_num_matches, "Pairs with fewer verified matches are ignored")
+        ->capture_default_str();
+    cli.add_option("--init-min-inliers", mapper.init_min_num_inliers, "Initial pair: essential inliers")
+        ->capture_default_str();
+    cli.add_option("--init-min-angle", mapper.init_min_tri_angle_deg,
+                   "Initial pair: median triangulation angle [deg]")
+        ->capture_default_str();
+    cli.add_option("--init-max-h-ratio", mapper.init_max_homography_ratio,
+                   "Initial pair: homography / essential inlier ratio at most")
+        ->capture_default_str();
+    cli.add_option("--essential-max-error", mapper.essential_max_error_px,
+                   "Initial pair: essential RANSAC threshold [px]")
+        ->capture_default_str();
+    cli.add_option("--pnp-max-error", mapper.abs_pose_max_error_px, "PnP RANSAC threshold [px]")
+        ->capture_default_str();
+    cli.add_option("--pnp-min-inliers", mapper.abs_pose_min_num_inliers, "PnP: minimum inliers")
+        ->capture_default_str();
+    cli.add_option("--pnp-min-inlier-ratio", mapper.abs_pose_min_inlier_ratio, "PnP: minimum inlier ratio")
+        ->capture_default_str();
+    cli.add_option("--max-reproj-error", mapper.max_reproj_error_px,
+                   "Observations further from their point are outliers [px]")
+        ->capture_default_str();
+    cli.add_option("--min-tri-angle", mapper.min_tri_angle_deg,
+                   "Points seen under a smaller angle are dropped [deg]")
+        ->capture_default_str();
+    cli.add_option("--local-ba-images", mapper.local_ba_num_images, "Images in local bundle adjustment")
+        ->capture_default_str();
+    cli.add_option("--global-ba-ratio", mapper.global_ba_images_ratio,
+                   "Global bundle adjustment when the model grew by this factor")
+        ->capture_default_str();
+    cli.add_option("--ba-loss", loss, "Robust loss: trivial, huber, cauchy")->capture_default_str();
+    cli.add_option("--ba-loss-scale", mapper.ba.loss_scale_px, "Robust loss scale [px]")
+        ->capture_default_str();
+    cli.add_option("--ba-solver", solver, "auto, dense_schur, sparse_schur, iterative_schur")
+        ->capture_default_str();
+    cli.add_option("--ba-max-iterations", mapper.global_ba_max_iterations,
+                   "Global bundle adjustment iterations")
+        ->capture_default_str();
+    if (!app.Parse(argc, argv)) return 0;
+
+    if (output.empty() && ply.empty() && png.empty() && app.common().report_path.empty()) {
+      throw tk::UsageError("nothing to write: give -o, --ply, --png or --report");
+    }
+    if (format != "binary" && format != "text") throw tk::UsageError("--format must be binary or text");
+    options.database = database;
+    options.camera_yaml = camera;
+    options.image_path = images;
+    options.detections_csv = detections;
+    options.control_points_csv = control;
+    for (const auto& s : scale_bars) options.scale_bars.push_back(tk::sfm::ParseScaleBar(s));
+    if (!init_pair.empty()) {
+      const auto comma = init_pair.find(',');
+      if (comma == std::string::npos || comma == 0 || comma + 1 == init_pair.size()) {
+        throw tk::UsageError("--init-pair: expected two image names separated by a comma");
+      }
+      mapper.init_pair = std::make_pair(init_pair.substr(0, comma), init_pair.substr(comma + 1));
+    }
+    mapper.ba.loss = tk::sfm::RobustLossFromName(loss);
+    mapper.ba.linear_solver = tk::sfm::BaLinearSolverFromName(solver);
+    mapper.ba.threads = tk::core::ThreadCount();
+    mapper.seed = app.common().seed;
+    std::string why;
+    if (!options.Check(&why)) throw tk::UsageError(why);
+
+    app.report().AddInput(database);
+    if (!camera.empty()) app.report().AddInput(camera);
+    if (!detections.empty()) app.report().AddInput(detections);
+    if (!control.empty()) app.report().AddInput(control);
+    const tk::sfm::SfmRun run = tk::sfm::RunSfm(options, app.progress());
+    for (const auto& w : run.warnings) {
+      tk::core::LogWarning(w);
+      app.report().AddWarning(w);
+    }
+    if (!output.empty()) {
+      tk::io::WriteColmapModel(output, tk::sfm::ToColmapModel(run.reconstruction),
+                               format == "text" ? tk::io::ColmapFormat::kText
+                                                : tk::io::ColmapFormat::kBinary);
+      app.report().AddOutput(output);
+    }
+    if (!ply.empty()) {
+      tk::sfm::WriteSparsePly(ply, run);
+      app.report().AddOutput(ply);
+    }
+    if (!png.empty()) {
+      tk::sfm::WriteSfmTopViewPng(png, run);
+      app.report().AddOutput(png);
+    }
+    app.report().results() = tk::sfm::SfmResultsJson(run);
+    for (const auto& [name, s] : run.stage_seconds) app.report().AddStage(name, s);
+    app.FinishReport();
+    char line[256];
+    std::snprintf(line, sizeof line, "registered %zu of %zu images, %zu points, mean reprojection error %.3f px",
+                  run.reconstruction.NumRegistered(), run.reconstruction.images.size(),
+                  run.reconstruction.NumPoints(), run.MeanReprojectionErrorPx());
+    tk::core::LogInfo(line);
+    return 0;
+  });
+}
