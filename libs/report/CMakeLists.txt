@@ -3,5 +3,6 @@ tk_library(report
   SOURCES
     src/figures.cpp
     src/top_view.cpp
+    src/profile_figures.cpp
   PUBLIC_DEPS tk_io
   PRIVATE_DEPS opencv_core opencv_imgproc opencv_imgcodecs)

@@ -1,0 +1,12 @@
+# Tunnel centreline, cross-sections, profile fits, over/under-break and deformation
+# (seeds/000 §2.3, §3.6). Eigen only; nanoflann stays behind tk_geometry's PointIndex.
+tk_library(tunnel
+  SOURCES
+    src/centreline.cpp
+    src/design.cpp
+    src/preprocess.cpp
+    src/profiles_run.cpp
+    src/section.cpp
+    src/spline.cpp
+  PUBLIC_DEPS tk_core tk_io tk_geometry Eigen3::Eigen
+  PRIVATE_DEPS nlohmann_json::nlohmann_json)

@@ -1,0 +1,380 @@
+#include "tk/tunnel/section.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <numeric>
+
+#include "tk/core/error.hpp"
+#include "tk/geometry/point_index.hpp"
+
+namespace tk::tunnel {
+
+namespace {
+constexpr double kPi = 3.14159265358979323846;
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+}  // namespace
+
+bool SectionPlacementOptions::Check(std::string* why) const {
+  auto fail = [&](const std::string& m) {
+    if (why) *why = m;
+    return false;
+  };
+  if (!(spacing_m > 0)) return fail("--spacing must be > 0");
+  if (!(min_spacing_m > 0) || min_spacing_m > spacing_m) {
+    return fail("--min-spacing must be > 0 and <= --spacing");
+  }
+  if (!(curvature_alpha >= 0) || !(curvature_reference_radius_m > 0)) {
+    return fail("--curvature-alpha must be >= 0 and --curvature-reference-radius > 0");
+  }
+  if (mode == SpacingMode::kList && chainages.empty()) return fail("--chainages: empty list");
+  if (!(end_margin_m >= 0)) return fail("--end-margin must be >= 0");
+  return true;
+}
+
+bool ProfileFitOptions::Check(std::string* why) const {
+  auto fail = [&](const std::string& m) {
+    if (why) *why = m;
+    return false;
+  };
+  if (!(thickness_m > 0)) return fail("--thickness must be > 0");
+  if (!(search_radius_m > 0)) return fail("--search-radius must be > 0");
+  if (min_points < 8) return fail("--min-points must be >= 8");
+  if (!(control_spacing_m > 0)) return fail("--profile-control-spacing must be > 0");
+  if (!(smoothing >= 0)) return fail("--profile-smoothing must be >= 0");
+  if (!(max_gap_deg > 0 && max_gap_deg < 360)) return fail("--max-gap must be in (0, 360)");
+  if (!(rmse_threshold_m > 0)) return fail("--rmse-threshold must be > 0");
+  if (sectors < 1 || sectors > 360) return fail("--sectors must be in [1, 360]");
+  if (curve_samples < 36) return fail("--curve-samples must be >= 36");
+  return true;
+}
+
+SectionFrame FrameAt(const Centreline& line, double s, double start_chainage_m) {
+  SectionFrame f;
+  f.s_m = s;
+  f.chainage_m = start_chainage_m + s;
+  f.origin = line.Point(s);
+  f.normal = line.Tangent(s);
+  f.curvature = line.Curvature(s);
+  Eigen::Vector3d right = f.normal.cross(Eigen::Vector3d::UnitZ());
+  if (right.norm() < 1e-6) right = f.normal.unitOrthogonal();  // a vertical shaft
+  f.right = right.normalized();
+  f.up = f.right.cross(f.normal).normalized();
+  return f;
+}
+
+std::vector<SectionFrame> PlaceSections(const Centreline& line,
+                                        const SectionPlacementOptions& options) {
+  std::vector<SectionFrame> out;
+  const double len = line.length();
+  const double lo = std::min(options.end_margin_m, 0.5 * len);
+  const double hi = len - lo;
+  switch (options.mode) {
+    case SpacingMode::kList:
+      for (double c : options.chainages) {
+        const double s = c - options.start_chainage_m;
+        if (s < lo - 1e-9 || s > hi + 1e-9) continue;  // the caller warns about these
+        out.push_back(FrameAt(line, s, options.start_chainage_m));
+      }
+      break;
+    case SpacingMode::kFixed:
+      for (double s = lo; s <= hi + 1e-9; s += options.spacing_m) {
+        out.push_back(FrameAt(line, s, options.start_chainage_m));
+      }
+      break;
+    case SpacingMode::kAdaptive: {
+      double s = lo;
+      while (s <= hi + 1e-9) {
+        out.push_back(FrameAt(line, s, options.start_chainage_m));
+        // The largest curvature over the next base step decides the step (no skipped bends).
+        double kappa = 0;
+        for (int i = 0; i <= 8; ++i) {
+          kappa = std::max(kappa, line.Curvature(std::min(hi, s + options.spacing_m * i / 8)));
+        }
+        const double k = std::min(1.0, kappa * options.curvature_reference_radius_m);
+        s += std::max(options.min_spacing_m, options.spacing_m / (1.0 + options.curvature_alpha * k));
+      }
+      break;
+    }
+  }
+  return out;
+}
+
+std::vector<Eigen::Vector2d> SlabPoints(const std::vector<Eigen::Vector3d>& points,
+                                        const geometry::PointIndex& index,
+                                        const SectionFrame& frame,
+                                        const ProfileFitOptions& options) {
+  std::vector<int> idx;
+  index.Radius(frame.origin, options.search_radius_m, &idx);
+  std::vector<Eigen::Vector2d> out;
+  const double half = 0.5 * options.thickness_m;
+  for (int i : idx) {
+    const Eigen::Vector3d d = points[static_cast<std::size_t>(i)] - frame.origin;
+    if (std::abs(d.dot(frame.normal)) < half) out.push_back({d.dot(frame.right), d.dot(frame.up)});
+  }
+  // Radius order depends on the tree; sort for a deterministic fit.
+  std::sort(out.begin(), out.end(), [](const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
+    return a.x() < b.x() || (a.x() == b.x() && a.y() < b.y());
+  });
+  return out;
+}
+
+double PolarDeg(const Eigen::Vector2d& q, const Eigen::Vector2d& c) {
+  double a = std::atan2(q.y() - c.y(), q.x() - c.x()) * 180.0 / kPi;
+  if (a < 0) a += 360.0;
+  if (a >= 360.0) a -= 360.0;
+  return a;
+}
+
+double PolygonArea(const std::vector<Eigen::Vector2d>& poly) {
+  double a = 0;
+  for (std::size_t i = 0; i < poly.size(); ++i) {
+    const auto& p = poly[i];
+    const auto& q = poly[(i + 1) % poly.size()];
+    a += p.x() * q.y() - q.x() * p.y();
+  }
+  return 0.5 * std::abs(a);
+}
+
+Eigen::Vector2d PolygonCentroid(const std::vector<Eigen::Vector2d>& poly) {
+  double a = 0;
+  Eigen::Vector2d c = Eigen::Vector2d::Zero();
+  for (std::size_t i = 0; i < poly.size(); ++i) {
+    const auto& p = poly[i];
+    const auto& q = poly[(i + 1) % poly.size()];
+    const double cr = p.x() * q.y() - q.x() * p.y();
+    a += cr;
+    c += (p + q) * cr;
+  }
+  return std::abs(a) > 1e-12 ? Eigen::Vector2d(c / (3 * a)) : poly.front();
+}
+
+double PolylineLength(const std::vector<Eigen::Vector2d>& poly, bool closed) {
+  double l = 0;
+  for (std::size_t i = 0; i + 1 < poly.size(); ++i) l += (poly[i + 1] - poly[i]).norm();
+  if (closed && poly.size() > 2) l += (poly.front() - poly.back()).norm();
+  return l;
+}
+
+double RayRadius(const std::vector<Eigen::Vector2d>& poly, bool closed, const Eigen::Vector2d& c,
+                 double angle_rad) {
+  const Eigen::Vector2d d(std::cos(angle_rad), std::sin(angle_rad));
+  double best = kNaN;
+  const std::size_t n = poly.size();
+  const std::size_t segs = closed ? n : n - 1;
+  for (std::size_t i = 0; i < segs; ++i) {
+    const Eigen::Vector2d a = poly[i] - c, b = poly[(i + 1) % n] - c;
+    const Eigen::Vector2d e = b - a;
+    const double den = d.x() * e.y() - d.y() * e.x();
+    if (std::abs(den) < 1e-15) continue;
+    // c + r d = c + a + f e  ->  r d - f e = a
+    const double r = (a.x() * e.y() - a.y() * e.x()) / den;
+    const double f = (a.x() * d.y() - a.y() * d.x()) / den;
+    if (r > 0 && f >= 0 && f <= 1 && !(r <= best)) best = r;
+  }
+  return best;
+}
+
+double DistanceToPolyline(const std::vector<Eigen::Vector2d>& poly, bool closed,
+                          const Eigen::Vector2d& q) {
+  double best = std::numeric_limits<double>::infinity();
+  const std::size_t n = poly.size();
+  const std::size_t segs = closed ? n : n - 1;
+  for (std::size_t i = 0; i < segs; ++i) {
+    const Eigen::Vector2d a = poly[i], e = poly[(i + 1) % n] - a;
+    const double f = std::clamp((q - a).dot(e) / std::max(1e-18, e.squaredNorm()), 0.0, 1.0);
+    best = std::min(best, (a + f * e - q).norm());
+  }
+  return best;
+}
+
+namespace {
+
+double Percentile(std::vector<double> v, double p) {
+  const std::size_t k = std::min(v.size() - 1, static_cast<std::size_t>(p * static_cast<double>(v.size() - 1)));
+  std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(k), v.end());
+  return v[k];
+}
+
+// Nearest distance of q to the sampled curve around sample `hint` (window of +-w samples), and
+// the curve parameter there (fraction of the samples).
+double WindowDistance(const std::vector<Eigen::Vector2d>& curve, bool closed, const Eigen::Vector2d& q,
+                      int hint, int w, double* param) {
+  const int n = static_cast<int>(curve.size());
+  double best = std::numeric_limits<double>::infinity();
+  double best_param = 0;
+  for (int k = hint - w; k <= hint + w; ++k) {
+    int i = k, j = k + 1;
+    if (closed) {
+      i = ((i % n) + n) % n;
+      j = ((j % n) + n) % n;
+    } else {
+      if (i < 0 || j >= n) continue;
+    }
+    const Eigen::Vector2d a = curve[static_cast<std::size_t>(i)];
+    const Eigen::Vector2d e = curve[static_cast<std::size_t>(j)] - a;
+    const double f = std::clamp((q - a).dot(e) / std::max(1e-18, e.squaredNorm()), 0.0, 1.0);
+    const double d = (a + f * e - q).norm();
+    if (d < best) {
+      best = d;
+      best_param = i + f;
+    }
+  }
+  if (param) *param = best_param;
+  return best;
+}
+
+}  // namespace
+
+Profile FitProfile(const SectionFrame& frame, const std::vector<Eigen::Vector2d>& points,
+                   const ProfileFitOptions& options, bool keep_points) {
+  const int n = static_cast<int>(points.size());
+  if (n < options.min_points) {
+    throw Error("only " + std::to_string(n) + " points in the slab (need " +
+                std::to_string(options.min_points) + ")");
+  }
+  Profile prof;
+  prof.frame = frame;
+  prof.point_count = n;
+  // Robust polar centre: the middle of the 2-98 % box of the points.
+  std::vector<double> hs(points.size()), vs(points.size());
+  for (int i = 0; i < n; ++i) {
+    hs[static_cast<std::size_t>(i)] = points[static_cast<std::size_t>(i)].x();
+    vs[static_cast<std::size_t>(i)] = points[static_cast<std::size_t>(i)].y();
+  }
+  prof.centre = {0.5 * (Percentile(hs, 0.02) + Percentile(hs, 0.98)),
+                 0.5 * (Percentile(vs, 0.02) + Percentile(vs, 0.98))};
+  // Polar sort and the widest angular gap.
+  std::vector<double> ang(points.size());
+  for (int i = 0; i < n; ++i) ang[static_cast<std::size_t>(i)] = PolarDeg(points[static_cast<std::size_t>(i)], prof.centre);
+  std::vector<int> order(points.size());
+  std::iota(order.begin(), order.end(), 0);
+  std::sort(order.begin(), order.end(), [&](int a, int b) { return ang[static_cast<std::size_t>(a)] < ang[static_cast<std::size_t>(b)]; });
+  double gap = ang[static_cast<std::size_t>(order.front())] + 360.0 - ang[static_cast<std::size_t>(order.back())];
+  double gap_from = ang[static_cast<std::size_t>(order.back())];
+  for (int k = 0; k + 1 < n; ++k) {
+    const double g = ang[static_cast<std::size_t>(order[static_cast<std::size_t>(k + 1)])] - ang[static_cast<std::size_t>(order[static_cast<std::size_t>(k)])];
+    if (g > gap) {
+      gap = g;
+      gap_from = ang[static_cast<std::size_t>(order[static_cast<std::size_t>(k)])];
+    }
+  }
+  prof.closed = gap <= options.max_gap_deg;
+  const double start = prof.closed ? 0.0 : std::fmod(gap_from + gap, 360.0);
+  const double span = prof.closed ? 360.0 : 360.0 - gap;
+  if (!prof.closed) {
+    prof.gap_from_deg = gap_from;
+    prof.gap_to_deg = start;
+  }
+  // Pass 1: parameter = polar angle.
+  std::vector<double> t(points.size());
+  Eigen::MatrixXd values(n, 2);
+  for (int i = 0; i < n; ++i) {
+    double a = ang[static_cast<std::size_t>(i)] - start;
+    if (a < 0) a += 360.0;
+    t[static_cast<std::size_t>(i)] = std::min(1.0, a / span);
+    values.row(i) = points[static_cast<std::size_t>(i)].transpose();
+  }
+  std::vector<double> radii(points.size());
+  for (int i = 0; i < n; ++i) radii[static_cast<std::size_t>(i)] = (points[static_cast<std::size_t>(i)] - prof.centre).norm();
+  const double perimeter_guess = Percentile(radii, 0.5) * span * kPi / 180.0;
+  const int k = std::clamp(static_cast<int>(std::ceil(perimeter_guess / options.control_spacing_m)), 8, 600) +
+                (prof.closed ? 0 : 3);
+  const double lambda = options.smoothing * n;
+  CubicBSpline spline = CubicBSpline::Fit(t, values, k, lambda, prof.closed);
+  const int m = options.curve_samples;
+  const int window = std::max(4, m / 24);
+  auto sample = [&](const CubicBSpline& s) {
+    const Eigen::MatrixXd smp = s.Sample(m);
+    std::vector<Eigen::Vector2d> c(static_cast<std::size_t>(m));
+    for (int i = 0; i < m; ++i) c[static_cast<std::size_t>(i)] = smp.row(i).transpose();
+    return c;
+  };
+  std::vector<Eigen::Vector2d> curve = sample(spline);
+  // Pass 2: parameter = arc-length fraction of the point's foot on the pass-1 curve, so the
+  // control points are spread evenly along the boundary (corners far from the centre).
+  {
+    std::vector<double> arc(static_cast<std::size_t>(m) + 1, 0.0);
+    for (int i = 0; i < m; ++i) {
+      const int j = prof.closed ? (i + 1) % m : std::min(i + 1, m - 1);
+      arc[static_cast<std::size_t>(i) + 1] = arc[static_cast<std::size_t>(i)] + (curve[static_cast<std::size_t>(j)] - curve[static_cast<std::size_t>(i)]).norm();
+    }
+    const double total = prof.closed ? arc[static_cast<std::size_t>(m)] : arc[static_cast<std::size_t>(m) - 1];
+    const double per = prof.closed ? m : m - 1;
+    for (int i = 0; i < n; ++i) {
+      double param = 0;
+      const int hint = static_cast<int>(std::lround(t[static_cast<std::size_t>(i)] * per));
+      WindowDistance(curve, prof.closed, points[static_cast<std::size_t>(i)], hint, window, &param);
+      const int i0 = static_cast<int>(std::floor(param));
+      const double f = param - i0;
+      const double a = arc[static_cast<std::size_t>(i0)] + f * (arc[static_cast<std::size_t>(i0) + 1] - arc[static_cast<std::size_t>(i0)]);
+      t[static_cast<std::size_t>(i)] = std::clamp(a / total, 0.0, 1.0);
+    }
+    const int k2 = std::clamp(static_cast<int>(std::ceil(total / options.control_spacing_m)), 8, 600) +
+                   (prof.closed ? 0 : 3);
+    spline = CubicBSpline::Fit(t, values, k2, lambda, prof.closed);
+    curve = sample(spline);
+  }
+  prof.curve = curve;
+  // Accuracy in the section plane (§3.6.2).
+  prof.sector_rmse_m.assign(static_cast<std::size_t>(options.sectors), 0.0);
+  prof.sector_count.assign(static_cast<std::size_t>(options.sectors), 0);
+  double sum_raw = 0, sum_filtered = 0;
+  int filtered = 0;
+  const double per = prof.closed ? m : m - 1;
+  for (int i = 0; i < n; ++i) {
+    const auto& q = points[static_cast<std::size_t>(i)];
+    const int hint = static_cast<int>(std::lround(t[static_cast<std::size_t>(i)] * per));
+    const double d = WindowDistance(curve, prof.closed, q, hint, window, nullptr);
+    sum_raw += d * d;
+    if (d <= options.rmse_threshold_m) {
+      sum_filtered += d * d;
+      ++filtered;
+    }
+    const int sector = std::min(options.sectors - 1,
+                                static_cast<int>(ang[static_cast<std::size_t>(i)] / (360.0 / options.sectors)));
+    prof.sector_rmse_m[static_cast<std::size_t>(sector)] += d * d;
+    prof.sector_count[static_cast<std::size_t>(sector)] += 1;
+  }
+  prof.rmse_raw_m = std::sqrt(sum_raw / n);
+  prof.rmse_filtered_m = filtered > 0 ? std::sqrt(sum_filtered / filtered) : kNaN;
+  prof.outlier_share = 1.0 - static_cast<double>(filtered) / n;
+  for (int s = 0; s < options.sectors; ++s) {
+    auto& r = prof.sector_rmse_m[static_cast<std::size_t>(s)];
+    const int c = prof.sector_count[static_cast<std::size_t>(s)];
+    r = c > 0 ? std::sqrt(r / c) : kNaN;
+  }
+  // Measures of the curve.
+  // Width and height from the curve averaged over +-4 samples: the extremes of the raw curve pick
+  // up the noise of a few points (measured 2-3 mm per side at 1 cm noise).
+  std::vector<Eigen::Vector2d> smooth(curve.size());
+  const int cn = static_cast<int>(curve.size());
+  for (int i = 0; i < cn; ++i) {
+    Eigen::Vector2d sum = Eigen::Vector2d::Zero();
+    int c = 0;
+    for (int off = -4; off <= 4; ++off) {
+      int j = i + off;
+      if (prof.closed) j = ((j % cn) + cn) % cn;
+      else if (j < 0 || j >= cn) continue;
+      sum += curve[static_cast<std::size_t>(j)];
+      ++c;
+    }
+    smooth[static_cast<std::size_t>(i)] = sum / c;
+  }
+  double hmin = 1e300, hmax = -1e300, vmin = 1e300, vmax = -1e300;
+  for (const auto& p : smooth) {
+    hmin = std::min(hmin, p.x());
+    hmax = std::max(hmax, p.x());
+    vmin = std::min(vmin, p.y());
+    vmax = std::max(vmax, p.y());
+  }
+  prof.width_m = hmax - hmin;
+  prof.height_m = vmax - vmin;
+  prof.area_m2 = PolygonArea(curve);
+  prof.perimeter_m = PolylineLength(curve, prof.closed);
+  if (!prof.closed) prof.gap_chord_m = (curve.front() - curve.back()).norm();
+  if (keep_points) prof.points = points;
+  return prof;
+}
+
+}  // namespace tk::tunnel

@@ -1,0 +1,245 @@
+// profiles: tunnel centreline, cross-sections, profile fits, accuracy, over/under-break and
+// deformation from a tunnel point cloud (seeds/000 §2.3, §3.6). docs/profiles.md
+#include <cmath>
+#include <filesystem>
+#include <nlohmann/json.hpp>
+
+#include "tk/core/atomic_file.hpp"
+#include "tk/core/cli.hpp"
+#include "tk/core/error.hpp"
+#include "tk/core/log.hpp"
+#include "tk/io/point_cloud_io.hpp"
+#include "tk/report/profile_figures.hpp"
+#include "tk/tunnel/profiles_run.hpp"
+
+namespace {
+
+namespace fs = std::filesystem;
+using namespace tk::tunnel;
+
+tk::report::ProfilePlot MakePlot(const SectionResult& s) {
+  tk::report::ProfilePlot plot;
+  char title[128];
+  std::snprintf(title, sizeof title, "Chainage %.2f m: RMSE %.1f cm raw, %.1f cm filtered", s.profile.frame.chainage_m,
+                100 * s.profile.rmse_raw_m, 100 * s.profile.rmse_filtered_m);
+  plot.title = title;
+  plot.points = s.profile.points;
+  plot.curve = s.profile.curve;
+  plot.closed = s.profile.closed;
+  plot.centre = s.profile.centre;
+  plot.sector_rmse_m = s.profile.sector_rmse_m;
+  if (s.design) plot.design = s.design->design_polygon;
+  if (s.epoch_b) plot.second = s.epoch_b->curve;
+  return plot;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  return tk::core::RunTool("profiles", [&] {
+    tk::core::ToolApp app(
+        "profiles",
+        "Tunnel centreline, curvature-adaptive cross-sections, periodic B-spline profile fits,\n"
+        "their accuracy (raw/filtered RMSE, sector RMSE), width/height/area, over/under-break\n"
+        "against a design and deformation against a second epoch (seeds/000 §2.3, §3.6).\n"
+        "  profiles tunnel.ply -o out/ --report profiles.json\n"
+        "  profiles tunnel.ply -o out/ --design horseshoe:5.5:4.8 --compare epoch2.ply");
+    ProfilesOptions o;
+    std::string input, output_dir, compare, design, design_file, design_alignment, method = "auto",
+        spacing = "adaptive";
+    std::vector<double> crop, design_offset, design_origin, plot_chainages;
+    int plots = 3;
+    auto& cli = app.cli();
+    cli.add_option("input", input, "Tunnel point cloud (PLY, LAS)")->required();
+    cli.add_option("-o,--output", output_dir,
+                   "Output folder: profiles.json, sections.csv, profiles.csv, profiles.dxf, "
+                   "centreline.{ply,csv,dxf}, plan.png, rmse_boxplot.png, profile_*.png");
+    // Preprocessing.
+    cli.add_option("--label-field", o.preprocess.label_field, "Per-point label field")->capture_default_str();
+    cli.add_option("--wall-label", o.preprocess.wall_label, "Keep points with this label (when the field exists)")
+        ->capture_default_str();
+    cli.add_flag("!--no-labels", o.preprocess.use_labels, "Ignore the label field (use every point)");
+    cli.add_option("--sor-k", o.preprocess.sor_k, "Statistical outlier removal: neighbours (0 = off)")
+        ->capture_default_str();
+    cli.add_option("--sor-std-ratio", o.preprocess.sor_std_ratio, "SOR: keep mean k-NN distance <= mean + ratio * std")
+        ->capture_default_str();
+    cli.add_option("--voxel", o.preprocess.voxel_m, "Voxel down-sampling size [m] (0 = off)")->capture_default_str();
+    cli.add_option("--crop", crop, "Crop box in global coordinates: xmin,ymin,zmin,xmax,ymax,zmax")
+        ->delimiter(',')->expected(6);
+    cli.add_option("--max-points", o.max_points, "Refuse larger inputs (in-memory processing)")->capture_default_str();
+    // Centreline.
+    cli.add_option("--centreline-method", method, "auto, distance (seeds/000 §2.3.2) or graph")->capture_default_str();
+    cli.add_option("--bin-length", o.centreline.bin_length_m, "Centreline bin length [m] (equal-count bins)")
+        ->capture_default_str();
+    cli.add_option("--min-centre-spacing", o.centreline.min_centre_spacing_m, "Drop centres closer than this [m]")
+        ->capture_default_str();
+    cli.add_option("--centreline-smoothing", o.centreline.smoothing, "Spline penalty per centre")->capture_default_str();
+    cli.add_option("--centreline-control-spacing", o.centreline.control_spacing_m, "Spline control spacing [m]")
+        ->capture_default_str();
+    cli.add_option("--centreline-refine", o.centreline.refine_iterations, "Re-binning passes by chainage")
+        ->capture_default_str();
+    cli.add_option("--graph-voxel", o.centreline.graph_voxel_m, "Graph ordering: node voxel [m]")->capture_default_str();
+    cli.add_option("--fold-tolerance", o.centreline.fold_tolerance_m,
+                   "auto: switch to graph when |p - p0| drops this much along the tunnel [m] (0 = tunnel radius)")
+        ->capture_default_str();
+    // Sections.
+    cli.add_option("--spacing-mode", spacing, "adaptive, fixed or list")->capture_default_str();
+    cli.add_option("--spacing", o.sections.spacing_m, "Section spacing (base spacing when adaptive) [m]")
+        ->capture_default_str();
+    cli.add_option("--min-spacing", o.sections.min_spacing_m, "Adaptive: smallest spacing [m]")->capture_default_str();
+    cli.add_option("--curvature-alpha", o.sections.curvature_alpha, "Adaptive: ds = ds0 / (1 + alpha min(1, kappa R))")
+        ->capture_default_str();
+    cli.add_option("--curvature-reference-radius", o.sections.curvature_reference_radius_m, "Adaptive: R [m]")
+        ->capture_default_str();
+    cli.add_option("--chainages", o.sections.chainages, "List mode: chainages [m]")->delimiter(',');
+    cli.add_option("--start-chainage", o.sections.start_chainage_m, "Chainage of the centreline start [m]")
+        ->capture_default_str();
+    cli.add_option("--end-margin", o.sections.end_margin_m, "No sections this close to the ends [m]")->capture_default_str();
+    // Fit.
+    cli.add_option("--thickness", o.fit.thickness_m, "Slab thickness [m]")->capture_default_str();
+    cli.add_option("--search-radius", o.fit.search_radius_m, "Slab candidate radius [m]")->capture_default_str();
+    cli.add_option("--min-points", o.fit.min_points, "Skip sections with fewer slab points")->capture_default_str();
+    cli.add_option("--profile-control-spacing", o.fit.control_spacing_m, "Profile spline control spacing [m]")
+        ->capture_default_str();
+    cli.add_option("--profile-smoothing", o.fit.smoothing, "Profile spline penalty per point")->capture_default_str();
+    cli.add_option("--max-gap", o.fit.max_gap_deg, "Wider angular gaps make an open profile [deg]")->capture_default_str();
+    cli.add_option("--rmse-threshold", o.fit.rmse_threshold_m, "Filtered RMSE threshold [m] (§3.6.2)")
+        ->capture_default_str();
+    cli.add_option("--sectors", o.fit.sectors, "Clock sectors for the sector RMSE")->capture_default_str();
+    // Design and epochs.
+    cli.add_option("--design", design,
+                   "Design shape SHAPE:WIDTH:HEIGHT[:RISE] (horseshoe, arch, rectangle, circle) or a "
+                   "JSON file of design parameters");
+    cli.add_option("--design-polyline", design_file, "Design profile as an 'x y' text file");
+    cli.add_option("--design-origin", design_origin, "Point of the polyline file that is the design origin (x,y)")
+        ->delimiter(',')->expected(2);
+    cli.add_option("--design-alignment", design_alignment,
+                   "Design axis polyline (CSV x,y,z or PLY, global coordinates) the design origin sits on");
+    cli.add_option("--design-offset", design_offset,
+                   "Design origin at (h,v) from the centreline point instead of the fitted floor centre")
+        ->delimiter(',')->expected(2);
+    cli.add_option("--compare", compare, "Second epoch of the same tunnel (same coordinates): deformation");
+    cli.add_option("--plots", plots, "Profile PNGs to write, evenly spread (0 = none)")->capture_default_str();
+    cli.add_option("--plot-chainages", plot_chainages, "Write profile PNGs near these chainages")->delimiter(',');
+    if (!app.Parse(argc, argv)) return 0;
+
+    if (output_dir.empty() && app.common().report_path.empty()) {
+      throw tk::UsageError("nothing to write: give -o DIR and/or --report FILE");
+    }
+    o.centreline.method = CentrelineMethodFromName(method);
+    if (spacing == "adaptive") o.sections.mode = SpacingMode::kAdaptive;
+    else if (spacing == "fixed") o.sections.mode = SpacingMode::kFixed;
+    else if (spacing == "list") o.sections.mode = SpacingMode::kList;
+    else throw tk::UsageError("--spacing-mode: adaptive, fixed or list");
+    if (!o.sections.chainages.empty()) o.sections.mode = SpacingMode::kList;
+    if (!crop.empty()) {
+      o.preprocess.crop_min = Eigen::Vector3d(crop[0], crop[1], crop[2]);
+      o.preprocess.crop_max = Eigen::Vector3d(crop[3], crop[4], crop[5]);
+    }
+    if (!design.empty() && !design_file.empty()) throw tk::UsageError("give --design or --design-polyline, not both");
+    if (!design.empty()) {
+      if (fs::path(design).extension() == ".json") {
+        o.design = ReadDesignJson(design);
+      } else {
+        std::vector<std::string> parts;
+        std::stringstream ss(design);
+        for (std::string p; std::getline(ss, p, ':');) parts.push_back(p);
+        if (parts.size() < 3) throw tk::UsageError("--design SHAPE:WIDTH:HEIGHT[:RISE] or FILE.json");
+        try {
+          o.design = MakeDesignShape(parts[0], std::stod(parts[1]), std::stod(parts[2]),
+                                     parts.size() > 3 ? std::stod(parts[3]) : 0.0);
+        } catch (const std::logic_error&) {
+          throw tk::UsageError("--design: bad number in '" + design + "'");
+        }
+      }
+    }
+    if (!design_file.empty()) {
+      std::optional<Eigen::Vector2d> origin;
+      if (!design_origin.empty()) origin = Eigen::Vector2d(design_origin[0], design_origin[1]);
+      o.design = ReadDesignPolyline(design_file, origin);
+    }
+    if (!design_offset.empty()) o.design_offset = Eigen::Vector2d(design_offset[0], design_offset[1]);
+    o.keep_points = true;
+    std::string why;
+    if (!o.Check(&why)) throw tk::UsageError(why);
+
+    const tk::io::PointCloud cloud = tk::io::ReadPointCloud(input);
+    app.report().AddInput(input);
+    std::optional<tk::io::PointCloud> cloud_b;
+    if (!compare.empty()) {
+      cloud_b = tk::io::ReadPointCloud(compare);
+      app.report().AddInput(compare);
+    }
+    if (!design_alignment.empty()) o.design_alignment = ReadPolyline3d(design_alignment);
+    tk::core::StageTimer timer(app.report(), "profiles");
+    const ProfilesResult res = RunProfiles(cloud, input, o, cloud_b ? &*cloud_b : nullptr, compare, app.progress());
+    timer.Stop();
+    for (const auto& w : res.warnings) {
+      tk::core::LogWarning(w);
+      app.report().AddWarning(w);
+    }
+    nlohmann::json results = ProfilesJson(res, o);
+    app.report().results() = results;
+    if (!output_dir.empty()) {
+      tk::core::AtomicDirectory dir(output_dir);
+      const fs::path d = dir.path();
+      tk::core::WriteFileAtomically(d / "profiles.json", [&](std::ostream& out) { out << results.dump(1) << '\n'; });
+      WriteSectionsCsv(d / "sections.csv", res);
+      WriteProfilesCsv(d / "profiles.csv", res);
+      WriteProfilesDxf(d / "profiles.dxf", res);
+      WriteCentreline(d / "centreline.ply", res);
+      WriteCentreline(d / "centreline.csv", res);
+      WriteCentreline(d / "centreline.dxf", res);
+      // Figures.
+      tk::report::PlanView plan;
+      plan.title = "Plan view: centreline and sections";
+      for (std::size_t i = 0; i < res.cloud.points.size(); i += std::max<std::size_t>(1, res.cloud.points.size() / 200000)) {
+        plan.points.push_back(res.cloud.points[i].head<2>());
+      }
+      for (const auto& p : res.centreline.centreline.samples()) plan.centreline.push_back(p.head<2>());
+      for (const auto& s : res.sections) {
+        const auto& f = s.profile.frame;
+        const double half = 0.5 * s.profile.width_m;
+        plan.marks.push_back({(f.origin - half * f.right).head<2>(), (f.origin + half * f.right).head<2>()});
+      }
+      tk::report::WritePlanViewPng(d / "plan.png", plan);
+      tk::report::BoxPlot box;
+      box.title = "Section RMSE (Figure 10)";
+      box.y_label = "RMSE [cm]";
+      box.groups = {{"raw", {}}, {"filtered", {}}};
+      for (const auto& s : res.sections) {
+        box.groups[0].second.push_back(100 * s.profile.rmse_raw_m);
+        if (std::isfinite(s.profile.rmse_filtered_m)) box.groups[1].second.push_back(100 * s.profile.rmse_filtered_m);
+      }
+      tk::report::WriteBoxPlotPng(d / "rmse_boxplot.png", box);
+      std::vector<std::size_t> chosen;
+      for (double c : plot_chainages) {
+        std::size_t best = 0;
+        for (std::size_t i = 0; i < res.sections.size(); ++i) {
+          if (std::abs(res.sections[i].profile.frame.chainage_m - c) <
+              std::abs(res.sections[best].profile.frame.chainage_m - c)) best = i;
+        }
+        chosen.push_back(best);
+      }
+      if (plot_chainages.empty()) {
+        for (int k = 0; k < plots && !res.sections.empty(); ++k) {
+          chosen.push_back(res.sections.size() * (2 * static_cast<std::size_t>(k) + 1) / (2 * static_cast<std::size_t>(plots)));
+        }
+      }
+      for (std::size_t i : chosen) {
+        char name[64];
+        std::snprintf(name, sizeof name, "profile_%09.3f.png", res.sections[i].profile.frame.chainage_m);
+        tk::report::WriteProfilePlotPng(d / name, MakePlot(res.sections[i]));
+      }
+      dir.Commit();
+      app.report().AddOutput(output_dir);
+    }
+    app.FinishReport();
+    const auto& acc = results["accuracy"];
+    tk::core::LogInfo(std::to_string(res.sections.size()) + " sections over " +
+                      std::to_string(res.centreline.centreline.length()) + " m; RMSE raw " +
+                      std::to_string(100 * acc["rmse_raw_mean_m"].get<double>()) + " cm, filtered " +
+                      std::to_string(100 * acc["rmse_filtered_mean_m"].get<double>()) + " cm");
+    return 0;
+  });
+}
