@@ -5,6 +5,8 @@ tk_library(rockmass
     src/discontinuity_sets.cpp
     src/flatness.cpp
     src/mesh_measures.cpp
+    src/mesh_selection.cpp
+    src/planar_patches.cpp
     src/sphere_clustering.cpp
   PUBLIC_DEPS tk_io tk_geometry
   PRIVATE_DEPS nlohmann_json::nlohmann_json)

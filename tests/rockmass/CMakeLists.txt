@@ -1,5 +1,5 @@
 tk_test(rockmass_test
   SOURCES test_meshes.cpp curvature_test.cpp flatness_test.cpp
-          sphere_clustering_test.cpp discontinuity_sets_test.cpp
-  DEPS tk_rockmass
+          sphere_clustering_test.cpp discontinuity_sets_test.cpp synth_face_sets_test.cpp
+  DEPS tk_rockmass tk_synth
   LABELS unit)

@@ -11,6 +11,7 @@
 #include "tk/io/ply.hpp"
 #include "tk/io/point_cloud_io.hpp"
 #include "tk/report/figures.hpp"
+#include "tk/rockmass/mesh_selection.hpp"
 #include "tk/rockmass/curvature_run.hpp"
 
 namespace {
@@ -124,7 +125,7 @@ int main(int argc, char** argv) {
         "  curvature face.ply -o face_curvature.ply --report curvature.json\n"
         "  curvature --compare pre.json post.json      (pre/post table, Tables 5-6)");
     CurvatureRunOptions options;
-    std::string input, output, measure = "surface_variation", histogram_png, face_png, csv;
+    std::string input, output, measure = "surface_variation", histogram_png, face_png, csv, only;
     std::vector<std::string> compare;
     std::vector<double> up_vec = {0, 0, 1};
     auto& cli = app.cli();
@@ -152,6 +153,9 @@ int main(int argc, char** argv) {
         ->capture_default_str();
     cli.add_option("--histogram-bins", options.flatness.histogram_bins, "Histogram bins")
         ->capture_default_str();
+    cli.add_option("--only", only,
+                   "Analyse only the faces whose per-face FIELD equals VALUE (FIELD=VALUE, e.g. "
+                   "region=0 for the face of a `synth face` mesh)");
     cli.add_option("--histogram-png", histogram_png, "Write the area-weighted histogram as PNG");
     cli.add_option("--face-png", face_png, "Write the face coloured by class as PNG (front view)");
     cli.add_option("--up", up_vec, "Up direction of the mesh for --face-png (x,y,z)")
@@ -174,6 +178,10 @@ int main(int argc, char** argv) {
     if (!options.Check(&why)) throw tk::UsageError(why);
 
     tk::io::TriangleMesh mesh = ReadInput(input);
+    if (!only.empty()) {
+      const auto [field, value] = tk::rockmass::ParseFaceSelection(only);
+      mesh = tk::rockmass::SelectFaces(mesh, field, value, input);
+    }
     app.report().AddInput(input);
     const CurvatureRun run = tk::rockmass::RunCurvature(mesh, options, app.progress());
     for (const auto& w : run.warnings) {

@@ -10,6 +10,7 @@
 #include "tk/core/random.hpp"
 #include "tk/io/ply.hpp"
 #include "tk/report/figures.hpp"
+#include "tk/rockmass/mesh_selection.hpp"
 #include "tk/rockmass/discontinuity_sets.hpp"
 
 namespace {
@@ -61,7 +62,7 @@ std::string SetLabel(const tk::rockmass::DiscontinuitySet& s) {
 }
 
 nlohmann::json ResultsJson(const StructPlanesResult& r, const tk::geometry::LevelFrame& frame,
-                           const std::string& method) {
+                           const std::string& method, const std::string& elements) {
   nlohmann::json sets = nlohmann::json::array();
   for (const auto& s : r.sets) {
     sets.push_back({{"id", s.id},
@@ -73,6 +74,7 @@ nlohmann::json ResultsJson(const StructPlanesResult& r, const tk::geometry::Leve
                     {"area_m2", s.area_m2},
                     {"area_share", s.area_share},
                     {"facets", s.facets},
+                    {"patches", s.patches},
                     {"centroid", {s.centroid_model.x(), s.centroid_model.y(), s.centroid_model.z()}},
                     {"centroid_right", s.centroid_right},
                     {"centroid_up", s.centroid_up},
@@ -87,9 +89,12 @@ nlohmann::json ResultsJson(const StructPlanesResult& r, const tk::geometry::Leve
           {"angles", frame.georeferenced ? "true dip / dip direction"
                                          : "relative to the mesh axes (--frame model)"},
           {"method", method},
+          {"elements", elements},
           {"iterations", r.iterations},
           {"total_area_m2", r.total_area_m2},
           {"noise_area_share", r.noise_area_share},
+          {"patches", r.patches},
+          {"small_patch_area_share", r.small_patch_area_share},
           {"out_direction", {r.out_direction_model.x(), r.out_direction_model.y(),
                              r.out_direction_model.z()}},
           {"sets", sets}};
@@ -138,7 +143,8 @@ int main(int argc, char** argv) {
         "               --csv sets.csv --stereonet-png net.png --report structplanes.json");
     tk::rockmass::StructPlaneOptions options;
     auto& co = options.clustering;
-    std::string input, output, csv, stereonet_png, face_png, mask_path, method = "isodata";
+    std::string input, output, csv, stereonet_png, face_png, mask_path, method = "isodata", only,
+                elements = "patches";
     std::vector<double> out_dir;
     FrameArgs frame_args;
     auto& cli = app.cli();
@@ -156,6 +162,20 @@ int main(int argc, char** argv) {
                    "Azimuth of the drive direction [deg from north]; mesh z up, y along the drive");
     cli.add_option("--frame", frame_args.frame,
                    "enu: mesh is x east, y north, z up; model: angles relative to the mesh axes");
+    cli.add_option("--elements", elements,
+                   "patches: cluster planar patches grown over the mesh (joint surfaces are large "
+                   "planar patches; rough fracture breaks into small ones = noise); triangles: "
+                   "every triangle on its own, as the paper")
+        ->capture_default_str();
+    cli.add_option("--patch-angle", options.patches.max_angle_deg,
+                   "patches: a face joins when its normal is this close to the patch's [deg]")
+        ->capture_default_str();
+    cli.add_option("--patch-distance", options.patches.max_distance_m,
+                   "patches: ... and its centroid this close to the patch plane [m]")
+        ->capture_default_str();
+    cli.add_option("--min-patch-area", options.patches.min_area_m2,
+                   "patches: smaller patches are noise [m^2]")
+        ->capture_default_str();
     cli.add_option("--method", method, "isodata | kmeans | density")->capture_default_str();
     cli.add_option("--initial-sets", co.initial_clusters, "ISODATA start / k-means k")
         ->capture_default_str();
@@ -185,12 +205,22 @@ int main(int argc, char** argv) {
         ->expected(3);
     cli.add_option("--high-mask", mask_path,
                    "PLY from `curvature -o` on the same mesh: its per-face `high` gives eq. 4");
+    cli.add_option("--only", only,
+                   "Analyse only the faces whose per-face FIELD equals VALUE (FIELD=VALUE, e.g. "
+                   "region=0); give --high-mask for the same selection");
     cli.add_option("--csv", csv, "Write the table of sets as CSV");
     cli.add_option("--stereonet-png", stereonet_png, "Write the equal-area stereonet as PNG");
     cli.add_option("--face-png", face_png, "Write the face coloured by set as PNG (Figure 11)");
     if (!app.Parse(argc, argv)) return 0;
 
     co.method = tk::rockmass::ClusterMethodFromName(method);
+    if (elements == "patches") {
+      options.elements = tk::rockmass::PlaneElements::kPatches;
+    } else if (elements == "triangles") {
+      options.elements = tk::rockmass::PlaneElements::kTriangles;
+    } else {
+      throw tk::UsageError("--elements must be patches or triangles");
+    }
     if (out_dir.size() == 3) options.out_direction_model = {out_dir[0], out_dir[1], out_dir[2]};
     std::string why;
     if (!options.Check(&why)) throw tk::UsageError(why);
@@ -200,6 +230,10 @@ int main(int argc, char** argv) {
     tk::io::TriangleMesh mesh = tk::io::ReadPlyMesh(input, &notes);
     app.report().AddInput(input);
     for (const auto& n : notes) app.report().AddWarning(input + ": " + n);
+    if (!only.empty()) {
+      const auto [field, value] = tk::rockmass::ParseFaceSelection(only);
+      mesh = tk::rockmass::SelectFaces(mesh, field, value, input);
+    }
     if (mesh.faces.empty()) {
       throw tk::Error(input + ": has no faces; structplanes needs a triangle mesh (run poisson "
                               "on the cloud first)");
@@ -224,7 +258,7 @@ int main(int argc, char** argv) {
     tk::core::Rng rng(app.common().seed);
     const StructPlanesResult result = tk::rockmass::AnalyseDiscontinuities(
         mesh, measures, frame, options, mask.empty() ? nullptr : &mask, rng);
-    app.report().results() = ResultsJson(result, frame, method);
+    app.report().results() = ResultsJson(result, frame, method, elements);
 
     if (!output.empty()) {
       auto& set_id = mesh.AddFaceField("set_id", tk::io::ScalarType::kInt16);

@@ -32,19 +32,46 @@ StructPlanesResult AnalyseDiscontinuities(const io::TriangleMesh& mesh,
   out.normalize();
   r.out_direction_model = out;
 
-  std::vector<Eigen::Vector3d> poles(nf);
   r.face_orientation.resize(nf);
+  std::vector<Eigen::Vector3d> face_poles(nf, Eigen::Vector3d::Zero());
   for (std::size_t f = 0; f < nf; ++f) {
     Eigen::Vector3d n = measures.face_normals[f];
     if (n.dot(out) < 0) n = -n;
-    const Eigen::Vector3d n_enu = frame.enu_from_model * n;
-    poles[f] = n_enu;
-    if (n_enu.norm() > 0) r.face_orientation[f] = geometry::OrientationFromNormal(n_enu);
+    face_poles[f] = frame.enu_from_model * n;
+    if (face_poles[f].norm() > 0) r.face_orientation[f] = geometry::OrientationFromNormal(face_poles[f]);
   }
-  const SphereClustering clustering =
-      ClusterAxes(poles, measures.face_areas, options.clustering, rng);
-  r.face_set = clustering.label;
+  std::vector<int> face_element(nf);
+  std::vector<Eigen::Vector3d> poles;
+  std::vector<double> weights;
+  std::vector<std::size_t> element_patch_count;
+  if (options.elements == PlaneElements::kPatches) {
+    const PlanarPatches patches = GrowPlanarPatches(mesh, measures, options.patches);
+    face_element = patches.face_patch;
+    for (const auto& p : patches.patches) {
+      Eigen::Vector3d n = p.normal;
+      if (n.dot(out) < 0) n = -n;
+      poles.push_back(frame.enu_from_model * n);
+      weights.push_back(p.area_m2);
+    }
+    r.patches = patches.patches.size();
+    r.small_patch_area_share = patches.small_patch_area_m2 / measures.total_area;
+  } else {
+    for (std::size_t f = 0; f < nf; ++f) face_element[f] = static_cast<int>(f);
+    poles = face_poles;
+    weights = measures.face_areas;
+  }
+  const SphereClustering clustering = ClusterAxes(poles, weights, options.clustering, rng);
+  r.face_set.assign(nf, -1);
+  for (std::size_t f = 0; f < nf; ++f) {
+    if (face_element[f] >= 0) r.face_set[f] = clustering.label[face_element[f]];
+  }
   r.iterations = clustering.iterations;
+  std::vector<std::size_t> set_patches(clustering.clusters.size(), 0);
+  if (options.elements == PlaneElements::kPatches) {
+    for (int label : clustering.label) {
+      if (label >= 0) ++set_patches[label];
+    }
+  }
 
   // Face coordinates seen from the tunnel: right = up x out, up = level up made normal to out.
   const Eigen::Vector3d up_model = frame.enu_from_model.transpose() * Eigen::Vector3d::UnitZ();
@@ -88,6 +115,7 @@ StructPlanesResult AnalyseDiscontinuities(const io::TriangleMesh& mesh,
     auto& set = r.sets[s];
     const auto& c = clustering.clusters[s];
     set.id = static_cast<int>(s);
+    set.patches = set_patches[s];
     set.mean = geometry::OrientationFromNormal(c.mean_axis);
     set.fisher_k = c.fisher_k;
     set.cone63_deg = c.cone63_deg;

@@ -139,10 +139,24 @@ bool UncoveredSeed(const Members& m, const std::vector<Eigen::Vector3d>& means, 
   return best_mass >= min_weight;
 }
 
+std::vector<Eigen::Vector3d> DensityPeaks(const Members& m, const SphereClusterOptions& o);
+
 // ISODATA iterations; k-means when `adapt` is false.
 std::vector<Eigen::Vector3d> Iterate(const Members& m, const SphereClusterOptions& o, bool adapt,
                                      core::Rng& rng, std::vector<int>* label, int* iterations) {
-  std::vector<Eigen::Vector3d> means = SeedMeans(m, o.initial_clusters, rng);
+  // ISODATA starts from the density peaks topped up to `initial_clusters` by k-means++ seeds: a
+  // random start alone can leave a set unseeded, which no later split recovers when a larger
+  // neighbour has absorbed it.
+  std::vector<Eigen::Vector3d> means;
+  if (adapt) means = DensityPeaks(m, o);
+  if (static_cast<int>(means.size()) < o.initial_clusters) {
+    for (const auto& seed : SeedMeans(m, o.initial_clusters, rng)) {
+      if (static_cast<int>(means.size()) >= o.initial_clusters) break;
+      bool near = false;
+      for (const auto& c : means) near = near || AxialAngle(c, seed) < o.merge_angle_deg * kDeg;
+      if (!near) means.push_back(seed);
+    }
+  }
   // During the iterations every vector joins its nearest mean (plain k-means); the noise cut is
   // applied to the final labels only, so a poor start cannot starve every cluster.
   const double noise_cos = -1.0;

@@ -5,7 +5,9 @@
 // the high-curvature region O_j = area(C_j n H) / area(C_j) (eq. 4; the standard form, since the
 // paper's formula was lost in extraction).
 //
-// Facet normals are oriented out of the rock: towards `out_direction_model` when given, else
+// By default faces are first grouped into planar patches and the patches are clustered (weighted
+// by area); faces in patches below the minimum size are noise. Facet normals are oriented out of
+// the rock: towards `out_direction_model` when given, else
 // towards the area-weighted mean normal of the mesh (the face looks at the tunnel).
 // Face zones: seen from the tunnel, the face is cut into four equal horizontal bands (upper,
 // middle_upper, middle, lower) and three vertical ones (left, centre, right) over the extent of
@@ -21,6 +23,7 @@
 #include "tk/core/random.hpp"
 #include "tk/io/point_cloud.hpp"
 #include "tk/rockmass/mesh_measures.hpp"
+#include "tk/rockmass/planar_patches.hpp"
 #include "tk/geometry/orientation.hpp"
 #include "tk/rockmass/sphere_clustering.hpp"
 
@@ -29,10 +32,16 @@ namespace tk::rockmass {
 using geometry::LevelFrame;
 using geometry::Orientation;
 
+// What is clustered: planar patches (default; see planar_patches.hpp) or every triangle on its
+// own (the paper's "each triangular element is a microstructural plane unit").
+enum class PlaneElements { kPatches, kTriangles };
+
 struct StructPlaneOptions {
+  PlaneElements elements = PlaneElements::kPatches;
+  PlanarPatchOptions patches;
   SphereClusterOptions clustering;
   Eigen::Vector3d out_direction_model = Eigen::Vector3d::Zero();  // zero: the mean normal
-  bool Check(std::string* why) const { return clustering.Check(why); }
+  bool Check(std::string* why) const { return clustering.Check(why) && patches.Check(why); }
 };
 
 inline constexpr std::array<const char*, 4> kVerticalZones = {"upper", "middle_upper", "middle",
@@ -46,6 +55,7 @@ struct DiscontinuitySet {
   double area_m2 = 0;
   double area_share = 0;        // eq. 3, of the whole mesh area
   std::size_t facets = 0;
+  std::size_t patches = 0;      // planar patches in the set (0 when clustering triangles)
   Eigen::Vector3d centroid_model = Eigen::Vector3d::Zero();  // area-weighted, mesh coordinates
   double centroid_right = 0, centroid_up = 0;  // 0..1 across the face, seen from the tunnel
   std::array<double, 4> vertical_share{};      // share of the set's area per band
@@ -60,6 +70,8 @@ struct StructPlanesResult {
   std::vector<DiscontinuitySet> sets;       // by decreasing area
   double total_area_m2 = 0;
   double noise_area_share = 0;
+  std::size_t patches = 0;                  // planar patches clustered (0 for triangles)
+  double small_patch_area_share = 0;        // area in patches below the minimum size
   Eigen::Vector3d out_direction_model = Eigen::Vector3d::Zero();
   int iterations = 0;
 };

@@ -1,0 +1,40 @@
+// Planar patches of a mesh: connected faces that lie in one plane within tolerances, grown by
+// region growing over shared edges (as CloudCompare's qFacets and DSE segment a rock face into
+// facets before clustering). structplanes clusters patches, not single triangles, by default: a
+// joint surface is a large planar patch, while the rough fresh fracture and meshing staircases
+// break into small ones that fall below `min_area_m2` and are labelled noise. Deterministic: seeds
+// are taken in face order.
+#pragma once
+
+#include <Eigen/Core>
+#include <vector>
+
+#include "tk/io/point_cloud.hpp"
+#include "tk/rockmass/mesh_measures.hpp"
+
+namespace tk::rockmass {
+
+struct PlanarPatchOptions {
+  double max_angle_deg = 5.0;    // a face joins when its normal is this close to the patch normal
+  double max_distance_m = 0.01;  // ... and its centroid this close to the patch plane
+  double min_area_m2 = 0.01;     // smaller patches are not structural planes
+  bool Check(std::string* why) const;
+};
+
+struct PlanarPatch {
+  Eigen::Vector3d normal = Eigen::Vector3d::UnitZ();  // area-weighted, unit (winding sign)
+  Eigen::Vector3d centroid = Eigen::Vector3d::Zero();
+  double area_m2 = 0;
+  std::vector<int> faces;
+};
+
+struct PlanarPatches {
+  std::vector<int> face_patch;       // per face: index into patches, or -1 (in a small patch)
+  std::vector<PlanarPatch> patches;  // only those of at least min_area_m2, in seed order
+  double small_patch_area_m2 = 0;    // area left in patches below the minimum
+};
+
+PlanarPatches GrowPlanarPatches(const io::TriangleMesh& mesh, const MeshMeasures& measures,
+                                const PlanarPatchOptions& options);
+
+}  // namespace tk::rockmass

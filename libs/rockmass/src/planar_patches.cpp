@@ -1,0 +1,107 @@
+#include "tk/rockmass/planar_patches.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <deque>
+
+#include "tk/core/error.hpp"
+
+namespace tk::rockmass {
+namespace {
+
+// Faces sharing each edge, from a sorted list of (edge key, face).
+std::vector<std::vector<int>> FaceNeighbours(const io::TriangleMesh& mesh) {
+  std::vector<std::pair<std::uint64_t, int>> edges;
+  edges.reserve(3 * mesh.faces.size());
+  for (std::size_t f = 0; f < mesh.faces.size(); ++f) {
+    for (int k = 0; k < 3; ++k) {
+      auto a = static_cast<std::uint32_t>(mesh.faces[f][k]);
+      auto b = static_cast<std::uint32_t>(mesh.faces[f][(k + 1) % 3]);
+      if (a > b) std::swap(a, b);
+      edges.emplace_back((static_cast<std::uint64_t>(a) << 32) | b, static_cast<int>(f));
+    }
+  }
+  std::sort(edges.begin(), edges.end());
+  std::vector<std::vector<int>> neighbours(mesh.faces.size());
+  for (std::size_t i = 0; i < edges.size();) {
+    std::size_t j = i;
+    while (j < edges.size() && edges[j].first == edges[i].first) ++j;
+    for (std::size_t x = i; x < j; ++x) {
+      for (std::size_t y = i; y < j; ++y) {
+        if (x != y) neighbours[edges[x].second].push_back(edges[y].second);
+      }
+    }
+    i = j;
+  }
+  return neighbours;
+}
+
+}  // namespace
+
+bool PlanarPatchOptions::Check(std::string* why) const {
+  if (!(max_angle_deg > 0 && max_angle_deg < 90)) {
+    *why = "--patch-angle must lie in (0, 90) degrees";
+    return false;
+  }
+  if (!(max_distance_m > 0) || !(min_area_m2 >= 0)) {
+    *why = "--patch-distance must be > 0 and --min-patch-area >= 0";
+    return false;
+  }
+  return true;
+}
+
+PlanarPatches GrowPlanarPatches(const io::TriangleMesh& mesh, const MeshMeasures& measures,
+                                const PlanarPatchOptions& options) {
+  std::string why;
+  if (!options.Check(&why)) throw UsageError(why);
+  const std::size_t nf = mesh.faces.size();
+  const auto neighbours = FaceNeighbours(mesh);
+  const double cos_max = std::cos(options.max_angle_deg * M_PI / 180.0);
+  std::vector<int> grown(nf, -1);  // index of the grown region, kept or not
+  PlanarPatches out;
+  out.face_patch.assign(nf, -1);
+  std::deque<int> queue;
+  int region = 0;
+  for (std::size_t seed = 0; seed < nf; ++seed) {
+    if (grown[seed] >= 0 || measures.face_areas[seed] <= 0) continue;
+    PlanarPatch patch;
+    Eigen::Vector3d weighted_normal = measures.face_areas[seed] * measures.face_normals[seed];
+    Eigen::Vector3d weighted_centroid = measures.face_areas[seed] * measures.face_centroids[seed];
+    patch.area_m2 = measures.face_areas[seed];
+    patch.faces.push_back(static_cast<int>(seed));
+    grown[seed] = region;
+    queue.assign(1, static_cast<int>(seed));
+    while (!queue.empty()) {
+      const int f = queue.front();
+      queue.pop_front();
+      const Eigen::Vector3d normal = weighted_normal.normalized();
+      const Eigen::Vector3d centroid = weighted_centroid / patch.area_m2;
+      for (int g : neighbours[f]) {
+        if (grown[g] >= 0 || measures.face_areas[g] <= 0) continue;
+        if (measures.face_normals[g].dot(normal) < cos_max) continue;
+        if (std::abs((measures.face_centroids[g] - centroid).dot(normal)) > options.max_distance_m) {
+          continue;
+        }
+        grown[g] = region;
+        weighted_normal += measures.face_areas[g] * measures.face_normals[g];
+        weighted_centroid += measures.face_areas[g] * measures.face_centroids[g];
+        patch.area_m2 += measures.face_areas[g];
+        patch.faces.push_back(g);
+        queue.push_back(g);
+      }
+    }
+    ++region;
+    if (patch.area_m2 < options.min_area_m2) {
+      out.small_patch_area_m2 += patch.area_m2;
+      continue;
+    }
+    patch.normal = weighted_normal.normalized();
+    patch.centroid = weighted_centroid / patch.area_m2;
+    for (int f : patch.faces) out.face_patch[f] = static_cast<int>(out.patches.size());
+    out.patches.push_back(std::move(patch));
+  }
+  return out;
+}
+
+}  // namespace tk::rockmass
