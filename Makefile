@@ -32,7 +32,7 @@ sanitize: setup
 	@cd $(BUILD)-asan && ctest --output-on-failure -j $(JOBS) -L unit
 
 bench: build
-	@scripts/bench $(BUILD)
+	@scripts/bench
 
 fuzz:
 	@scripts/fuzz

@@ -1,8 +1,10 @@
 # Helpers every target uses: warnings, sanitizers, the tk_<domain> / tool naming.
 
 function(tk_apply_warnings target)
-  target_compile_options(${target} PRIVATE -Wall -Wextra -Wpedantic -Wshadow=local
-                         -Wno-unknown-pragmas)
+  target_compile_options(${target} PRIVATE -Wall -Wextra -Wpedantic -Wno-unknown-pragmas)
+  if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+    target_compile_options(${target} PRIVATE -Wshadow=local)  # GCC's spelling; clang warns on it
+  endif()
   if(TK_WERROR)
     target_compile_options(${target} PRIVATE -Werror)
   endif()
@@ -43,5 +45,5 @@ function(tk_test name)
   include(GoogleTest)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60
                        PROPERTIES LABELS "${ARG_LABELS}"
-                       ENVIRONMENT "TK_BIN_DIR=${PROJECT_BINARY_DIR}/bin;TK_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
+                       ENVIRONMENT "TK_BIN_DIR=${PROJECT_BINARY_DIR}/bin")
 endfunction()

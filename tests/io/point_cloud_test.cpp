@@ -29,6 +29,24 @@ TEST(PointCloud, AddFieldReferencesSurviveFurtherFields) {
   EXPECT_EQ(cloud.FindField("region")->values[0], 7);
 }
 
+TEST(PointCloud, AddFieldReferencesSurviveOnACopiedCloud) {
+  // A copy has capacity == size; with 3 fields in a vector of capacity 4 the old rule reserved
+  // only when full, i.e. after the first reference was handed out.
+  PointCloud source;
+  source.positions = {{0, 0, 0}};
+  for (int i = 0; i < 3; ++i) source.AddField("s" + std::to_string(i), ScalarType::kFloat32);
+  PointCloud copy;
+  copy.positions = source.positions;
+  copy.fields.reserve(4);
+  copy.fields = source.fields;
+  auto& a = copy.AddField("a", ScalarType::kUInt8);
+  auto& b = copy.AddField("b", ScalarType::kUInt8);
+  a.values[0] = 3;
+  b.values[0] = 4;
+  EXPECT_EQ(copy.FindField("a")->values[0], 3);
+  EXPECT_EQ(copy.FindField("b")->values[0], 4);
+}
+
 TEST(TriangleMesh, IndexOutOfRangeIsReported) {
   TriangleMesh mesh;
   mesh.vertices.positions = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}};

@@ -107,9 +107,7 @@ TEST(SynthFaceTool, SameSeedSameBytes) {
 
 TEST(SynthFaceTool, ReadsSceneSpecs) {
   tk::testing::TempDir dir;
-  const char* env = std::getenv("TK_SOURCE_DIR");
-  const std::filesystem::path spec =
-      std::filesystem::path(env ? env : TK_SYNTH_TEST_SOURCE_DIR) / "datasets/synth/face-small.json";
+  const std::filesystem::path spec = tk::testing::SourceDir() / "datasets/synth/face-small.json";
   const auto result = RunTool("synth", {"--config", spec.string(), "face", "-o",
                                         (dir / "f").string(), "--width-px", "200", "--stations",
                                         "1", "-q"});

@@ -40,7 +40,7 @@ class SynthRoadway : public ::testing::Test {
     dir_ = new tk::testing::TempDir();
     result_ = new tk::testing::ToolResult(tk::testing::RunTool(
         "synth", {"--config",
-                  (std::filesystem::path(TK_TEST_SOURCE_DIR) / "datasets/synth/roadway-small.json")
+                  (tk::testing::SourceDir() / "datasets/synth/roadway-small.json")
                       .string(),
                   "--threads", "2", "-q", "roadway", "-o", (dir_->path() / "out").string()}));
   }
@@ -135,7 +135,7 @@ TEST_F(SynthRoadway, SameBytesWithOneThread) {
   ASSERT_EQ(result_->exit_code, 0) << result_->err;
   const auto again = tk::testing::RunTool(
       "synth", {"--config",
-                (std::filesystem::path(TK_TEST_SOURCE_DIR) / "datasets/synth/roadway-small.json")
+                (tk::testing::SourceDir() / "datasets/synth/roadway-small.json")
                     .string(),
                 "--threads", "1", "-q", "roadway", "-o", (dir_->path() / "again").string()});
   ASSERT_EQ(again.exit_code, 0) << again.err;

@@ -20,7 +20,7 @@ constexpr double kPi = 3.14159265358979323846;
 // changes by a few millimetres over 1 cm of chainage and the noise is ~1 cm.
 constexpr double kMedianProfileError_m = 0.015;
 
-std::filesystem::path SourceDir() { return TK_TEST_SOURCE_DIR; }
+using tk::testing::SourceDir;
 
 std::vector<std::vector<double>> ReadCsv(const std::filesystem::path& path) {
   std::ifstream in(path);

@@ -55,9 +55,9 @@ ScalarField& AddTo(std::vector<ScalarField>& fields, std::size_t n, const std::s
   if (ScalarField* existing = FindIn(fields, name)) return *existing;
   // Room for kFieldsWithoutMove fields up front, so that the reference returned here stays valid
   // while more fields are added (`auto& a = AddField(..); auto& b = AddField(..);`).
-  if (fields.size() == fields.capacity() && fields.size() < kFieldsWithoutMove) {
-    fields.reserve(kFieldsWithoutMove);
-  }
+  // The reserve must happen at the first add of a sequence, not when the vector happens to be full
+  // (a copied cloud has capacity == size: a later reserve would move fields handed out before).
+  if (fields.capacity() < kFieldsWithoutMove) fields.reserve(kFieldsWithoutMove);
   fields.push_back(ScalarField{name, type, std::vector<double>(n, fill)});
   return fields.back();
 }

@@ -50,13 +50,13 @@ ToolResult RunTool(const std::string& tool, const std::vector<std::string>& args
   return result;
 }
 
-std::filesystem::path SharedDatasetsDir() {
+std::filesystem::path SourceDir() {
   const char* src = std::getenv("TK_SOURCE_DIR");
-#ifdef TK_DEFAULT_SOURCE_DIR
-  if (!src) src = TK_DEFAULT_SOURCE_DIR;
-#endif
-  if (!src) return {};
-  const auto dir = std::filesystem::path(src).parent_path() / "shared" / "datasets";
+  return src ? std::filesystem::path(src) : std::filesystem::path(TK_DEFAULT_SOURCE_DIR);
+}
+
+std::filesystem::path SharedDatasetsDir() {
+  const auto dir = SourceDir().parent_path() / "shared" / "datasets";
   std::error_code ec;
   return std::filesystem::is_directory(dir, ec) ? dir : std::filesystem::path();
 }

@@ -19,6 +19,9 @@ std::filesystem::path ToolPath(const std::string& tool);
 // Runs the tool with the arguments (no shell), stdin from /dev/null, and collects its output.
 ToolResult RunTool(const std::string& tool, const std::vector<std::string>& args);
 
+// The source tree the tests were built from (compiled in; TK_SOURCE_DIR overrides).
+std::filesystem::path SourceDir();
+
 // ../shared/datasets beside the source tree, or empty when it is absent (tests then GTEST_SKIP).
 std::filesystem::path SharedDatasetsDir();
 
