@@ -2,6 +2,7 @@
 # (seeds/001 §2.2-2.4). OpenCV stays inside src/.
 tk_library(photo
   SOURCES
+    src/aruco_dictionary.cpp
     src/calibrate.cpp
     src/enhance.cpp
     src/image_list.cpp

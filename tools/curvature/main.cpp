@@ -91,16 +91,11 @@ void WriteFigures(const CurvatureRun& run, const tk::io::TriangleMesh& mesh,
   }
   if (!face_png.empty()) {
     if (run.point_cloud) throw tk::UsageError("--face-png needs a mesh with faces");
-    Eigen::Vector3d toward = Eigen::Vector3d::Zero();
-    for (std::size_t f = 0; f < mesh.faces.size(); ++f) {
-      toward += run.measures.face_areas[f] * run.measures.face_normals[f];
-    }
-    Eigen::Vector3d right = up.cross(toward);
-    if (right.norm() < 1e-9) right = toward.unitOrthogonal();
+    const tk::rockmass::FaceAxes axes = tk::rockmass::FaceAxesSeenFromTunnel(run.measures, up);
     tk::report::FaceView view;
     view.title = "Flatness classes (seen from the tunnel)";
-    view.right = right.normalized();
-    view.up = toward.normalized().cross(view.right);
+    view.right = axes.right;
+    view.up = axes.up;
     for (std::size_t f = 0; f < mesh.faces.size(); ++f) {
       view.face_colours.push_back(tk::report::CategoryColour(std::max(0, fl.face_class[f])));
     }

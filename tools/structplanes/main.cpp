@@ -299,12 +299,11 @@ int main(int argc, char** argv) {
     if (!face_png.empty()) {
       tk::report::FaceView view;
       view.title = "Discontinuity sets (seen from the tunnel)";
-      const Eigen::Vector3d out = result.out_direction_model;
-      const Eigen::Vector3d up = frame.enu_from_model.transpose() * Eigen::Vector3d::UnitZ();
-      Eigen::Vector3d right = up.cross(out);
-      if (right.norm() < 1e-9) right = out.unitOrthogonal();
-      view.right = right.normalized();
-      view.up = out.cross(view.right);
+      const tk::rockmass::FaceAxes axes = tk::rockmass::FaceAxesSeenFromTunnel(
+          measures, frame.enu_from_model.transpose() * Eigen::Vector3d::UnitZ(),
+          result.out_direction_model);
+      view.right = axes.right;
+      view.up = axes.up;
       for (std::size_t f = 0; f < mesh.faces.size(); ++f) {
         view.face_colours.push_back(tk::report::CategoryColour(result.face_set[f]));
       }

@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <map>
 #include <nlohmann/json.hpp>
 #include <opencv2/aruco/charuco.hpp>
 #include <opencv2/calib3d.hpp>
@@ -12,6 +11,7 @@
 #include "tk/core/atomic_file.hpp"
 #include "tk/core/error.hpp"
 #include "tk/core/parallel.hpp"
+#include "tk/photo/aruco_dictionary.hpp"
 #include "tk/report/figures.hpp"
 
 namespace tk::photo {
@@ -21,19 +21,12 @@ constexpr int kMinHalfWindowPx = 2;
 constexpr int kMaxHalfWindowPx = 15;
 
 int ArucoDictionaryId(const std::string& name) {
-  static const std::map<std::string, int> kIds = {
-      {"DICT_4X4_50", cv::aruco::DICT_4X4_50},     {"DICT_4X4_100", cv::aruco::DICT_4X4_100},
-      {"DICT_4X4_250", cv::aruco::DICT_4X4_250},   {"DICT_4X4_1000", cv::aruco::DICT_4X4_1000},
-      {"DICT_5X5_50", cv::aruco::DICT_5X5_50},     {"DICT_5X5_100", cv::aruco::DICT_5X5_100},
-      {"DICT_5X5_250", cv::aruco::DICT_5X5_250},   {"DICT_5X5_1000", cv::aruco::DICT_5X5_1000},
-      {"DICT_6X6_50", cv::aruco::DICT_6X6_50},     {"DICT_6X6_100", cv::aruco::DICT_6X6_100},
-      {"DICT_6X6_250", cv::aruco::DICT_6X6_250},   {"DICT_6X6_1000", cv::aruco::DICT_6X6_1000},
-      {"DICT_7X7_50", cv::aruco::DICT_7X7_50},     {"DICT_7X7_100", cv::aruco::DICT_7X7_100},
-      {"DICT_7X7_250", cv::aruco::DICT_7X7_250},   {"DICT_7X7_1000", cv::aruco::DICT_7X7_1000},
-      {"DICT_ARUCO_ORIGINAL", cv::aruco::DICT_ARUCO_ORIGINAL}};
-  const auto it = kIds.find(name);
-  if (it == kIds.end()) throw UsageError("unknown ArUco dictionary '" + name + "'");
-  return it->second;
+  const auto dictionary = FindArucoDictionary(name);
+  if (!dictionary) {
+    throw UsageError("unknown ArUco dictionary '" + name + "' (one of " + ArucoDictionaryNames() +
+                     ")");
+  }
+  return dictionary->opencv_id;
 }
 
 double Median(std::vector<double> v) {

@@ -24,12 +24,9 @@ StructPlanesResult AnalyseDiscontinuities(const io::TriangleMesh& mesh,
   StructPlanesResult r;
   r.total_area_m2 = measures.total_area;
 
-  Eigen::Vector3d out = options.out_direction_model;
-  if (out.norm() == 0) {
-    for (std::size_t f = 0; f < nf; ++f) out += measures.face_areas[f] * measures.face_normals[f];
-  }
-  if (!(out.norm() > 0)) throw Error("cannot tell which side of the mesh faces the tunnel");
-  out.normalize();
+  const Eigen::Vector3d up_model = frame.enu_from_model.transpose() * Eigen::Vector3d::UnitZ();
+  const FaceAxes axes = FaceAxesSeenFromTunnel(measures, up_model, options.out_direction_model);
+  const Eigen::Vector3d out = axes.out;
   r.out_direction_model = out;
 
   r.face_orientation.resize(nf);
@@ -73,12 +70,8 @@ StructPlanesResult AnalyseDiscontinuities(const io::TriangleMesh& mesh,
     }
   }
 
-  // Face coordinates seen from the tunnel: right = up x out, up = level up made normal to out.
-  const Eigen::Vector3d up_model = frame.enu_from_model.transpose() * Eigen::Vector3d::UnitZ();
-  Eigen::Vector3d right = up_model.cross(out);
-  if (right.norm() < 1e-9) right = out.unitOrthogonal();  // a horizontal face (floor, roof)
-  right.normalize();
-  const Eigen::Vector3d face_up = out.cross(right).normalized();
+  const Eigen::Vector3d& right = axes.right;
+  const Eigen::Vector3d& face_up = axes.up;
   double rmin = 1e300, rmax = -1e300, umin = 1e300, umax = -1e300;
   for (std::size_t f = 0; f < nf; ++f) {
     if (measures.face_areas[f] <= 0) continue;

@@ -4,6 +4,8 @@
 #include <algorithm>
 #include <cstdint>
 
+#include "tk/core/error.hpp"
+
 namespace tk::rockmass {
 namespace {
 
@@ -69,6 +71,24 @@ MeshMeasures ComputeMeshMeasures(const io::TriangleMesh& mesh) {
     i = j;
   }
   return m;
+}
+
+FaceAxes FaceAxesSeenFromTunnel(const MeshMeasures& measures, const Eigen::Vector3d& level_up,
+                                const Eigen::Vector3d& out_hint) {
+  Eigen::Vector3d out = out_hint;
+  if (out.norm() == 0) {
+    for (std::size_t f = 0; f < measures.face_normals.size(); ++f) {
+      out += measures.face_areas[f] * measures.face_normals[f];
+    }
+  }
+  if (!(out.norm() > 0)) throw Error("cannot tell which side of the mesh faces the tunnel");
+  FaceAxes axes;
+  axes.out = out.normalized();
+  Eigen::Vector3d right = level_up.cross(axes.out);
+  if (right.norm() < 1e-9) right = axes.out.unitOrthogonal();
+  axes.right = right.normalized();
+  axes.up = axes.out.cross(axes.right).normalized();
+  return axes;
 }
 
 }  // namespace tk::rockmass

@@ -5,7 +5,6 @@
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
-#include <map>
 #include <nlohmann/json.hpp>
 #include <opencv2/aruco/charuco.hpp>
 #include <opencv2/core.hpp>
@@ -19,6 +18,7 @@
 #include "tk/core/random.hpp"
 #include "tk/geometry/camera.hpp"
 #include "tk/io/camera_yaml.hpp"
+#include "tk/photo/aruco_dictionary.hpp"
 
 namespace tk::synth {
 namespace {
@@ -29,26 +29,6 @@ constexpr double kBlack = 0.06, kWhite = 0.85;  // reflectances of ink and paper
 constexpr double kFitBorderPx = 4.0;    // the whole board (with margin) stays this far inside
 constexpr int kPoseAttempts = 500;
 constexpr double kDeg = M_PI / 180.0;
-
-const std::map<std::string, int>& Dictionaries() {
-  static const std::map<std::string, int> names = {
-      {"DICT_4X4_50", cv::aruco::DICT_4X4_50},       {"DICT_4X4_100", cv::aruco::DICT_4X4_100},
-      {"DICT_4X4_250", cv::aruco::DICT_4X4_250},     {"DICT_4X4_1000", cv::aruco::DICT_4X4_1000},
-      {"DICT_5X5_50", cv::aruco::DICT_5X5_50},       {"DICT_5X5_100", cv::aruco::DICT_5X5_100},
-      {"DICT_5X5_250", cv::aruco::DICT_5X5_250},     {"DICT_5X5_1000", cv::aruco::DICT_5X5_1000},
-      {"DICT_6X6_50", cv::aruco::DICT_6X6_50},       {"DICT_6X6_100", cv::aruco::DICT_6X6_100},
-      {"DICT_6X6_250", cv::aruco::DICT_6X6_250},     {"DICT_6X6_1000", cv::aruco::DICT_6X6_1000},
-      {"DICT_7X7_50", cv::aruco::DICT_7X7_50},       {"DICT_7X7_100", cv::aruco::DICT_7X7_100},
-      {"DICT_7X7_250", cv::aruco::DICT_7X7_250},     {"DICT_7X7_1000", cv::aruco::DICT_7X7_1000},
-      {"DICT_ARUCO_ORIGINAL", cv::aruco::DICT_ARUCO_ORIGINAL}};
-  return names;
-}
-
-int DictionarySize(const std::string& name) {
-  const auto pos = name.find_last_of('_');
-  if (name == "DICT_ARUCO_ORIGINAL") return 1024;
-  return std::stoi(name.substr(pos + 1));
-}
 
 geometry::Camera MakeCamera(const ChessboardOptions& o) {
   const double cx = o.cx_px < 0 ? 0.5 * o.width_px : o.cx_px;
@@ -185,10 +165,12 @@ bool ChessboardOptions::Check(std::string* why) const {
     if (!(marker_ratio > 0.2 && marker_ratio < 0.95)) {
       return fail("--marker-ratio must be in (0.2, 0.95)");
     }
-    if (Dictionaries().count(dictionary) == 0) {
-      return fail("--dictionary '" + dictionary + "' is not a cv::aruco predefined dictionary");
+    const auto aruco = photo::FindArucoDictionary(dictionary);
+    if (!aruco) {
+      return fail("--dictionary '" + dictionary + "' is not a cv::aruco predefined dictionary (" +
+                  photo::ArucoDictionaryNames() + ")");
     }
-    if ((cols + 1) * (rows + 1) / 2 > DictionarySize(dictionary)) {
+    if ((cols + 1) * (rows + 1) / 2 > aruco->num_markers) {
       return fail("the ChArUco board needs more markers than --dictionary " + dictionary + " has");
     }
   }
@@ -218,7 +200,7 @@ ChessboardSummary RunChessboard(const ChessboardOptions& options,
   cv::Mat charuco_pattern;
   if (options.board == BoardType::kCharuco) {
     const cv::Ptr<cv::aruco::Dictionary> dict =
-        cv::aruco::getPredefinedDictionary(Dictionaries().at(options.dictionary));
+        cv::aruco::getPredefinedDictionary(photo::FindArucoDictionary(options.dictionary)->opencv_id);
     const cv::Ptr<cv::aruco::CharucoBoard> charuco = cv::aruco::CharucoBoard::create(
         options.cols + 1, options.rows + 1, static_cast<float>(options.square_m),
         static_cast<float>(options.square_m * options.marker_ratio), dict);

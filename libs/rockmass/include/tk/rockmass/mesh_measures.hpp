@@ -27,4 +27,16 @@ struct MeshMeasures {
 
 MeshMeasures ComputeMeshMeasures(const io::TriangleMesh& mesh);
 
+// The face as an engineer stands in front of it, looking from the tunnel: `out` points from the
+// rock towards the viewer, `right` = level up x out, `up` = out x right (level up made normal to
+// out). All three are unit vectors in mesh coordinates.
+struct FaceAxes {
+  Eigen::Vector3d out, right, up;
+};
+
+// `out_hint` zero: the area-weighted mean face normal. Throws tk::Error when the mesh has no area
+// to orient by. A horizontal face (floor, roof) gets an arbitrary but fixed `right`.
+FaceAxes FaceAxesSeenFromTunnel(const MeshMeasures& measures, const Eigen::Vector3d& level_up,
+                                const Eigen::Vector3d& out_hint = Eigen::Vector3d::Zero());
+
 }  // namespace tk::rockmass

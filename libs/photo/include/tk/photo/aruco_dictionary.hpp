@@ -1,0 +1,21 @@
+// Names of OpenCV's predefined ArUco dictionaries ("DICT_6X6_250"), shared by `calibrate` (which
+// detects ChArUco boards) and `synth chessboard` (which draws them). No OpenCV in this header.
+#pragma once
+
+#include <optional>
+#include <string>
+
+namespace tk::photo {
+
+struct ArucoDictionary {
+  int opencv_id = 0;   // cv::aruco::PREDEFINED_DICTIONARY_NAME value
+  int num_markers = 0;  // how many distinct markers it holds
+};
+
+// The dictionary a name stands for, or nullopt when OpenCV has none of that name.
+std::optional<ArucoDictionary> FindArucoDictionary(const std::string& name);
+
+// The names FindArucoDictionary accepts, comma-separated (for error messages and --help).
+std::string ArucoDictionaryNames();
+
+}  // namespace tk::photo
