@@ -79,5 +79,29 @@ TEST(AtomicDirectory, CommitMovesFilesIntoPlace) {
   EXPECT_EQ(std::distance(std::filesystem::directory_iterator(dir.path()), {}), 1);
 }
 
+TEST(AtomicDirectory, CommitReplacesSubfoldersAndKeepsOtherEntries) {
+  TempDir dir;
+  const auto target = dir / "scene";
+  for (const std::string content : {"first", "second"}) {
+    AtomicDirectory out(target);
+    std::filesystem::create_directory(out.path() / "sparse");
+    WriteBytes(out.path() / "sparse" / "points3D.txt", content);
+    WriteBytes(out.path() / "scene.json", content);
+    out.Commit();
+  }
+  EXPECT_EQ(ReadBytes(target / "sparse" / "points3D.txt"), "second");
+  EXPECT_EQ(ReadBytes(target / "scene.json"), "second");
+  WriteBytes(target / "notes.txt", "mine");
+  {
+    AtomicDirectory out(target);
+    WriteBytes(out.path() / "scene.json", "third");
+    out.Commit();
+  }
+  EXPECT_EQ(ReadBytes(target / "notes.txt"), "mine");
+  EXPECT_EQ(ReadBytes(target / "sparse" / "points3D.txt"), "second");
+  EXPECT_EQ(std::distance(std::filesystem::directory_iterator(dir.path()), {}), 1);
+  EXPECT_EQ(std::distance(std::filesystem::directory_iterator(target), {}), 3);
+}
+
 }  // namespace
 }  // namespace tk::core

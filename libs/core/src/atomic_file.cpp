@@ -101,11 +101,21 @@ void AtomicDirectory::Commit() {
     if (!std::filesystem::is_directory(final_path_, ec)) {
       throw Error("cannot write '" + final_path_.string() + "': it exists and is not a directory");
     }
-    // Replace the old folder's files only after every new file is complete.
+    // Replace the old folder's entries only after every new file is complete. Entries the new
+    // output does not have are left alone (the folder may hold the user's other files).
     for (const auto& entry : std::filesystem::directory_iterator(temp_path_)) {
       const auto target = final_path_ / entry.path().filename();
+      std::filesystem::path old_aside;
+      if (std::filesystem::is_directory(target, ec) ||
+          (entry.is_directory(ec) && std::filesystem::exists(target, ec))) {
+        // rename() cannot replace a non-empty folder: move the old one aside, drop it after.
+        old_aside = TempSibling(target);
+        std::filesystem::rename(target, old_aside, ec);
+        if (ec) throw Error("cannot replace '" + target.string() + "': " + ec.message());
+      }
       std::filesystem::rename(entry.path(), target, ec);
       if (ec) throw Error("cannot write '" + target.string() + "': " + ec.message());
+      if (!old_aside.empty()) std::filesystem::remove_all(old_aside, ec);
     }
     std::filesystem::remove(temp_path_, ec);
   } else {
