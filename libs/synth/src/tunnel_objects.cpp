@@ -35,12 +35,21 @@ constexpr double kArchGap_m = 0.1;
 constexpr double kArchDepth_m = 0.12;
 constexpr double kArchWidth_m = 0.15;
 
+// An object that runs the whole length of the tunnel with one cross-section shape.
+TunnelObject RunningObject(TunnelClass cls, std::string name, SectionShape shape) {
+  TunnelObject object;
+  object.cls = cls;
+  object.name = std::move(name);
+  object.s0 = -1e9;
+  object.s1 = 1e9;
+  object.shapes.push_back(std::move(shape));
+  return object;
+}
+
 }  // namespace
 
 void TunnelScene::BuildObjects() {
   const double length = centreline_.length();
-  const double everywhere0 = -1e9;
-  const double everywhere1 = 1e9;
   const double track = options_.track_offset_m;
   const double half_gauge = 0.5 * options_.track_gauge_m;
 
@@ -60,16 +69,11 @@ void TunnelScene::BuildObjects() {
       objects_.push_back(std::move(sleeper));
     }
     for (const int side : {-1, 1}) {
-      TunnelObject rail;
-      rail.cls = TunnelClass::kRail;
-      rail.name = side < 0 ? "rail-left" : "rail-right";
-      rail.s0 = everywhere0;
-      rail.s1 = everywhere1;
       const double h = track + side * half_gauge;
-      rail.shapes.push_back(SectionShape::Box(h - 0.5 * kRailWidth_m, kSleeperHeight_m,
-                                              h + 0.5 * kRailWidth_m,
-                                              kSleeperHeight_m + kRailHeight_m));
-      objects_.push_back(std::move(rail));
+      objects_.push_back(RunningObject(
+          TunnelClass::kRail, side < 0 ? "rail-left" : "rail-right",
+          SectionShape::Box(h - 0.5 * kRailWidth_m, kSleeperHeight_m, h + 0.5 * kRailWidth_m,
+                            kSleeperHeight_m + kRailHeight_m)));
     }
   }
 
@@ -84,39 +88,23 @@ void TunnelScene::BuildObjects() {
       const double v = options_.duct_offset_m;
       centre = {profile_.WallOffsetAt(v, side) - side * (kDuctHanger_m + r), v};
     }
-    TunnelObject duct;
-    duct.cls = TunnelClass::kDuct;
-    duct.name = "duct";
-    duct.s0 = everywhere0;
-    duct.s1 = everywhere1;
-    duct.shapes.push_back(SectionShape::Circle(centre, r));
-    objects_.push_back(std::move(duct));
+    objects_.push_back(RunningObject(TunnelClass::kDuct, "duct", SectionShape::Circle(centre, r)));
   }
 
   for (int i = 0; i < options_.cable_count; ++i) {
     const double r = i % 2 == 0 ? 0.02 : 0.015;
     const double v = options_.cable_height_m + i * kCableStep_m;
-    TunnelObject cable;
-    cable.cls = TunnelClass::kCable;
-    cable.name = "cable-" + std::to_string(i);
-    cable.s0 = everywhere0;
-    cable.s1 = everywhere1;
-    cable.shapes.push_back(
-        SectionShape::Circle({profile_.WallOffsetAt(v, -1) + kCableBracket_m + r, v}, r));
-    objects_.push_back(std::move(cable));
+    objects_.push_back(RunningObject(
+        TunnelClass::kCable, "cable-" + std::to_string(i),
+        SectionShape::Circle({profile_.WallOffsetAt(v, -1) + kCableBracket_m + r, v}, r)));
   }
 
   for (int i = 0; i < options_.pipe_count; ++i) {
     const double r = i % 2 == 0 ? 0.05 : 0.075;
     const double v = options_.pipe_height_m + i * kPipeStep_m;
-    TunnelObject pipe;
-    pipe.cls = TunnelClass::kPipe;
-    pipe.name = "pipe-" + std::to_string(i);
-    pipe.s0 = everywhere0;
-    pipe.s1 = everywhere1;
-    pipe.shapes.push_back(
-        SectionShape::Circle({profile_.WallOffsetAt(v, 1) - kPipeBracket_m - r, v}, r));
-    objects_.push_back(std::move(pipe));
+    objects_.push_back(RunningObject(
+        TunnelClass::kPipe, "pipe-" + std::to_string(i),
+        SectionShape::Circle({profile_.WallOffsetAt(v, 1) - kPipeBracket_m - r, v}, r)));
   }
 
   for (int i = 0; i < options_.cart_count; ++i) {
