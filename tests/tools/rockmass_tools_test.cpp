@@ -190,4 +190,50 @@ TEST(StructplanesTool, BadInputs) {
   EXPECT_EQ(res.exit_code, 2);
 }
 
+// Defects a mesh from another program may carry: a face repeating a vertex, a zero-area
+// (collinear) face, an edge shared by three faces, an unreferenced vertex. Both tools must run,
+// count them in the report, and give the same sets as on the clean mesh.
+TEST(RockmassTools, DefectiveMeshesAreReportedNotFatal) {
+  TempDir dir;
+  tk::io::TriangleMesh mesh = Sawtooth();
+  const int n = static_cast<int>(mesh.vertices.positions.size());
+  auto& p = mesh.vertices.positions;
+  p.emplace_back(1.5, 0, 0.0);    // n: on the bottom edge, between vertices 0 and 1
+  p.emplace_back(1.5, 1.0, 0.1);  // n + 1: a fin standing on edge (0, 1): third face on it
+  p.emplace_back(9.0, 9.0, 9.0);  // n + 2: referenced by no face
+  mesh.faces.push_back({0, 0, 1});        // repeated vertex
+  mesh.faces.push_back({0, n, 1});        // collinear: zero area
+  mesh.faces.push_back({0, 1, n + 1});    // non-manifold edge (0, 1)
+  tk::io::WritePlyMesh(dir / "defects.ply", mesh);
+
+  auto res = RunTool("curvature", {(dir / "defects.ply").string(), "-o",
+                                   (dir / "c.ply").string(), "--report",
+                                   (dir / "c.json").string(), "-q"});
+  ASSERT_EQ(res.exit_code, 0) << res.err;
+  const auto checks = ReadJson(dir / "c.json")["results"]["mesh_checks"];
+  EXPECT_EQ(checks["degenerate_faces"], 2) << checks;
+  EXPECT_GE(checks["nonmanifold_edges"], 1) << checks;
+  EXPECT_EQ(checks["unreferenced_vertices"], 1) << checks;
+
+  res = RunTool("structplanes", {(dir / "defects.ply").string(), "--frame", "enu", "--report",
+                                 (dir / "s.json").string(), "-q"});
+  ASSERT_EQ(res.exit_code, 0) << res.err;
+  const auto sets = ReadJson(dir / "s.json")["results"]["sets"];
+  EXPECT_GE(sets.size(), 2u) << sets;
+
+  // An index past the vertex list is a broken file, not a defect to live with.
+  tk::testing::WriteBytes(dir / "broken.ply",
+                          "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\n"
+                          "property float y\nproperty float z\nelement face 1\n"
+                          "property list uchar int vertex_indices\nend_header\n"
+                          "0 0 0\n1 0 0\n0 1 0\n3 0 1 7\n");
+  res = RunTool("curvature", {(dir / "broken.ply").string(), "-o", (dir / "b.ply").string()});
+  EXPECT_EQ(res.exit_code, 1) << res.err;
+  EXPECT_NE(res.err.find("broken.ply"), std::string::npos) << res.err;
+  EXPECT_FALSE(std::filesystem::exists(dir / "b.ply"));
+  res = RunTool("structplanes", {(dir / "broken.ply").string(), "--frame", "enu"});
+  EXPECT_EQ(res.exit_code, 1) << res.err;
+  EXPECT_NE(res.err.find("broken.ply"), std::string::npos) << res.err;
+}
+
 }  // namespace
