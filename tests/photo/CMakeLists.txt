@@ -2,7 +2,13 @@
 tk_test(photo_tools_test
   SOURCES calibrate_tool_test.cpp enhance_tool_test.cpp match_tool_test.cpp face_match_test.cpp
           wedge_scene.cpp
-  DEPS tk_io nlohmann_json::nlohmann_json opencv_core opencv_imgproc opencv_imgcodecs
-       opencv_calib3d
+  DEPS tk_io tk_photo nlohmann_json::nlohmann_json opencv_core opencv_imgproc opencv_imgcodecs
+       opencv_calib3d opencv_features2d
   LABELS e2e)
 add_dependencies(photo_tools_test calibrate enhance match synth)
+
+# Unit tests of the two-view verification (essential matrix refinement, seeded RANSAC).
+tk_test(photo_two_view_test
+  SOURCES two_view_test.cpp
+  DEPS tk_photo
+  LABELS unit)

@@ -1,8 +1,10 @@
 // End-to-end tests of `enhance` (histogram equalisation + bilateral filter, seeds/001 §2.3).
 #include <gtest/gtest.h>
 
+#include <cstdio>
 #include <fstream>
 #include <nlohmann/json.hpp>
+#include <opencv2/features2d.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
@@ -13,6 +15,10 @@ namespace {
 
 using tk::testing::RunTool;
 using tk::testing::TempDir;
+
+// The dim, hazy synth face below: measured x 10.5 and x 11.6 (about 100 -> 1100 keypoints); the
+// bar leaves room for other OpenCV versions.
+constexpr double kMinSiftGain = 3.0;
 
 nlohmann::json ReadJson(const std::filesystem::path& p) {
   std::ifstream in(p);
@@ -86,6 +92,41 @@ TEST(EnhanceTool, ClaheAndNoBilateralOnGrey) {
   cv::Mat expected;
   cv::createCLAHE(2.0, cv::Size(8, 8))->apply(grey, expected);
   EXPECT_EQ(cv::norm(out, expected, cv::NORM_INF), 0.0);  // exactly CLAHE, nothing else
+}
+
+// §2.3.2 on a dim, hazy `synth face` photograph (low exposure, thick dust haze; PNG, so the
+// written image is exactly the one enhance counted on): equalisation + bilateral filter raise the
+// SIFT keypoint count by at least kMinSiftGain, and the report's counts equal a recount with the
+// same detector (cv::SIFT defaults, no cap) on the input and on the written output.
+TEST(EnhanceTool, RaisesSiftCountOnDimHazySynthFace) {
+  TempDir dir;
+  auto res = RunTool("synth", {"--seed", "5", "-q", "face", "-o", (dir / "face").string(),
+                               "--stations", "1", "--cols", "2", "--rows", "1", "--width-px", "640",
+                               "--exposure", "0.35", "--haze-per-m", "0.15", "--format", "png"});
+  ASSERT_EQ(res.exit_code, 0) << res.err;
+  res = RunTool("enhance", {(dir / "face" / "images").string(), "-o", (dir / "out").string(),
+                            "--count-sift", "--report", (dir / "r.json").string(), "-q"});
+  ASSERT_EQ(res.exit_code, 0) << res.err;
+  const auto report = ReadJson(dir / "r.json")["results"];
+  ASSERT_EQ(report["images"].size(), 2u);
+  auto recount = [](const std::filesystem::path& path) {
+    const cv::Mat bgr = cv::imread(path.string(), cv::IMREAD_COLOR);
+    EXPECT_FALSE(bgr.empty()) << path;
+    cv::Mat grey;
+    cv::cvtColor(bgr, grey, cv::COLOR_BGR2GRAY);
+    std::vector<cv::KeyPoint> keypoints;
+    cv::SIFT::create()->detect(grey, keypoints);
+    return static_cast<int>(keypoints.size());
+  };
+  for (const auto& im : report["images"]) {
+    const std::string name = im["image"];
+    const int before = im["sift_keypoints_before"], after = im["sift_keypoints_after"];
+    std::printf("%s: SIFT keypoints %d -> %d (x %.2f)\n", name.c_str(), before, after,
+                before > 0 ? static_cast<double>(after) / before : 0.0);
+    EXPECT_EQ(before, recount(dir / "face" / "images" / name)) << name;
+    EXPECT_EQ(after, recount(dir / "out" / name)) << name;
+    EXPECT_GE(after, kMinSiftGain * before) << name;
+  }
 }
 
 TEST(EnhanceTool, BadInputs) {

@@ -3,8 +3,10 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <fstream>
+#include <iterator>
 #include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
@@ -226,10 +228,38 @@ TEST_F(MatchTool, CalibratedPairsGetEssentialMatrixAndPose) {
   // Camera 2 sits 0.6 m to the right of camera 1: cam2_from_cam1 translates by -x (unit length).
   const Eigen::Vector3d t = g->cam2_from_cam1.translation.normalized();
   EXPECT_GT(-t.x(), 0.99) << t.transpose();
-  // The cameras do not rotate; the 5-point RANSAC model (OpenCV does not refine E on its
-  // inliers) leaves ~1 deg on this short baseline (0.6 m at 4-5.8 m).
-  constexpr double kRotationTolRad = 0.035;
-  EXPECT_LT(Eigen::AngleAxisd(g->cam2_from_cam1.rotation).angle(), kRotationTolRad);
+  // The cameras do not rotate. E is refined on its inliers: before that (a 5-point model of a
+  // minimal sample) this short baseline (0.6 m at 4-5.8 m) left ~1 deg.
+  constexpr double kRotationTolDeg = 0.1;
+  const double rotation_deg = Eigen::AngleAxisd(g->cam2_from_cam1.rotation).angle() * 180 / M_PI;
+  std::printf("calibrated pair: rotation error %.4f deg\n", rotation_deg);
+  EXPECT_LT(rotation_deg, kRotationTolDeg);
+}
+
+// Same --seed, any --threads: identical databases (RANSAC is seeded per pair from the seed and
+// the image ids; OpenCV's own RANSAC generator is not used). Calibrated, so E's path runs too.
+TEST_F(MatchTool, SameSeedWritesIdenticalDatabasesAtAnyThreadCount) {
+  TempDir dir;
+  tk::io::CameraIntrinsicsFile cam;
+  cam.image_width = Scene().width_px;
+  cam.image_height = Scene().height_px;
+  cam.camera_matrix << Scene().f_px, 0, Scene().cx_px, 0, Scene().f_px, Scene().cy_px, 0, 0, 1;
+  tk::io::WriteCameraYaml(dir / "camera.yml", cam);
+  auto run = [&](const std::string& name, const std::string& threads, const std::string& seed) {
+    const auto res = RunTool("match", {Images().string(), "-o", (dir / name).string(), "--camera",
+                                       (dir / "camera.yml").string(), "--max-features", "1500",
+                                       "--threads", threads, "--seed", seed, "-q"});
+    EXPECT_EQ(res.exit_code, 0) << res.err;
+    std::ifstream in(dir / name, std::ios::binary);
+    return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+  };
+  const std::string a = run("a.db", "1", "7"), b = run("b.db", "2", "7"), c = run("c.db", "2", "7");
+  ASSERT_FALSE(a.empty());
+  EXPECT_TRUE(a == b) << "--threads 1 and 2 gave different databases";
+  EXPECT_TRUE(b == c) << "two runs with --threads 2 gave different databases";
+  tk::io::ColmapDatabase da(dir / "a.db", tk::io::ColmapDatabaseMode::kReadOnly);
+  const auto ga = da.ReadAllTwoViewGeometries();
+  EXPECT_EQ(ga.size(), 10u);  // 5 images, exhaustive
 }
 
 TEST_F(MatchTool, BadInputs) {

@@ -9,6 +9,7 @@
 #include "tk/core/log.hpp"
 #include "tk/io/camera_yaml.hpp"
 #include "tk/photo/match.hpp"
+#include "tk/photo/match_truth.hpp"
 
 int main(int argc, char** argv) {
   return tk::core::RunTool("match", [&] {
@@ -21,7 +22,7 @@ int main(int argc, char** argv) {
         "  match photos/ -o m.db --camera camera.yml --draw-pair a.jpg,b.jpg --draw-png ab.png");
     tk::photo::MatchRunOptions o;
     std::vector<std::string> inputs;
-    std::string output, search = "bbf", camera, pair_list, csv, draw_pair, draw_png;
+    std::string output, search = "brute", camera, pair_list, csv, draw_pair, draw_png;
     int sequential = 0;
     bool no_cross = false;
     auto& cli = app.cli();
@@ -29,10 +30,15 @@ int main(int argc, char** argv) {
                                      "database are relative to their folder)")
 ;
     cli.add_option("-o,--output", output, "COLMAP database to write (replaced atomically)");
-    std::string inspect;
+    std::string inspect, truth, ratio_on = "angle";
+    double truth_px = 2.0;
     cli.add_option("--inspect", inspect,
                    "Print a JSON summary (images, keypoints, inliers per pair) of any COLMAP "
                    "database, ours or COLMAP's, to stdout, and do nothing else");
+    cli.add_option("--truth", truth,
+                   "With --inspect: also check the verified matches against a `synth face` "
+                   "directory (true cameras + mesh): the share within --truth-px of the truth");
+    cli.add_option("--truth-px", truth_px, "With --truth: tolerance [px]")->capture_default_str();
     cli.add_option("--max-features", o.features.max_features,
                    "Strongest SIFT features kept per image (COLMAP's default)")
         ->capture_default_str();
@@ -43,7 +49,9 @@ int main(int argc, char** argv) {
         ->capture_default_str();
     cli.add_option("--octave-layers", o.features.octave_layers, "cv::SIFT layers per octave")
         ->capture_default_str();
-    cli.add_flag("--root-sift", o.features.root_sift, "RootSIFT descriptors (Arandjelovic 2012)");
+    cli.add_flag("--root-sift,!--no-root-sift", o.features.root_sift,
+                 "RootSIFT descriptors (Arandjelovic 2012; COLMAP's default), or plain SIFT")
+        ->capture_default_str();
     cli.add_option("--max-image-size", o.features.max_image_size_px,
                    "Downscale images to this longer side [px] for extraction (0 = full size; "
                    "keypoints are stored in full-size pixels)")
@@ -59,6 +67,17 @@ int main(int argc, char** argv) {
     cli.add_option("--ratio", o.matching.ratio,
                    "Lowe's ratio d1/d2 below which a match is kept (COLMAP's 0.8; seeds/001 "
                    "gives no value)")
+        ->capture_default_str();
+    cli.add_option("--ratio-on", ratio_on,
+                   "angle: the ratio of descriptor angles (COLMAP's); l2: of L2 distances (Lowe's)")
+        ->check(CLI::IsMember({"angle", "l2"}))
+        ->capture_default_str();
+    cli.add_flag("--guided", o.matching.guided,
+                 "Guided matching: match again among keypoints that satisfy the verified F/E "
+                 "within --guided-max-error (COLMAP's guided_matching, off there too)");
+    cli.add_option("--guided-max-error", o.matching.guided_max_error_px,
+                   "Guided matching: candidates within this Sampson distance [px] of the "
+                   "verified epipolar geometry")
         ->capture_default_str();
     cli.add_flag("--no-cross-check", no_cross, "Skip the mutual nearest-neighbour check");
     cli.add_option("--max-distance", o.matching.max_distance,
@@ -87,8 +106,14 @@ int main(int argc, char** argv) {
     cli.add_option("--draw-png", draw_png,
                    "PNG for --draw-pair (default: beside the database, <db>.NAME1-NAME2.png)");
     if (!app.Parse(argc, argv)) return 0;
+    if (!truth.empty() && inspect.empty()) throw tk::UsageError("--truth needs --inspect DB");
     if (!inspect.empty()) {
-      std::cout << tk::photo::DatabaseSummaryJsonText(inspect) << "\n";
+      auto j = nlohmann::json::parse(tk::photo::DatabaseSummaryJsonText(inspect));
+      if (!truth.empty()) {
+        j["truth"] = nlohmann::json::parse(tk::photo::TruthCheckJsonText(
+            tk::photo::CheckMatchesAgainstTruth(inspect, truth, truth_px)));
+      }
+      std::cout << j.dump(1) << "\n";
       return 0;
     }
     if (inputs.empty()) throw tk::UsageError("no input images (see 'match --help')");
@@ -98,6 +123,7 @@ int main(int argc, char** argv) {
     }
     o.matching.search = tk::photo::NeighbourSearchFromName(search);
     o.matching.cross_check = !no_cross;
+    o.matching.ratio_metric = tk::photo::RatioMetricFromName(ratio_on);
     if (sequential > 0) {
       o.pairs = tk::photo::PairMode::kSequential;
       o.sequential_window = sequential;

@@ -7,6 +7,7 @@
 #include <cmath>
 #include <cstdlib>
 #include <fstream>
+#include <limits>
 #include <map>
 #include <mutex>
 #include <nlohmann/json.hpp>
@@ -23,7 +24,9 @@
 #include "tk/core/atomic_file.hpp"
 #include "tk/core/error.hpp"
 #include "tk/core/parallel.hpp"
+#include "tk/core/random.hpp"
 #include "tk/io/colmap_database.hpp"
+#include "tk/sfm/estimators.hpp"
 
 namespace tk::photo {
 namespace {
@@ -39,6 +42,10 @@ struct ImageFeatures {
   std::vector<io::ColmapKeypoint> keypoints;
   cv::Mat descriptors_u8;  // rows x 128
   cv::Mat descriptors_f;   // the same, float, for the searches
+  std::vector<float> sq_norms;  // squared L2 norms of the descriptors (about 512^2)
+  // COLMAP-convention pixels as homogeneous vectors (for guided matching): as detected, and
+  // undistorted through --camera (the same when there is none).
+  std::vector<Eigen::Vector3d> points_h, points_undistorted_h;
 };
 
 Summary Summarize(std::vector<double> v) {
@@ -118,11 +125,19 @@ ImageFeatures ExtractFeatures(const ImageInput& im, const FeatureOptions& o) {
     const double xc = (kp.pt.x - kOpenCVSiftUpscaleShiftPx + 0.5) * scale;
     const double yc = (kp.pt.y - kOpenCVSiftUpscaleShiftPx + 0.5) * scale;
     f.points_cv.emplace_back(static_cast<float>(xc - 0.5), static_cast<float>(yc - 0.5));
+    f.points_h.emplace_back(xc, yc, 1.0);
     f.keypoints.push_back(io::ColmapKeypoint::FromScaleOrientation(
         static_cast<float>(xc), static_cast<float>(yc), static_cast<float>(0.5 * kp.size * scale),
         static_cast<float>(kp.angle * M_PI / 180.0)));
   }
+  f.points_undistorted_h = f.points_h;
   f.descriptors_u8.convertTo(f.descriptors_f, CV_32F);
+  for (int r = 0; r < n; ++r) {
+    const float* d = f.descriptors_f.ptr<float>(r);
+    float sq = 0;
+    for (int k = 0; k < 128; ++k) sq += d[k] * d[k];
+    f.sq_norms.push_back(sq);
+  }
   return f;
 }
 
@@ -132,6 +147,7 @@ struct Knn {
   cv::Mat dists;    // CV_32F rows x 2, L2 (not squared)
 };
 
+// FLANN searches (kdtree, bbf). The exact search (brute) does not use an index: see BruteKnn.
 class Searcher {
  public:
   Searcher(const cv::Mat& train, const MatchOptions& o, std::uint64_t seed) : train_(train), o_(o) {
@@ -145,21 +161,7 @@ class Searcher {
 
   Knn Search(const cv::Mat& queries) const {
     Knn out;
-    if (train_.rows < 2 || queries.rows == 0) return out;
-    if (!index_) {
-      cv::BFMatcher bf(cv::NORM_L2);
-      std::vector<std::vector<cv::DMatch>> m;
-      bf.knnMatch(queries, train_, m, 2);
-      out.indices.create(queries.rows, 2, CV_32S);
-      out.dists.create(queries.rows, 2, CV_32F);
-      for (int r = 0; r < queries.rows; ++r) {
-        for (int k = 0; k < 2; ++k) {
-          out.indices.at<int>(r, k) = m[r][k].trainIdx;
-          out.dists.at<float>(r, k) = m[r][k].distance;
-        }
-      }
-      return out;
-    }
+    if (train_.rows < 2 || queries.rows == 0 || !index_) return out;
     const int checks = o_.search == NeighbourSearch::kKdTree ? cvflann::FLANN_CHECKS_UNLIMITED
                                                              : o_.checks;
     index_->knnSearch(queries, out.indices, out.dists, 2, cv::flann::SearchParams(checks));
@@ -173,43 +175,142 @@ class Searcher {
   std::unique_ptr<cv::flann::Index> index_;
 };
 
+// Exact two nearest neighbours in both directions from one matrix of dot products (a GEMM: the
+// descriptors' squared distances are |a|^2 + |b|^2 - 2 a.b), as COLMAP 3.8's CPU matcher does.
+void BruteKnn(const ImageFeatures& f1, const ImageFeatures& f2, Knn* fwd, Knn* rev) {
+  using RowMajor = Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+  const int n1 = f1.descriptors_f.rows, n2 = f2.descriptors_f.rows;
+  const Eigen::Map<const RowMajor> a(f1.descriptors_f.ptr<float>(), n1, 128);
+  const Eigen::Map<const RowMajor> b(f2.descriptors_f.ptr<float>(), n2, 128);
+  // In blocks of rows, so that 8192 x 8192 features need 32 MB per thread, not 256 MB.
+  constexpr int kBlockRows = 1024;
+  RowMajor dots;
+  fwd->indices.create(n1, 2, CV_32S);
+  fwd->dists.create(n1, 2, CV_32F);
+  rev->indices.create(n2, 2, CV_32S);
+  rev->dists.create(n2, 2, CV_32F);
+  constexpr float kInf = std::numeric_limits<float>::infinity();
+  std::vector<float> c_best(static_cast<std::size_t>(n2), kInf), c_second(c_best);
+  std::vector<int> c_index(static_cast<std::size_t>(n2), -1), c_index2(c_index);
+  for (int r = 0; r < n1; ++r) {
+    if (r % kBlockRows == 0) {
+      dots.noalias() = a.middleRows(r, std::min(kBlockRows, n1 - r)) * b.transpose();
+    }
+    const float* row = dots.data() + static_cast<std::ptrdiff_t>(r % kBlockRows) * n2;
+    const float na = f1.sq_norms[static_cast<std::size_t>(r)];
+    float best = kInf, second = kInf;
+    int index = -1, index2 = -1;
+    for (int c = 0; c < n2; ++c) {
+      const float d = na + f2.sq_norms[static_cast<std::size_t>(c)] - 2.0f * row[c];
+      if (d < best) {
+        second = best;
+        index2 = index;
+        best = d;
+        index = c;
+      } else if (d < second) {
+        second = d;
+        index2 = c;
+      }
+      const auto cc = static_cast<std::size_t>(c);
+      if (d < c_best[cc]) {
+        c_second[cc] = c_best[cc];
+        c_index2[cc] = c_index[cc];
+        c_best[cc] = d;
+        c_index[cc] = r;
+      } else if (d < c_second[cc]) {
+        c_second[cc] = d;
+        c_index2[cc] = r;
+      }
+    }
+    fwd->indices.at<int>(r, 0) = index;
+    fwd->indices.at<int>(r, 1) = index2;
+    fwd->dists.at<float>(r, 0) = std::sqrt(std::max(best, 0.0f));
+    fwd->dists.at<float>(r, 1) = std::sqrt(std::max(second, 0.0f));
+  }
+  for (int c = 0; c < n2; ++c) {
+    const auto cc = static_cast<std::size_t>(c);
+    rev->indices.at<int>(c, 0) = c_index[cc];
+    rev->indices.at<int>(c, 1) = c_index2[cc];
+    rev->dists.at<float>(c, 0) = std::sqrt(std::max(c_best[cc], 0.0f));
+    rev->dists.at<float>(c, 1) = std::sqrt(std::max(c_second[cc], 0.0f));
+  }
+}
+
 struct Tentative {
   int i1, i2;
-  double ratio, distance;  // distance in unit-norm descriptor scale
+  double ratio, distance;  // ratio in the options' metric; distance in unit-norm descriptor scale
 };
+
+// Angle between two descriptors [rad] from their L2 distance and norms (COLMAP's ratio test and
+// max_distance compare angles: acos of the normalised dot product).
+double DescriptorAngle(double distance, double sq_norm_a, double sq_norm_b) {
+  const double norms = std::sqrt(sq_norm_a * sq_norm_b);
+  if (!(norms > 0)) return M_PI / 2;
+  const double c = (sq_norm_a + sq_norm_b - distance * distance) / (2.0 * norms);
+  return std::acos(std::clamp(c, -1.0, 1.0));
+}
 
 std::vector<Tentative> MatchPair(const ImageFeatures& f1, const ImageFeatures& f2,
                                  const Searcher& s1, const Searcher& s2, const MatchOptions& o) {
   std::vector<Tentative> out;
   if (f1.descriptors_f.rows < 2 || f2.descriptors_f.rows < 2) return out;
-  const Knn fwd = s2.Search(f1.descriptors_f);
-  auto passes = [&](float d1, float d2) {
-    if (!(d1 < o.ratio * d2)) return false;
-    return o.max_distance <= 0 || d1 / kDescriptorScale <= o.max_distance;
+  Knn fwd, rev_all;
+  const bool brute = o.search == NeighbourSearch::kBrute;
+  if (brute) {
+    BruteKnn(f1, f2, &fwd, &rev_all);
+  } else {
+    fwd = s2.Search(f1.descriptors_f);
+  }
+  // Ratio of the best to the second-best neighbour of `query` (of `queries`), in the metric of
+  // the options; nullopt when the test (or max_distance) rejects.
+  auto ratio_of = [&](const Knn& knn, int r, const ImageFeatures& queries,
+                      const ImageFeatures& train) -> std::optional<double> {
+    const int j1 = knn.indices.at<int>(r, 0), j2 = knn.indices.at<int>(r, 1);
+    const float d1 = knn.dists.at<float>(r, 0), d2 = knn.dists.at<float>(r, 1);
+    if (j1 < 0) return std::nullopt;
+    if (o.max_distance > 0 && d1 / kDescriptorScale > o.max_distance) return std::nullopt;
+    double ratio = 0;
+    if (o.ratio_metric == RatioMetric::kAngle) {
+      const double qn = queries.sq_norms[static_cast<std::size_t>(r)];
+      const double a1 = DescriptorAngle(d1, qn, train.sq_norms[static_cast<std::size_t>(j1)]);
+      const double n2 = j2 >= 0 ? train.sq_norms[static_cast<std::size_t>(j2)] : qn;
+      const double a2 = DescriptorAngle(d2, qn, n2);
+      ratio = a2 > 0 ? a1 / a2 : 1.0;
+    } else {
+      ratio = d2 > 0 ? d1 / d2 : 1.0;
+    }
+    if (!(ratio < o.ratio)) return std::nullopt;
+    return ratio;
   };
   std::vector<Tentative> candidates;
   for (int r = 0; r < f1.descriptors_f.rows; ++r) {
-    const float d1 = fwd.dists.at<float>(r, 0), d2 = fwd.dists.at<float>(r, 1);
+    const auto ratio = ratio_of(fwd, r, f1, f2);
+    if (!ratio) continue;
     const int j = fwd.indices.at<int>(r, 0);
-    if (j < 0 || !passes(d1, d2)) continue;
-    candidates.push_back({r, j, d2 > 0 ? d1 / d2 : 0.0, d1 / kDescriptorScale});
+    candidates.push_back({r, j, *ratio, fwd.dists.at<float>(r, 0) / kDescriptorScale});
   }
   if (!o.cross_check) return candidates;
-  // Reverse search for the candidates' partners only, with the same ratio test.
+  // Reverse search (for the candidates' partners only with FLANN), with the same ratio test.
   std::vector<int> partners;
   for (const auto& c : candidates) partners.push_back(c.i2);
   std::sort(partners.begin(), partners.end());
   partners.erase(std::unique(partners.begin(), partners.end()), partners.end());
-  cv::Mat q(static_cast<int>(partners.size()), 128, CV_32F);
-  for (std::size_t k = 0; k < partners.size(); ++k) {
-    f2.descriptors_f.row(partners[k]).copyTo(q.row(static_cast<int>(k)));
-  }
-  const Knn rev = s1.Search(q);
   std::map<int, int> back;  // image-2 index -> image-1 index
-  for (std::size_t k = 0; k < partners.size(); ++k) {
-    const int r = static_cast<int>(k);
-    if (passes(rev.dists.at<float>(r, 0), rev.dists.at<float>(r, 1))) {
-      back[partners[k]] = rev.indices.at<int>(r, 0);
+  if (brute) {
+    for (int j : partners) {
+      if (ratio_of(rev_all, j, f2, f1)) back[j] = rev_all.indices.at<int>(j, 0);
+    }
+  } else {
+    cv::Mat q(static_cast<int>(partners.size()), 128, CV_32F);
+    ImageFeatures partner_norms;  // only sq_norms is used by ratio_of
+    for (std::size_t k = 0; k < partners.size(); ++k) {
+      f2.descriptors_f.row(partners[k]).copyTo(q.row(static_cast<int>(k)));
+      partner_norms.sq_norms.push_back(f2.sq_norms[static_cast<std::size_t>(partners[k])]);
+    }
+    const Knn rev = s1.Search(q);
+    for (std::size_t k = 0; k < partners.size(); ++k) {
+      const int r = static_cast<int>(k);
+      if (ratio_of(rev, r, partner_norms, f1)) back[partners[k]] = rev.indices.at<int>(r, 0);
     }
   }
   for (const auto& c : candidates) {
@@ -238,6 +339,110 @@ double SampsonPx(const Eigen::Matrix3d& F, const Eigen::Vector3d& x1, const Eige
   return den > 0 ? std::abs(num) / std::sqrt(den) : 0.0;
 }
 
+cv::UsacParams Usac(const VerifyOptions& o, double threshold, std::uint64_t seed) {
+  cv::UsacParams p;
+  p.confidence = o.confidence;
+  p.maxIterations = o.max_iterations;
+  p.threshold = threshold;
+  p.randomGeneratorState = static_cast<int>(seed & 0x7fffffff);
+  p.isParallel = false;  // the pairs run in parallel; a parallel USAC is not reproducible
+  p.sampler = cv::SAMPLING_UNIFORM;
+  p.score = cv::SCORE_METHOD_MSAC;
+  p.loMethod = cv::LOCAL_OPTIM_INNER_LO;
+  return p;
+}
+
+// OpenCV throws on some degenerate samples of USAC; a failed estimate is an empty matrix here.
+template <typename F>
+cv::Mat TryEstimate(F&& estimate) {
+  try {
+    return estimate();
+  } catch (const cv::Exception&) {
+    return cv::Mat();
+  }
+}
+
+std::vector<cv::Point2d> ToCvPoints(const std::vector<Eigen::Vector2d>& v) {
+  std::vector<cv::Point2d> out;
+  out.reserve(v.size());
+  for (const auto& p : v) out.emplace_back(p.x(), p.y());
+  return out;
+}
+
+// Guided matching (COLMAP's guided_matching): with the verified F (or E, as F on undistorted
+// pixels), every pair of keypoints within max_error_px (Sampson distance) of each other's
+// epipolar line is a candidate; a keypoint's candidates are ranked by descriptor angle, and a
+// pair is kept when each is the other's best candidate, both pass the ratio test against their
+// second-best candidate (pi/2 when there is none, as COLMAP's zeroed distance entries give), and
+// the angle is at most kGuidedMaxAngleRad. Returns the pairs (i1, i2) with their ratio and
+// distance, in i1 order.
+constexpr double kGuidedMaxAngleRad = 0.7;  // COLMAP's SiftMatching.max_distance
+
+std::vector<Tentative> GuidedMatches(const ImageFeatures& f1, const ImageFeatures& f2,
+                                     const Eigen::Matrix3d& F, bool undistorted,
+                                     const MatchRunOptions& options) {
+  using RowMajor = Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+  const auto& x1 = undistorted ? f1.points_undistorted_h : f1.points_h;
+  const auto& x2 = undistorted ? f2.points_undistorted_h : f2.points_h;
+  const int n1 = static_cast<int>(x1.size()), n2 = static_cast<int>(x2.size());
+  std::vector<Tentative> out;
+  if (n1 == 0 || n2 == 0) return out;
+  const Eigen::Map<const RowMajor> a(f1.descriptors_f.ptr<float>(), n1, 128);
+  const Eigen::Map<const RowMajor> b(f2.descriptors_f.ptr<float>(), n2, 128);
+  std::vector<Eigen::Vector3d> fx1(static_cast<std::size_t>(n1)), ftx2(static_cast<std::size_t>(n2));
+  for (int i = 0; i < n1; ++i) fx1[static_cast<std::size_t>(i)] = F * x1[static_cast<std::size_t>(i)];
+  for (int j = 0; j < n2; ++j) {
+    ftx2[static_cast<std::size_t>(j)] = F.transpose() * x2[static_cast<std::size_t>(j)];
+  }
+  const double max_sq =
+      options.matching.guided_max_error_px * options.matching.guided_max_error_px;
+  constexpr double kNone = M_PI / 2;
+  struct Best {
+    double first = kNone, second = kNone;
+    int index = -1;
+    void Offer(double angle, int k) {
+      if (angle < first) {
+        second = first;
+        first = angle;
+        index = k;
+      } else if (angle < second) {
+        second = angle;
+      }
+    }
+  };
+  std::vector<Best> best1(static_cast<std::size_t>(n1)), best2(static_cast<std::size_t>(n2));
+  for (int i = 0; i < n1; ++i) {
+    const Eigen::Vector3d& l = fx1[static_cast<std::size_t>(i)];
+    const double l2 = l(0) * l(0) + l(1) * l(1);
+    for (int j = 0; j < n2; ++j) {
+      const Eigen::Vector3d& m = ftx2[static_cast<std::size_t>(j)];
+      const double num = x2[static_cast<std::size_t>(j)].dot(l);
+      const double den = l2 + m(0) * m(0) + m(1) * m(1);
+      if (!(num * num <= max_sq * den)) continue;
+      const double dot = a.row(i).dot(b.row(j));
+      const double norms = std::sqrt(static_cast<double>(f1.sq_norms[static_cast<std::size_t>(i)]) *
+                                     f2.sq_norms[static_cast<std::size_t>(j)]);
+      const double angle = norms > 0 ? std::acos(std::clamp(dot / norms, -1.0, 1.0)) : kNone;
+      best1[static_cast<std::size_t>(i)].Offer(angle, j);
+      best2[static_cast<std::size_t>(j)].Offer(angle, i);
+    }
+  }
+  const double ratio = options.matching.ratio;
+  for (int i = 0; i < n1; ++i) {
+    const Best& bi = best1[static_cast<std::size_t>(i)];
+    if (bi.index < 0 || bi.first > kGuidedMaxAngleRad || !(bi.first < ratio * bi.second)) continue;
+    const Best& bj = best2[static_cast<std::size_t>(bi.index)];
+    if (bj.index != i || !(bj.first < ratio * bj.second)) continue;
+    const double distance = std::sqrt(std::max(
+        0.0, static_cast<double>(f1.sq_norms[static_cast<std::size_t>(i)]) +
+                 f2.sq_norms[static_cast<std::size_t>(bi.index)] -
+                 2.0 * a.row(i).dot(b.row(bi.index))));
+    out.push_back({i, bi.index, bi.second > 0 ? bi.first / bi.second : 0.0,
+                   distance / kDescriptorScale});
+  }
+  return out;
+}
+
 struct Verified {
   io::ColmapTwoViewGeometry geometry;
   std::vector<char> inlier;  // per tentative match
@@ -247,95 +452,24 @@ struct Verified {
 
 Verified Verify(const ImageFeatures& f1, const ImageFeatures& f2,
                 const std::vector<Tentative>& matches, const MatchRunOptions& options,
-                const cv::Mat& K, const cv::Mat& dist) {
-  Verified v;
-  v.inlier.assign(matches.size(), 0);
-  const VerifyOptions& o = options.verify;
-  if (static_cast<int>(matches.size()) < std::max(o.min_inliers, kMinPointsForF)) {
-    v.geometry.config = io::ColmapTwoViewConfig::kDegenerate;
-    return v;
-  }
-  std::vector<cv::Point2f> p1, p2;
+                std::uint64_t seed) {
+  std::vector<Eigen::Vector2d> p1, p2;
   for (const auto& m : matches) {
-    p1.push_back(f1.points_cv[static_cast<std::size_t>(m.i1)]);
-    p2.push_back(f2.points_cv[static_cast<std::size_t>(m.i2)]);
+    const auto& a = f1.points_cv[static_cast<std::size_t>(m.i1)];
+    const auto& b = f2.points_cv[static_cast<std::size_t>(m.i2)];
+    p1.emplace_back(a.x, a.y);
+    p2.emplace_back(b.x, b.y);
   }
-  cv::Mat mask_f, mask_h, mask_e;
-  const cv::Mat F = cv::findFundamentalMat(p1, p2, cv::FM_RANSAC, o.max_error_px, o.confidence,
-                                           o.max_iterations, mask_f);
-  const int nf = F.rows == 3 ? cv::countNonZero(mask_f) : 0;
-  if (nf < o.min_inliers) {
-    v.geometry.config = io::ColmapTwoViewConfig::kDegenerate;
-    return v;
-  }
-  const cv::Mat H = cv::findHomography(p1, p2, cv::RANSAC, o.max_error_px, mask_h,
-                                       o.max_iterations, o.confidence);
-  const int nh = H.empty() ? 0 : cv::countNonZero(mask_h);
-  const Eigen::Matrix3d T = ColmapFromCv(), Ti = T.inverse();
-  Eigen::Matrix3d Fe = ToEigen(F);
-  const Eigen::Matrix3d He = H.empty() ? Eigen::Matrix3d::Zero() : ToEigen(H);
-  v.geometry.F = Ti.transpose() * Fe * Ti;
-  if (!H.empty()) v.geometry.H = T * He * Ti;
-  const bool planar = nh > o.planar_ratio * nf;
-  const cv::Mat* mask = &mask_f;
-  v.model = "F";
-  v.geometry.config = io::ColmapTwoViewConfig::kUncalibrated;
-
-  bool calibrated = false;
-  std::vector<cv::Point2f> n1, n2;
-  double focal = 1;
-  if (!K.empty()) {
-    cv::undistortPoints(p1, n1, K, dist);
-    cv::undistortPoints(p2, n2, K, dist);
-    focal = 0.5 * (K.at<double>(0, 0) + K.at<double>(1, 1));
-    const cv::Mat E = cv::findEssentialMat(n1, n2, cv::Mat::eye(3, 3, CV_64F), cv::RANSAC,
-                                           o.confidence, o.max_error_px / focal, mask_e);
-    if (E.rows == 3) {
-      const int ne = cv::countNonZero(mask_e);
-      constexpr double kMinEFInlierRatio = 0.95;  // COLMAP's min_E_F_inlier_ratio
-      if (ne >= o.min_inliers && ne >= kMinEFInlierRatio * nf) {
-        cv::Mat R, t, pose_mask = mask_e.clone();
-        cv::recoverPose(E, n1, n2, cv::Mat::eye(3, 3, CV_64F), R, t, pose_mask);
-        Eigen::Matrix3d Re;
-        cv::cv2eigen(R, Re);
-        v.geometry.E = ToEigen(E);
-        v.geometry.cam2_from_cam1 = geometry::Rigid3d(
-            Eigen::Quaterniond(Re), Eigen::Vector3d(t.at<double>(0), t.at<double>(1), t.at<double>(2)));
-        Eigen::Matrix3d Kc;
-        cv::cv2eigen(K, Kc);
-        Kc = T * Kc;  // COLMAP-convention camera matrix
-        v.geometry.F = Kc.inverse().transpose() * v.geometry.E * Kc.inverse();
-        v.geometry.config = io::ColmapTwoViewConfig::kCalibrated;
-        v.model = "E";
-        mask = &mask_e;
-        calibrated = true;
-        if (nh > o.planar_ratio * ne) {
-          v.geometry.config = io::ColmapTwoViewConfig::kPlanar;
-        }
-      }
-    }
-  }
-  if (!calibrated && planar) {
-    v.geometry.config = io::ColmapTwoViewConfig::kPlanarOrPanoramic;
-    v.model = "H";
-    mask = &mask_h;
-  }
-  for (std::size_t k = 0; k < matches.size(); ++k) {
-    if (!mask->at<std::uint8_t>(static_cast<int>(k))) continue;
-    v.inlier[k] = 1;
-    v.geometry.inlier_matches.push_back({static_cast<std::uint32_t>(matches[k].i1),
-                                         static_cast<std::uint32_t>(matches[k].i2)});
-    if (v.model == "E") {
-      const Eigen::Vector3d x1(n1[k].x, n1[k].y, 1), x2(n2[k].x, n2[k].y, 1);
-      v.residuals_px.push_back(focal * SampsonPx(v.geometry.E, x1, x2));
-    } else if (v.model == "H") {
-      const Eigen::Vector3d x1(p1[k].x, p1[k].y, 1);
-      const Eigen::Vector3d y = He * x1;
-      v.residuals_px.push_back(std::hypot(y(0) / y(2) - p2[k].x, y(1) / y(2) - p2[k].y));
-    } else {
-      const Eigen::Vector3d x1(p1[k].x, p1[k].y, 1), x2(p2[k].x, p2[k].y, 1);
-      v.residuals_px.push_back(SampsonPx(Fe, x1, x2));
-    }
+  TwoViewVerification t = VerifyCorrespondences(
+      p1, p2, options.verify, options.camera ? &*options.camera : nullptr, seed);
+  Verified v;
+  v.geometry = std::move(t.geometry);
+  v.inlier = std::move(t.inlier);
+  v.model = std::move(t.model);
+  v.residuals_px = std::move(t.residuals_px);
+  for (auto& m : v.geometry.inlier_matches) {
+    const auto& tm = matches[m.point2D_idx1];
+    m = {static_cast<std::uint32_t>(tm.i1), static_cast<std::uint32_t>(tm.i2)};
   }
   return v;
 }
@@ -397,6 +531,166 @@ std::vector<double> Histogram(const std::vector<double>& values, int bins) {
 
 }  // namespace
 
+std::uint64_t PairSeed(std::uint64_t seed, std::uint32_t image_id1, std::uint32_t image_id2) {
+  return core::Rng::ForStream(seed, (static_cast<std::uint64_t>(image_id1) << 32) | image_id2)
+      .Bits();
+}
+
+TwoViewVerification VerifyCorrespondences(const std::vector<Eigen::Vector2d>& points1_px,
+                                          const std::vector<Eigen::Vector2d>& points2_px,
+                                          const VerifyOptions& o,
+                                          const io::CameraIntrinsicsFile* camera,
+                                          std::uint64_t seed) {
+  if (points1_px.size() != points2_px.size()) {
+    throw Error("two-view verification: " + std::to_string(points1_px.size()) + " and " +
+                std::to_string(points2_px.size()) + " points do not correspond");
+  }
+  const std::size_t n = points1_px.size();
+  TwoViewVerification v;
+  v.inlier.assign(n, 0);
+  v.geometry.config = io::ColmapTwoViewConfig::kDegenerate;
+  if (static_cast<int>(n) < std::max(o.min_inliers, kMinPointsForF)) return v;
+  core::Rng rng(seed);
+  const auto p1 = ToCvPoints(points1_px), p2 = ToCvPoints(points2_px);
+  std::vector<Eigen::Vector3d> x1(n), x2(n);
+  for (std::size_t k = 0; k < n; ++k) {
+    x1[k] = points1_px[k].homogeneous();
+    x2[k] = points2_px[k].homogeneous();
+  }
+  // Inliers are decided here, by COLMAP's residuals (Sampson distance for F and E, forward
+  // transfer for H) against max_error_px, not by OpenCV's own inlier masks.
+  auto count = [&](auto&& residual, std::vector<char>* mask) {
+    mask->assign(n, 0);
+    int c = 0;
+    for (std::size_t k = 0; k < n; ++k) {
+      if (residual(k) <= o.max_error_px) {
+        (*mask)[k] = 1;
+        ++c;
+      }
+    }
+    return c;
+  };
+  const cv::Mat F = TryEstimate([&] {
+    cv::Mat mask;
+    return cv::findFundamentalMat(p1, p2, mask, Usac(o, o.max_error_px, rng.Bits()));
+  });
+  if (F.rows != 3 || F.cols != 3) return v;
+  const Eigen::Matrix3d Fe = ToEigen(F);
+  std::vector<char> mask_f, mask_h, mask_e;
+  const int nf = count([&](std::size_t k) { return SampsonPx(Fe, x1[k], x2[k]); }, &mask_f);
+  if (nf < o.min_inliers) return v;
+  const cv::Mat H = TryEstimate([&] {
+    cv::Mat mask;
+    return cv::findHomography(p1, p2, mask, Usac(o, o.max_error_px, rng.Bits()));
+  });
+  const std::uint64_t seed_e = rng.Bits();
+  Eigen::Matrix3d He = Eigen::Matrix3d::Zero();
+  int nh = 0;
+  if (H.rows == 3 && H.cols == 3) {
+    He = ToEigen(H);
+    nh = count(
+        [&](std::size_t k) {
+          const Eigen::Vector3d y = He * x1[k];
+          return std::abs(y.z()) > 1e-12 ? (y.hnormalized() - points2_px[k]).norm()
+                                         : std::numeric_limits<double>::infinity();
+        },
+        &mask_h);
+  }
+  const Eigen::Matrix3d T = ColmapFromCv(), Ti = T.inverse();
+  v.geometry.F = Ti.transpose() * Fe * Ti;
+  if (nh > 0) v.geometry.H = T * He * Ti;
+  const std::vector<char>* mask = &mask_f;
+  v.model = "F";
+  v.geometry.config = io::ColmapTwoViewConfig::kUncalibrated;
+
+  bool calibrated = false;
+  std::vector<Eigen::Vector2d> n1, n2;
+  double focal = 1;
+  if (camera) {
+    cv::Mat K, dist;
+    cv::eigen2cv(camera->camera_matrix, K);
+    cv::eigen2cv(camera->distortion_coefficients, dist);
+    std::vector<cv::Point2d> u1, u2;
+    cv::undistortPoints(p1, u1, K, dist);
+    cv::undistortPoints(p2, u2, K, dist);
+    for (std::size_t k = 0; k < n; ++k) {
+      n1.emplace_back(u1[k].x, u1[k].y);
+      n2.emplace_back(u2[k].x, u2[k].y);
+    }
+    focal = 0.5 * (camera->camera_matrix(0, 0) + camera->camera_matrix(1, 1));
+    const double threshold = o.max_error_px / focal;
+    const cv::Mat I = cv::Mat::eye(3, 3, CV_64F);
+    cv::Mat E = TryEstimate([&] {
+      cv::Mat m;
+      return cv::findEssentialMat(u1, u2, I, I, cv::noArray(), cv::noArray(), m,
+                                  Usac(o, threshold, seed_e));
+    });
+    if (E.rows >= 3 && E.cols == 3) {
+      E = E.rowRange(0, 3).clone();
+      auto sampson_e = [&](const Eigen::Matrix3d& Em) {
+        return [&, Em](std::size_t k) {
+          return focal * SampsonPx(Em, n1[k].homogeneous(), n2[k].homogeneous());
+        };
+      };
+      int ne = count(sampson_e(ToEigen(E)), &mask_e);
+      cv::Mat pose_mask(static_cast<int>(n), 1, CV_8U);
+      for (std::size_t k = 0; k < n; ++k) pose_mask.at<std::uint8_t>(static_cast<int>(k)) = mask_e[k];
+      cv::Mat R, t;
+      const int in_front = ne >= 5 ? cv::recoverPose(E, u1, u2, I, R, t, pose_mask) : 0;
+      if (in_front >= 5) {
+        // Refined on the inliers (the 5-point solution of a minimal sample is off by up to about
+        // a degree): Sampson error, Cauchy loss at the threshold; then the inliers are recounted
+        // with the refined E and refined once more on those.
+        sfm::RelativePose pose;
+        Eigen::Matrix3d Rm;
+        cv::cv2eigen(R, Rm);
+        pose.cam2_from_cam1 = geometry::Rigid3d(
+            Eigen::Quaterniond(Rm).normalized(),
+            Eigen::Vector3d(t.at<double>(0), t.at<double>(1), t.at<double>(2)));
+        pose.essential = ToEigen(E);
+        constexpr int kRefinements = 2;
+        for (int round = 0; round < kRefinements; ++round) {
+          pose.inlier_mask = mask_e;
+          sfm::RefineRelativePose(n1, n2, threshold, &pose);
+          ne = count(sampson_e(pose.essential), &mask_e);
+        }
+        constexpr double kMinEFInlierRatio = 0.95;  // COLMAP's min_E_F_inlier_ratio
+        if (ne >= o.min_inliers && ne >= kMinEFInlierRatio * nf) {
+          v.geometry.E = pose.essential;
+          v.geometry.cam2_from_cam1 = pose.cam2_from_cam1;
+          const Eigen::Matrix3d Kc = T * camera->camera_matrix;  // COLMAP-convention K
+          v.geometry.F = Kc.inverse().transpose() * v.geometry.E * Kc.inverse();
+          v.geometry.config = io::ColmapTwoViewConfig::kCalibrated;
+          v.model = "E";
+          mask = &mask_e;
+          calibrated = true;
+          if (nh > o.planar_ratio * ne) v.geometry.config = io::ColmapTwoViewConfig::kPlanar;
+        }
+      }
+    }
+  }
+  if (!calibrated && nh > o.planar_ratio * nf) {
+    v.geometry.config = io::ColmapTwoViewConfig::kPlanarOrPanoramic;
+    v.model = "H";
+    mask = &mask_h;
+  }
+  for (std::size_t k = 0; k < n; ++k) {
+    if (!(*mask)[k]) continue;
+    v.inlier[k] = 1;
+    v.geometry.inlier_matches.push_back(
+        {static_cast<std::uint32_t>(k), static_cast<std::uint32_t>(k)});
+    if (v.model == "E") {
+      v.residuals_px.push_back(focal * SampsonPx(v.geometry.E, n1[k].homogeneous(),
+                                                 n2[k].homogeneous()));
+    } else if (v.model == "H") {
+      v.residuals_px.push_back(((He * x1[k]).hnormalized() - points2_px[k]).norm());
+    } else {
+      v.residuals_px.push_back(SampsonPx(Fe, x1[k], x2[k]));
+    }
+  }
+  return v;
+}
+
 std::string DatabaseSummaryJsonText(const std::filesystem::path& database) {
   io::ColmapDatabase db(database, io::ColmapDatabaseMode::kReadOnly);
   nlohmann::json j;
@@ -431,6 +725,12 @@ std::string DatabaseSummaryJsonText(const std::filesystem::path& database) {
   return j.dump(1);
 }
 
+RatioMetric RatioMetricFromName(const std::string& name) {
+  if (name == "angle") return RatioMetric::kAngle;
+  if (name == "l2") return RatioMetric::kL2;
+  throw UsageError("unknown --ratio-on '" + name + "' (angle, l2)");
+}
+
 NeighbourSearch NeighbourSearchFromName(const std::string& name) {
   if (name == "brute") return NeighbourSearch::kBrute;
   if (name == "kdtree") return NeighbourSearch::kKdTree;
@@ -453,6 +753,7 @@ bool MatchRunOptions::Check(std::string* why) const {
   if (matching.checks < 1) return fail("--checks must be >= 1");
   if (!(matching.ratio > 0 && matching.ratio <= 1)) return fail("--ratio must be in (0, 1]");
   if (matching.max_distance < 0) return fail("--max-distance must be >= 0");
+  if (!(matching.guided_max_error_px > 0)) return fail("--guided-max-error must be > 0");
   if (!(verify.max_error_px > 0)) return fail("--max-error must be > 0");
   if (!(verify.confidence > 0 && verify.confidence < 1)) return fail("--confidence must be in (0, 1)");
   if (verify.max_iterations < 1) return fail("--max-iterations must be >= 1");
@@ -483,7 +784,6 @@ MatchRun RunMatch(const MatchRunOptions& options, const std::vector<ImageInput>&
     progress.Advance();
   });
   progress.Finish();
-  cv::Mat K, dist;
   if (options.camera) {
     const auto& c = *options.camera;
     for (std::size_t i = 0; i < images.size(); ++i) {
@@ -494,8 +794,18 @@ MatchRun RunMatch(const MatchRunOptions& options, const std::vector<ImageInput>&
                     std::to_string(c.image_height) + " px");
       }
     }
+    // Undistorted keypoints (COLMAP pixels) for guided matching with E.
+    cv::Mat K, dist;
     cv::eigen2cv(c.camera_matrix, K);
     cv::eigen2cv(c.distortion_coefficients, dist);
+    for (auto& f : features) {
+      if (f.points_cv.empty()) continue;
+      std::vector<cv::Point2f> u;
+      cv::undistortPoints(f.points_cv, u, K, dist, cv::noArray(), K);
+      for (std::size_t k = 0; k < u.size(); ++k) {
+        f.points_undistorted_h[k] = Eigen::Vector3d(u[k].x + 0.5, u[k].y + 0.5, 1.0);
+      }
+    }
   }
   for (std::size_t i = 0; i < images.size(); ++i) {
     run.keypoints.emplace_back(images[i].name, static_cast<int>(features[i].keypoints.size()));
@@ -509,6 +819,7 @@ MatchRun RunMatch(const MatchRunOptions& options, const std::vector<ImageInput>&
   }
   std::vector<std::vector<Tentative>> tentative(pairs.size());
   std::vector<Verified> verified(pairs.size());
+  std::vector<std::size_t> tentative_count(pairs.size(), 0);  // before guided matching
   run.pairs.resize(pairs.size());
   progress.Start("matching + RANSAC", pairs.size());
   core::ParallelFor(0, static_cast<std::int64_t>(pairs.size()), [&](std::int64_t p) {
@@ -519,21 +830,58 @@ MatchRun RunMatch(const MatchRunOptions& options, const std::vector<ImageInput>&
     t = MatchPair(f1, f2, *searchers[static_cast<std::size_t>(a)],
                   *searchers[static_cast<std::size_t>(b)], options.matching);
     auto& v = verified[static_cast<std::size_t>(p)];
-    v = Verify(f1, f2, t, options, K, dist);
+    v = Verify(f1, f2, t, options,
+               PairSeed(options.seed, static_cast<std::uint32_t>(a + 1),
+                        static_cast<std::uint32_t>(b + 1)));
+    const std::size_t num_tentative = t.size();
+    tentative_count[static_cast<std::size_t>(p)] = num_tentative;
+    int guided = 0;
+    if (options.matching.guided && (v.model == "F" || v.model == "E")) {
+      // Added to the verified matches (and to the matches table, after the tentative ones);
+      // a keypoint already in a verified match is not matched twice.
+      std::set<int> used1, used2;
+      std::set<std::pair<int, int>> tentative_pairs;
+      for (std::size_t k = 0; k < t.size(); ++k) {
+        tentative_pairs.insert({t[k].i1, t[k].i2});
+        if (v.inlier[k]) {
+          used1.insert(t[k].i1);
+          used2.insert(t[k].i2);
+        }
+      }
+      for (const auto& g : GuidedMatches(f1, f2, v.geometry.F, v.model == "E", options)) {
+        if (used1.count(g.i1) || used2.count(g.i2) || tentative_pairs.count({g.i1, g.i2})) {
+          continue;
+        }
+        t.push_back(g);
+        v.inlier.push_back(1);
+        v.geometry.inlier_matches.push_back(
+            {static_cast<std::uint32_t>(g.i1), static_cast<std::uint32_t>(g.i2)});
+        const bool und = v.model == "E";
+        v.residuals_px.push_back(SampsonPx(
+            v.geometry.F, (und ? f1.points_undistorted_h : f1.points_h)[static_cast<std::size_t>(g.i1)],
+            (und ? f2.points_undistorted_h : f2.points_h)[static_cast<std::size_t>(g.i2)]));
+        ++guided;
+      }
+    }
     PairStats& s = run.pairs[static_cast<std::size_t>(p)];
     s.name1 = images[static_cast<std::size_t>(a)].name;
     s.name2 = images[static_cast<std::size_t>(b)].name;
     s.image_id1 = static_cast<std::uint32_t>(a + 1);
     s.image_id2 = static_cast<std::uint32_t>(b + 1);
-    s.tentative = static_cast<int>(t.size());
+    s.tentative = static_cast<int>(num_tentative);
     s.inliers = static_cast<int>(v.geometry.inlier_matches.size());
-    s.inlier_ratio = t.empty() ? 0.0 : static_cast<double>(s.inliers) / static_cast<double>(t.size());
+    s.guided = guided;
+    s.inlier_ratio = num_tentative == 0 ? 0.0
+                                        : static_cast<double>(s.inliers - guided) /
+                                              static_cast<double>(num_tentative);
     s.config = static_cast<int>(v.geometry.config);
     s.model = v.model;
     std::vector<double> rb, ra, db, da;
     for (std::size_t k = 0; k < t.size(); ++k) {
-      rb.push_back(t[k].ratio);
-      db.push_back(t[k].distance);
+      if (k < num_tentative) {
+        rb.push_back(t[k].ratio);
+        db.push_back(t[k].distance);
+      }
       if (v.inlier[k]) {
         ra.push_back(t[k].ratio);
         da.push_back(t[k].distance);
@@ -553,7 +901,7 @@ MatchRun RunMatch(const MatchRunOptions& options, const std::vector<ImageInput>&
   std::vector<double> all_t, all_i;
   for (std::size_t p = 0; p < pairs.size(); ++p) {
     for (std::size_t k = 0; k < tentative[p].size(); ++k) {
-      all_t.push_back(tentative[p][k].distance);
+      if (k < tentative_count[p]) all_t.push_back(tentative[p][k].distance);
       if (verified[p].inlier[k]) all_i.push_back(tentative[p][k].distance);
     }
   }
@@ -642,6 +990,7 @@ std::string MatchResultsJsonText(const MatchRun& run, const MatchRunOptions& opt
                     {"image_id2", p.image_id2},
                     {"tentative", p.tentative},
                     {"inliers", p.inliers},
+                    {"guided", p.guided},
                     {"inlier_ratio", p.inlier_ratio},
                     {"config", p.config},
                     {"model", p.model},

@@ -3,24 +3,29 @@
 // 3.8 database (tk/io/colmap_database.hpp) so `colmap mapper` reconstructs from it.
 //
 // - Features: cv::SIFT (Lowe 2004), the strongest max_features by response; descriptors stored
-//   as COLMAP stores them (uint8, L2-normalised x 512, which is what OpenCV's SIFT gives);
-//   RootSIFT optional (L1-normalise, square root, x 512). Keypoints in COLMAP's pixel convention
+//   as COLMAP stores them (uint8, unit norm x 512): RootSIFT by default (L1-normalise, square
+//   root, x 512; COLMAP's L1_ROOT), plain SIFT optional. Keypoints in COLMAP's pixel convention
 //   (OpenCV's + 0.5), after removing OpenCV 4.6 SIFT's +0.25 px bias (its 2x upsampled first
 //   octave), affine shape from the scale (size / 2) and orientation.
 // - Search (per pair, queries of image 1 against image 2):
-//     brute   exact, cv::BFMatcher (L2);
+//     brute   exact (default): one matrix of descriptor dot products (GEMM, as COLMAP 3.8's CPU
+//             matcher), both directions from it;
 //     kdtree  exact, one kd-tree with unlimited checks (FLANN KDTreeIndex, checks = -1);
 //     bbf     approximate best-bin-first: `trees` randomized kd-trees, at most `checks` leaves
 //             (FLANN), as §2.4.2 describes.
-//   Two nearest neighbours; ratio test d1 / d2 < ratio; optional mutual check (the nearest
-//   neighbour of the match in image 1, searched the same way, must be the query).
-// - Verification: RANSAC on the fundamental matrix (pixel threshold = epipolar distance), or on
-//   the essential matrix when a calibrated camera is given (undistorted, normalised points,
-//   threshold converted by the focal length), plus a homography RANSAC to flag planar pairs
-//   (COLMAP's rule: H inliers / F inliers > 0.8). Pairs below min_inliers get no verified
-//   matches (COLMAP writes them with config 0 too).
-// - Randomness: the kd-trees' randomisation and RANSAC sampling are seeded from `seed`; indices
-//   are built in image order, so results do not depend on the thread count.
+//   Two nearest neighbours; ratio test on descriptor angles (COLMAP's) or L2 distances; optional
+//   mutual check (the nearest neighbour of the match in image 1 must be the query).
+// - Verification: OpenCV USAC (MSAC score, inner local optimisation) for the fundamental matrix
+//   and a homography, the essential matrix when a calibrated camera is given (undistorted,
+//   normalised points), E refined on its inliers (Sampson error, Levenberg-Marquardt:
+//   tk::sfm::RefineRelativePose). Inliers are counted with COLMAP's residuals (Sampson distance,
+//   H transfer error) against max_error_px. COLMAP's configuration rules (calibrated when E
+//   explains >= 95 % of F's inliers; planar when H inliers / F or E inliers > 0.8). Pairs below
+//   min_inliers get no verified matches (COLMAP writes them with config 1 too). Optional guided
+//   matching afterwards.
+// - Randomness: the kd-trees' randomisation from `seed`; RANSAC from PairSeed(seed, ids) per pair
+//   (USAC's randomGeneratorState; OpenCV's classic RANSAC ignores cv::setRNGSeed), so results do
+//   not depend on the thread count.
 #pragma once
 
 #include <array>
@@ -32,34 +37,47 @@
 
 #include "tk/core/progress.hpp"
 #include "tk/io/camera_yaml.hpp"
+#include "tk/io/colmap_database.hpp"
 #include "tk/photo/image_list.hpp"
 
 namespace tk::photo {
 
 enum class NeighbourSearch { kBrute, kKdTree, kBbf };
+// The ratio test on descriptor angles (COLMAP: acos of the normalised dot product) or on L2
+// distances (Lowe's original). At the same 0.8 the angle test keeps more matches.
+enum class RatioMetric { kAngle, kL2 };
 enum class PairMode { kExhaustive, kSequential, kList };
 
 struct FeatureOptions {
   int max_features = 8192;        // COLMAP's SiftExtraction.max_num_features
   int octave_layers = 3;          // cv::SIFT nOctaveLayers
-  double contrast_threshold = 0.04;  // cv::SIFT (Lowe's 0.03 on another scale)
+  // cv::SIFT's contrast threshold (OpenCV's default 0.04; 0.02 equals COLMAP's VLFeat
+  // peak_threshold 0.02 / 3): 0.01 keeps more weak features, which on the bench images add
+  // verified inliers that stay correct (docs/match.md "Benchmark").
+  double contrast_threshold = 0.01;
   double edge_threshold = 10.0;   // cv::SIFT, Lowe's r
   double sigma = 1.6;
-  bool root_sift = false;
+  bool root_sift = true;          // COLMAP's default normalisation (L1_ROOT)
   int max_image_size_px = 0;      // > 0: images are downscaled to this longer side first
 };
 
 struct MatchOptions {
-  NeighbourSearch search = NeighbourSearch::kBbf;
+  NeighbourSearch search = NeighbourSearch::kBrute;  // exact, as COLMAP 3.8's CPU matcher
   int trees = 4;            // bbf: randomized kd-trees
   int checks = 128;         // bbf: maximum leaves visited per query
   double ratio = 0.8;       // Lowe's ratio (COLMAP's default; seeds/001 gives no value)
+  RatioMetric ratio_metric = RatioMetric::kAngle;  // COLMAP's
   bool cross_check = true;  // COLMAP's default
   double max_distance = 0;  // > 0: reject matches with descriptor distance above (L2 / 512)
+  // After F/E verification, match again among keypoints consistent with the epipolar geometry
+  // (COLMAP's guided_matching; off in COLMAP by default).
+  // Off by default: on the bench images it adds ~20 % matches of which only ~60 % are true.
+  bool guided = false;
+  double guided_max_error_px = 4.0;  // candidates: Sampson distance at most this
 };
 
 struct VerifyOptions {
-  double max_error_px = 4.0;  // RANSAC threshold (COLMAP's 4 px)
+  double max_error_px = 4.0;  // RANSAC threshold (COLMAP's 4 px; Sampson distance for F and E)
   double confidence = 0.999;
   int max_iterations = 10000;
   int min_inliers = 15;       // COLMAP's min_num_inliers
@@ -90,8 +108,9 @@ struct PairStats {
   std::string name1, name2;
   std::uint32_t image_id1 = 0, image_id2 = 0;
   int tentative = 0;
-  int inliers = 0;
-  double inlier_ratio = 0;
+  int inliers = 0;                   // verified matches written (RANSAC's + guided)
+  int guided = 0;                    // of them, added by guided matching
+  double inlier_ratio = 0;           // RANSAC inliers / tentative
   int config = 0;                    // COLMAP two-view configuration written
   std::string model;                 // "F", "E", "H" or "" (not verified)
   Summary ratio_before, ratio_after;         // d1 / d2
@@ -126,5 +145,27 @@ void WriteMatchPairPng(const std::filesystem::path& path, const std::filesystem:
 std::string DatabaseSummaryJsonText(const std::filesystem::path& database);
 
 NeighbourSearch NeighbourSearchFromName(const std::string& name);
+RatioMetric RatioMetricFromName(const std::string& name);
+
+// Geometric verification of one pair's correspondences (pixels in OpenCV's convention, the k-th
+// of image 1 with the k-th of image 2), as RunMatch does it: F, H (and E when `camera` is given)
+// by OpenCV's USAC (MSAC score, local optimisation) seeded with `seed`; E is then refined on its
+// inliers (Sampson error, Levenberg-Marquardt) and its pose recovered. `geometry.inlier_matches`
+// holds (k, k) for the inlier correspondences; F, E, H are in COLMAP's pixel convention.
+struct TwoViewVerification {
+  io::ColmapTwoViewGeometry geometry;
+  std::vector<char> inlier;  // per correspondence
+  std::string model;         // "F", "E", "H" or "" (degenerate)
+  std::vector<double> residuals_px;  // of the inliers: Sampson distance (F, E), transfer (H)
+};
+TwoViewVerification VerifyCorrespondences(const std::vector<Eigen::Vector2d>& points1_px,
+                                          const std::vector<Eigen::Vector2d>& points2_px,
+                                          const VerifyOptions& options,
+                                          const io::CameraIntrinsicsFile* camera,
+                                          std::uint64_t seed);
+
+// The RANSAC seed of a pair: a hash of (seed, image ids), so a pair's result does not depend on
+// which thread runs it or in which order.
+std::uint64_t PairSeed(std::uint64_t seed, std::uint32_t image_id1, std::uint32_t image_id2);
 
 }  // namespace tk::photo
