@@ -6,6 +6,7 @@ tk_library(tunnel
     src/design.cpp
     src/preprocess.cpp
     src/profiles_run.cpp
+    src/profiles_stream.cpp
     src/section.cpp
     src/spline.cpp
   PUBLIC_DEPS tk_core tk_io tk_geometry Eigen3::Eigen

@@ -29,3 +29,8 @@ tk_test(sfm_tool_test
   DEPS tk_io tk_sfm_testing nlohmann_json::nlohmann_json
   LABELS e2e)
 add_dependencies(sfm_tool_test sfm)
+tk_test(profiles_e2e_test
+  SOURCES profiles_e2e_test.cpp
+  DEPS tk_io tk_tunnel nlohmann_json::nlohmann_json
+  LABELS e2e)
+add_dependencies(profiles_e2e_test synth profiles)

@@ -32,6 +32,9 @@ constexpr double kFitTolerance = 0.02;
 constexpr double kMeasureRelTolerance = 0.01;
 constexpr double kBreakRelTolerance = 0.05;
 constexpr double kConvergenceTolerance = 0.005;
+// Width/height change from the extents of two fitted curves: each extent rests on the few points
+// at one extreme (1 cm noise), so their difference scatters more than the chord convergence.
+constexpr double kExtentChangeTolerance = 0.01;
 // A U-turn of radius 9 m on a 4 m tube: the smoothing spline through 1 m slab centres cuts the
 // tight bend (measured 6 cm); the acceptance bar of 2 cm is for ordinary alignments.
 constexpr double kFoldedCentrelineTolerance = 0.08;
@@ -226,8 +229,13 @@ TEST(Profiles, ConvergenceBetweenEpochsWithinHalfACentimetre) {
   ASSERT_GE(res.sections.size(), 4u);
   for (const auto& s : res.sections) {
     ASSERT_TRUE(s.deformation.has_value());
-    EXPECT_NEAR(s.deformation->width_change_m, -squeeze, kConvergenceTolerance);
-    EXPECT_NEAR(s.deformation->height_change_m, 0.0, kConvergenceTolerance);
+    // The convergence (chords through the centre, +-0.5 m): an x-scaled circle's horizontal
+    // chords shrink by squeeze * chord / (2 r), on average 0.993 squeeze over the band.
+    EXPECT_NEAR(s.deformation->horizontal_convergence_m, -0.993 * squeeze, kConvergenceTolerance);
+    EXPECT_NEAR(s.deformation->vertical_convergence_m, 0.0, kConvergenceTolerance);
+    // The extents follow one local extreme of each fitted curve each (measured up to 5.3 mm off).
+    EXPECT_NEAR(s.deformation->width_change_m, -squeeze, kExtentChangeTolerance);
+    EXPECT_NEAR(s.deformation->height_change_m, 0.0, kExtentChangeTolerance);
     // Sector 0 (0-30 deg, right wall) moved in by about 1.5 cm.
     EXPECT_NEAR(s.deformation->sector_radial_m[0], -squeeze / 2, kConvergenceTolerance);
   }
@@ -396,10 +404,37 @@ TEST(Outputs, DxfCsvAndCentrelineFiles) {
   std::size_t polylines = 0;
   for (std::size_t at = 0; (at = dxf.find("\nPOLYLINE\n", at)) != std::string::npos; ++at) ++polylines;
   EXPECT_EQ(polylines, 1 + 2 * res.sections.size());  // centreline, profiles, designs
+  // The centreline CSV (s_m,x,y,z,curvature) reads back by its header names.
   const auto back = ReadPolyline3d(dir / "c.csv");
-  EXPECT_GT(back.size(), 100u);
-  EXPECT_NEAR(back.front().z(), 0.0, 0.05);
-  EXPECT_EQ(ReadPolyline3d(dir / "c.ply").size(), back.size());
+  ASSERT_GT(back.points.size(), 100u);
+  const Eigen::Vector3d start = res.centreline.centreline.Point(0.0) + res.cloud.origin;
+  EXPECT_LT((back.points.front() - start).norm(), 1e-3);
+  ASSERT_EQ(back.chainages.size(), back.points.size());
+  EXPECT_NEAR(back.chainages.back(), res.centreline.centreline.length(), 1e-3);
+  EXPECT_EQ(ReadPolyline3d(dir / "c.ply").points.size(), back.points.size());
+  // Headerless files are exactly x y z; a header must name x, y and z.
+  {
+    std::ofstream(dir / "four.csv") << "1 2 3 4\n5 6 7 8\n";
+    std::ofstream(dir / "noz.csv") << "chainage_m,x,y,height_deg\n0,1,2,3\n1,2,3,4\n";
+    std::ofstream(dir / "named.csv") << "chainage_m,x,y,z,heading_deg,curvature_1pm\n0,1,2,3,90,0\n1,2,3,4,90,0\n";
+  }
+  try {
+    ReadPolyline3d(dir / "four.csv");
+    FAIL();
+  } catch (const tk::Error& e) {
+    EXPECT_NE(std::string(e.what()).find("four.csv"), std::string::npos) << e.what();
+  }
+  try {
+    ReadPolyline3d(dir / "noz.csv");
+    FAIL();
+  } catch (const tk::Error& e) {
+    EXPECT_NE(std::string(e.what()).find("noz.csv"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("'z'"), std::string::npos) << e.what();
+  }
+  const auto named = ReadPolyline3d(dir / "named.csv");
+  ASSERT_EQ(named.points.size(), 2u);
+  EXPECT_EQ(named.points[1], Eigen::Vector3d(2, 3, 4));
+  EXPECT_EQ(named.chainages[1], 1.0);
 }
 
 }  // namespace

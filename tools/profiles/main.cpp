@@ -66,7 +66,6 @@ int main(int argc, char** argv) {
     cli.add_option("--voxel", o.preprocess.voxel_m, "Voxel down-sampling size [m] (0 = off)")->capture_default_str();
     cli.add_option("--crop", crop, "Crop box in global coordinates: xmin,ymin,zmin,xmax,ymax,zmax")
         ->delimiter(',')->expected(6);
-    cli.add_option("--max-points", o.max_points, "Refuse larger inputs (in-memory processing)")->capture_default_str();
     // Centreline.
     cli.add_option("--centreline-method", method, "auto, distance (seeds/000 §2.3.2) or graph")->capture_default_str();
     cli.add_option("--bin-length", o.centreline.bin_length_m, "Centreline bin length [m] (equal-count bins)")
@@ -82,6 +81,10 @@ int main(int argc, char** argv) {
     cli.add_option("--fold-tolerance", o.centreline.fold_tolerance_m,
                    "auto: switch to graph when |p - p0| drops this much along the tunnel [m] (0 = tunnel radius)")
         ->capture_default_str();
+    cli.add_flag("!--no-axis-from-profiles", o.axis_from_profiles,
+                 "Keep the bin-median centreline (default: move it to the bounding-box centres of "
+                 "profiles fitted every --axis-spacing)");
+    cli.add_option("--axis-spacing", o.axis_spacing_m, "Axis from profiles: spacing [m]")->capture_default_str();
     // Sections.
     cli.add_option("--spacing-mode", spacing, "adaptive, fixed or list")->capture_default_str();
     cli.add_option("--spacing", o.sections.spacing_m, "Section spacing (base spacing when adaptive) [m]")
@@ -114,7 +117,14 @@ int main(int argc, char** argv) {
     cli.add_option("--design-origin", design_origin, "Point of the polyline file that is the design origin (x,y)")
         ->delimiter(',')->expected(2);
     cli.add_option("--design-alignment", design_alignment,
-                   "Design axis polyline (CSV x,y,z or PLY, global coordinates) the design origin sits on");
+                   "Design axis polyline (CSV with a header naming x,y,z [,chainage_m], or PLY; "
+                   "global coordinates): places the design in every section");
+    cli.add_option("--design-alignment-height", o.design_alignment_height_m,
+                   "Height of the alignment above the design floor [m] (0: a floor/grade line; "
+                   "H/2 for synth tunnel's centreline.csv)")
+        ->capture_default_str();
+    cli.add_flag("--alignment-chainage", o.chainage_from_alignment,
+                 "Chainages (--chainages and the reported ones) are the design alignment's");
     cli.add_option("--design-offset", design_offset,
                    "Design origin at (h,v) from the centreline point instead of the fitted floor centre")
         ->delimiter(',')->expected(2);
@@ -160,19 +170,20 @@ int main(int argc, char** argv) {
     }
     if (!design_offset.empty()) o.design_offset = Eigen::Vector2d(design_offset[0], design_offset[1]);
     o.keep_points = true;
+    if (!design_alignment.empty()) {
+      auto polyline = ReadPolyline3d(design_alignment);
+      o.design_alignment = std::move(polyline.points);
+      o.design_alignment_chainages = std::move(polyline.chainages);
+    }
     std::string why;
     if (!o.Check(&why)) throw tk::UsageError(why);
 
-    const tk::io::PointCloud cloud = tk::io::ReadPointCloud(input);
     app.report().AddInput(input);
-    std::optional<tk::io::PointCloud> cloud_b;
-    if (!compare.empty()) {
-      cloud_b = tk::io::ReadPointCloud(compare);
-      app.report().AddInput(compare);
-    }
-    if (!design_alignment.empty()) o.design_alignment = ReadPolyline3d(design_alignment);
+    if (!compare.empty()) app.report().AddInput(compare);
+    const fs::path compare_path = compare;
     tk::core::StageTimer timer(app.report(), "profiles");
-    const ProfilesResult res = RunProfiles(cloud, input, o, cloud_b ? &*cloud_b : nullptr, compare, app.progress());
+    const ProfilesResult res =
+        RunProfilesFile(input, o, compare.empty() ? nullptr : &compare_path, app.progress());
     timer.Stop();
     for (const auto& w : res.warnings) {
       tk::core::LogWarning(w);

@@ -41,6 +41,9 @@ void AddTunnelCommand(tk::core::ToolApp& app, SceneRunner* run) {
   cmd->add_option("--round-length", o.round_length_m, "Blast round length [m]");
   cmd->add_option("--overbreak-per-100m", o.overbreak_per_100m, "Overbreak pockets per 100 m");
   cmd->add_option("--overbreak-max", o.overbreak_max_m, "Deepest overbreak pocket [m]");
+  cmd->add_option("--convergence", o.convergence_m,
+                  "Later epoch: walls and roof moved inward by half this (width -this, crown "
+                  "-this/2; floor fixed) [m]");
   cmd->add_option("--rails", o.rails, "Track (rails on sleepers) on the floor [true/false]");
   cmd->add_option("--track-gauge", o.track_gauge_m, "Track gauge [m]");
   cmd->add_option("--track-offset", o.track_offset_m, "Track centre, right of the axis [m]");

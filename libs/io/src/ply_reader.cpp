@@ -410,6 +410,41 @@ void ReadPlyImpl(const std::filesystem::path& path, PointCloud* cloud, TriangleM
 
 }  // namespace
 
+std::uint64_t ReadPlyChunks(const std::filesystem::path& path, std::size_t chunk_points,
+                            const std::function<void(const PointCloud& chunk)>& on_chunk) {
+  const InputFile file(path);
+  const PlyHeader header = detail::ReadPlyHeader(file);
+  const PlyElement* vertex = header.elements.empty() ? nullptr : &header.elements.front();
+  if (vertex == nullptr || vertex->name != "vertex" || header.encoding == PlyEncoding::kAscii ||
+      vertex->fixed_bytes == 0) {
+    const PointCloud all = ReadPly(path);  // not streamable: whole
+    on_chunk(all);
+    return all.size();
+  }
+  CheckCountFits(file, *vertex, header.encoding, header.body_offset);
+  BlockReader reader(file, header.body_offset);
+  const std::uint64_t n = vertex->count;
+  const std::uint64_t step = std::max<std::size_t>(1, chunk_points);
+  Eigen::Vector3d origin = Eigen::Vector3d::Zero();
+  for (std::uint64_t begin = 0; begin < n || begin == 0; begin += step) {
+    PlyElement part = *vertex;
+    part.count = std::min(step, n - begin);
+    PointCloud chunk;
+    const auto bindings = BindVertices(part, &chunk, file);
+    ReadFixedVertices(reader, part, bindings, OrderOf(header.encoding), &chunk, file);
+    if (begin == 0) {
+      detail::ShiftOriginToFirstPoint(&chunk);
+      origin = chunk.origin;
+    } else if (origin != Eigen::Vector3d::Zero()) {
+      for (auto& p : chunk.positions) p -= origin;
+      chunk.origin = origin;
+    }
+    on_chunk(chunk);
+    if (n == 0) break;
+  }
+  return n;
+}
+
 PointCloud ReadPly(const std::filesystem::path& path) {
   PointCloud cloud;
   ReadPlyImpl(path, &cloud, nullptr, nullptr);

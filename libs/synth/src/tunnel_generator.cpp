@@ -56,6 +56,7 @@ nlohmann::json OptionsJson(const TunnelOptions& o) {
   j["round_length_m"] = o.round_length_m;
   j["overbreak_per_100m"] = o.overbreak_per_100m;
   j["overbreak_max_m"] = o.overbreak_max_m;
+  j["convergence_m"] = o.convergence_m;
   j["rails"] = o.rails;
   j["track_gauge_m"] = o.track_gauge_m;
   j["track_offset_m"] = o.track_offset_m;

@@ -58,6 +58,7 @@ bool TunnelOptions::Check(std::string* why) const {
   }
   if (!(lookout_m >= 0.0 && lookout_m <= 0.3)) return fail("lookout must be in [0, 0.3] m");
   if (!(round_length_m >= 1.0)) return fail("round length must be at least 1 m");
+  if (!(std::abs(convergence_m) <= 0.5)) return fail("convergence must be in [-0.5, 0.5] m");
   if (!(overbreak_per_100m >= 0.0 && overbreak_per_100m <= 100.0)) {
     return fail("overbreak pockets per 100 m must be in [0, 100]");
   }
@@ -225,7 +226,7 @@ double TunnelScene::Roughness(double s, double u) const {
       const double e = 0.5 * (ds * ds + du * du);
       if (e < 20.0) extra += it->depth * std::exp(-e);
     }
-    rho += w * extra;
+    rho += w * (extra - 0.5 * options_.convergence_m);
   }
   return rho;
 }

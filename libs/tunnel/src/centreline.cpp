@@ -421,6 +421,11 @@ BinPass RecentreSlabs(const std::vector<Eigen::Vector3d>& points, const geometry
 
 }  // namespace
 
+Centreline SmoothCentreline(const std::vector<Eigen::Vector3d>& centres, const CentrelineOptions& options) {
+  if (centres.size() < 2) throw Error("a centreline needs at least 2 centres");
+  return Centreline(SmoothCentres(centres, options));
+}
+
 CentrelineResult ExtractCentreline(const std::vector<Eigen::Vector3d>& points,
                                    const CentrelineOptions& options, core::Progress& progress) {
   if (points.size() < 100) {

@@ -241,10 +241,35 @@ BreakResult CompareWithDesign(const Profile& profile, const DesignProfile& desig
   return r;
 }
 
-Deformation CompareEpochs(const Profile& a, const Profile& b, int sectors, int rays) {
+namespace {
+
+// Mean change (B - A) of the chords through A's centre along `axis` (0 horizontal, 1 vertical),
+// over chords offset up to `band` from the centre.
+double ChordChange(const Profile& a, const Profile& b, int axis, double band) {
+  constexpr int kChords = 21;
+  const double forward = axis == 0 ? 0.0 : kPi / 2;
+  double sum = 0;
+  int n = 0;
+  for (int k = 0; k < kChords; ++k) {
+    Eigen::Vector2d c = a.centre;
+    c[1 - axis] += band * (2.0 * k / (kChords - 1) - 1.0);
+    const double la = RayRadius(a.curve, a.closed, c, forward) + RayRadius(a.curve, a.closed, c, forward + kPi);
+    const double lb = RayRadius(b.curve, b.closed, c, forward) + RayRadius(b.curve, b.closed, c, forward + kPi);
+    if (!std::isfinite(la) || !std::isfinite(lb)) continue;
+    sum += lb - la;
+    ++n;
+  }
+  return n > 0 ? sum / n : std::numeric_limits<double>::quiet_NaN();
+}
+
+}  // namespace
+
+Deformation CompareEpochs(const Profile& a, const Profile& b, int sectors, int rays, double chord_band_m) {
   Deformation d;
   d.width_change_m = b.width_m - a.width_m;
   d.height_change_m = b.height_m - a.height_m;
+  d.horizontal_convergence_m = ChordChange(a, b, 0, chord_band_m);
+  d.vertical_convergence_m = ChordChange(a, b, 1, chord_band_m);
   d.area_change_m2 = b.area_m2 - a.area_m2;
   std::vector<double> sum(static_cast<std::size_t>(sectors), 0.0);
   std::vector<int> count(static_cast<std::size_t>(sectors), 0);

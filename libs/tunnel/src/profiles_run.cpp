@@ -1,5 +1,7 @@
 #include "tk/tunnel/profiles_run.hpp"
 
+#include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
@@ -11,8 +13,15 @@
 #include "tk/core/parallel.hpp"
 #include "tk/geometry/point_index.hpp"
 #include "tk/io/point_cloud_io.hpp"
+#include "profiles_internal.hpp"
 
 namespace tk::tunnel {
+
+std::string detail::Fmt(double v, int digits) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.*f", digits, v);
+  return buf;
+}
 
 namespace {
 constexpr double kPi = 3.14159265358979323846;
@@ -25,31 +34,20 @@ nlohmann::json Vec(const std::vector<double>& v) {
   return a;
 }
 
-std::string Fmt(double v, int digits = 4) {
-  char buf[64];
-  std::snprintf(buf, sizeof buf, "%.*f", digits, v);
-  return buf;
-}
+using detail::AlignmentLine;
+using detail::Fmt;
 
 // Where the design origin sits in the section plane.
-Eigen::Vector2d DesignOrigin(const ProfilesOptions& options, const Centreline* alignment,
-                             const Profile& p) {
+Eigen::Vector2d DesignOrigin(const ProfilesOptions& options, const AlignmentLine* alignment,
+                             const Profile& p, std::vector<std::string>* notes) {
   if (alignment) {
-    // Intersection of the alignment with the section plane, by bisection on the chainage near the
-    // projection of the section origin.
-    const auto& line = *alignment;
-    const double s0 = line.Project(p.frame.origin);
-    auto f = [&](double s) { return (line.Point(s) - p.frame.origin).dot(p.frame.normal); };
-    double lo = std::max(0.0, s0 - 5.0), hi = std::min(line.length(), s0 + 5.0);
-    double s = s0;
-    if (f(lo) * f(hi) < 0) {
-      for (int i = 0; i < 60; ++i) {
-        const double mid = 0.5 * (lo + hi);
-        if (f(lo) * f(mid) <= 0) hi = mid; else lo = mid;
-      }
-      s = 0.5 * (lo + hi);
+    Eigen::Vector3d q;
+    double c = 0;
+    if (alignment->Intersect(p.frame, options.fit.search_radius_m, &q, &c)) {
+      return p.frame.ToSection(q) - Eigen::Vector2d(0.0, options.design_alignment_height_m);
     }
-    return p.frame.ToSection(line.Point(s));
+    notes->push_back("the design alignment does not cross this section; design placed at the "
+                     "fitted floor centre");
   }
   if (options.design_offset) return *options.design_offset;
   return FloorCentre(p);
@@ -58,7 +56,213 @@ Eigen::Vector2d DesignOrigin(const ProfilesOptions& options, const Centreline* a
 }  // namespace
 
 bool ProfilesOptions::Check(std::string* why) const {
-  return preprocess.Check(why) && centreline.Check(why) && sections.Check(why) && fit.Check(why);
+  if (!(preprocess.Check(why) && centreline.Check(why) && sections.Check(why) && fit.Check(why))) {
+    return false;
+  }
+  if (!(axis_spacing_m > 0)) {
+    if (why) *why = "axis spacing must be > 0";
+    return false;
+  }
+  if (!std::isfinite(design_alignment_height_m)) {
+    if (why) *why = "design alignment height must be finite";
+    return false;
+  }
+  if (chainage_from_alignment && design_alignment.empty()) {
+    if (why) *why = "chainages from the alignment need a design alignment";
+    return false;
+  }
+  if (!design_alignment_chainages.empty() && design_alignment_chainages.size() != design_alignment.size()) {
+    if (why) *why = "design alignment: one chainage per point";
+    return false;
+  }
+  return true;
+}
+
+std::vector<SectionFrame> detail::PlaceFrames(const Centreline& line, const ProfilesOptions& options,
+                                      const AlignmentLine* alignment, std::vector<std::string>* warnings) {
+  const auto& so = options.sections;
+  std::vector<SectionFrame> frames;
+  const bool on_alignment = alignment && options.chainage_from_alignment;
+  if (on_alignment && so.mode == SpacingMode::kList) {
+    const double lo = std::min(so.end_margin_m, 0.5 * line.length());
+    const double hi = line.length() - lo;
+    std::size_t outside = 0;
+    for (double c : so.chainages) {
+      // The plane of the alignment at c; the origin where the fitted centreline crosses it.
+      const Eigen::Vector3d a = alignment->PointAt(c);
+      const Eigen::Vector3d t = alignment->TangentAt(c);
+      double s = line.Project(a);
+      for (int it = 0; it < 8; ++it) {
+        const double den = line.Tangent(s).dot(t);
+        if (std::abs(den) < 0.1) break;
+        s -= (line.Point(s) - a).dot(t) / den;
+      }
+      if (!(s >= lo - 1e-9 && s <= hi + 1e-9) || c < alignment->front() || c > alignment->back() ||
+          std::abs((line.Point(s) - a).dot(t)) > 1e-6) {
+        ++outside;
+        continue;
+      }
+      SectionFrame f = FrameAt(line, s, so.start_chainage_m);
+      f.chainage_m = c;
+      f.normal = t;
+      Eigen::Vector3d right = t.cross(Eigen::Vector3d::UnitZ());
+      if (right.norm() < 1e-6) right = t.unitOrthogonal();
+      f.right = right.normalized();
+      f.up = f.right.cross(t).normalized();
+      frames.push_back(f);
+    }
+    if (outside > 0) {
+      warnings->push_back(std::to_string(outside) + " requested alignment chainages have no section on the "
+                          "fitted centreline (alignment " + Fmt(alignment->front(), 2) + " to " +
+                          Fmt(alignment->back(), 2) + " m)");
+    }
+    return frames;
+  }
+  frames = PlaceSections(line, so);
+  if (so.mode == SpacingMode::kList && frames.size() < so.chainages.size()) {
+    warnings->push_back(std::to_string(so.chainages.size() - frames.size()) +
+                        " requested chainages lie outside the centreline (" + Fmt(so.start_chainage_m, 2) +
+                        " to " + Fmt(so.start_chainage_m + line.length(), 2) + " m)");
+  }
+  if (on_alignment) {
+    for (auto& f : frames) {
+      Eigen::Vector3d q;
+      double c = 0;
+      if (alignment->Intersect(f, options.fit.search_radius_m, &q, &c)) f.chainage_m = c;
+    }
+  }
+  return frames;
+}
+
+void detail::FitSections(const std::vector<SectionFrame>& frames, const ProfilesOptions& options,
+                         const AlignmentLine* alignment, const SlabFunction& slab_a,
+                         const SlabFunction* slab_b, const std::string& source, ProfilesResult* result,
+                         core::Progress& progress) {
+  progress.Start("sections", frames.size());
+  std::vector<std::optional<SectionResult>> slots(frames.size());
+  std::vector<std::string> errors(frames.size());
+  core::ParallelFor(0, static_cast<std::int64_t>(frames.size()), [&](std::int64_t i) {
+    const SectionFrame& f = frames[static_cast<std::size_t>(i)];
+    const auto pts = slab_a(static_cast<std::size_t>(i));
+    try {
+      SectionResult r;
+      r.profile = FitProfile(f, pts, options.fit, options.keep_points);
+      if (alignment) {
+        Eigen::Vector3d q;
+        double c = 0;
+        if (alignment->Intersect(f, options.fit.search_radius_m, &q, &c)) r.alignment_chainage_m = c;
+      }
+      if (options.design) {
+        std::vector<std::string> notes;
+        r.design = CompareWithDesign(r.profile, *options.design,
+                                     DesignOrigin(options, alignment, r.profile, &notes),
+                                     options.fit.sectors);
+        if (!notes.empty()) errors[static_cast<std::size_t>(i)] = notes.front();
+      }
+      if (slab_b) {
+        const auto pb = (*slab_b)(static_cast<std::size_t>(i));
+        try {
+          r.epoch_b = FitProfile(f, pb, options.fit, options.keep_points);
+          r.deformation = CompareEpochs(r.profile, *r.epoch_b, options.fit.sectors);
+        } catch (const Error& e) {
+          auto& err = errors[static_cast<std::size_t>(i)];
+          err += (err.empty() ? "" : "; ") + std::string("second epoch: ") + e.what();
+        }
+      }
+      slots[static_cast<std::size_t>(i)] = std::move(r);
+    } catch (const Error& e) {
+      errors[static_cast<std::size_t>(i)] = e.what();
+    }
+    progress.Advance();
+  });
+  progress.Finish();
+  for (std::size_t i = 0; i < frames.size(); ++i) {
+    if (!errors[i].empty()) {
+      result->warnings.push_back("section at chainage " + Fmt(frames[i].chainage_m, 2) + " m" +
+                                (slots[i] ? " (kept)" : " skipped") + ": " + errors[i]);
+    }
+    if (slots[i]) {
+      result->sections.push_back(std::move(*slots[i]));
+    } else {
+      ++result->skipped_sections;
+    }
+  }
+  if (result->sections.empty()) {
+    throw Error(source + ": no section could be fitted (" + std::to_string(frames.size()) +
+                " tried); the cloud is too sparse or not a tunnel");
+  }
+}
+
+void detail::RefineAxis(const std::vector<Eigen::Vector3d>& points, const ProfilesOptions& options,
+                        const AlignmentLine* alignment, ProfilesResult* result, core::Progress& progress) {
+  const Centreline& line = result->centreline.centreline;
+  const double len = line.length();
+  // Does the alignment's chainage run the other way?
+  bool reverse = false;
+  if (alignment && len > 0) {
+    Eigen::Vector3d q;
+    double c0 = 0, c1 = 0;
+    if (alignment->Intersect(FrameAt(line, 0.25 * len, 0.0), options.fit.search_radius_m, &q, &c0) &&
+        alignment->Intersect(FrameAt(line, 0.75 * len, 0.0), options.fit.search_radius_m, &q, &c1)) {
+      reverse = c1 < c0;
+    }
+  }
+  std::vector<Eigen::Vector3d> centres;
+  if (options.axis_from_profiles && len > 2.0 * options.axis_spacing_m) {
+    // From 1 m inside the ends (the slabs there reach past the scanned tunnel).
+    const double lo = std::min(1.0, 0.25 * len), hi = len - lo;
+    const int n = std::max(2, static_cast<int>(std::ceil((hi - lo) / options.axis_spacing_m)));
+    std::vector<std::optional<Eigen::Vector3d>> found(static_cast<std::size_t>(n) + 1);
+    geometry::PointIndex index(points);
+    progress.Start("axis from profiles", static_cast<std::uint64_t>(n) + 1);
+    core::ParallelFor(0, n + 1, [&](std::int64_t i) {
+      const double s = lo + (hi - lo) * static_cast<double>(i) / n;
+      const SectionFrame f = FrameAt(line, s, 0.0);
+      const auto pts = SlabPoints(points, index, f, options.fit);
+      if (pts.size() >= static_cast<std::size_t>(options.fit.min_points)) {
+        try {
+          const Profile p = FitProfile(f, pts, options.fit);
+          Eigen::Vector2d lo2 = p.curve.front(), hi2 = p.curve.front();
+          for (const auto& c : p.curve) {
+            lo2 = lo2.cwiseMin(c);
+            hi2 = hi2.cwiseMax(c);
+          }
+          found[static_cast<std::size_t>(i)] = f.ToLocal(0.5 * (lo2 + hi2));
+        } catch (const Error&) {
+          // A section that does not fit gives no centre.
+        }
+      }
+      progress.Advance();
+    });
+    progress.Finish();
+    std::vector<double> at;
+    for (int i = 0; i <= n; ++i) {
+      if (found[static_cast<std::size_t>(i)]) {
+        centres.push_back(*found[static_cast<std::size_t>(i)]);
+        at.push_back(lo + (hi - lo) * static_cast<double>(i) / n);
+      }
+    }
+    if (centres.size() >= 3) {
+      // The ends: the line's end points moved by the offset of the nearest centre.
+      centres.insert(centres.begin(), line.Point(0.0) + (centres.front() - line.Point(at.front())));
+      centres.push_back(line.Point(len) + (centres.back() - line.Point(at.back())));
+    } else {
+      centres.clear();
+    }
+  }
+  if (centres.empty()) {
+    if (!reverse) return;
+    const auto& samples = line.samples();
+    for (std::size_t i = 0; i < samples.size(); i += 10) centres.push_back(samples[i]);
+    if (centres.back() != samples.back()) centres.push_back(samples.back());
+    std::reverse(centres.begin(), centres.end());
+    result->centreline.centreline = Centreline::FromPolyline(centres);
+    return;
+  }
+  if (reverse) std::reverse(centres.begin(), centres.end());
+  result->centreline.centreline = SmoothCentreline(centres, options.centreline);
+  result->centreline.centres = centres;
+  result->axis_from_profiles = true;
 }
 
 ProfilesResult RunProfiles(const io::PointCloud& cloud, const std::string& source,
@@ -86,73 +290,27 @@ ProfilesResult RunProfiles(const io::PointCloud& cloud, const std::string& sourc
   } catch (const Error& e) {
     throw Error(source + ": " + e.what());
   }
+  std::optional<AlignmentLine> alignment;
+  if (!options.design_alignment.empty()) alignment.emplace(options, result.cloud.origin);
+  detail::RefineAxis(result.cloud.points, options, alignment ? &*alignment : nullptr, &result, progress);
   const Centreline& line = result.centreline.centreline;
-  std::vector<SectionFrame> frames = PlaceSections(line, options.sections);
-  if (options.sections.mode == SpacingMode::kList && frames.size() < options.sections.chainages.size()) {
-    result.warnings.push_back(std::to_string(options.sections.chainages.size() - frames.size()) +
-                              " requested chainages lie outside the centreline (" +
-                              Fmt(options.sections.start_chainage_m, 2) + " to " +
-                              Fmt(options.sections.start_chainage_m + line.length(), 2) + " m)");
-  }
+  std::vector<SectionFrame> frames = detail::PlaceFrames(line, options, alignment ? &*alignment : nullptr, &result.warnings);
   std::optional<PreparedCloud> b;
   if (cloud_b) {
     b = Preprocess(*cloud_b, options.preprocess, source_b, result.cloud.origin, progress);
     result.epoch_b_points = b->points.size();
   }
-  std::optional<Centreline> alignment;
-  if (!options.design_alignment.empty()) {
-    std::vector<Eigen::Vector3d> local;
-    for (const auto& g : options.design_alignment) local.push_back(g - result.cloud.origin);
-    alignment = Centreline::FromPolyline(local);
-  }
   geometry::PointIndex index(result.cloud.points);
   std::unique_ptr<geometry::PointIndex> index_b;
   if (b) index_b = std::make_unique<geometry::PointIndex>(b->points);
-
-  progress.Start("sections", frames.size());
-  std::vector<std::optional<SectionResult>> slots(frames.size());
-  std::vector<std::string> errors(frames.size());
-  core::ParallelFor(0, static_cast<std::int64_t>(frames.size()), [&](std::int64_t i) {
-    const SectionFrame& f = frames[static_cast<std::size_t>(i)];
-    const auto pts = SlabPoints(result.cloud.points, index, f, options.fit);
-    try {
-      SectionResult r;
-      r.profile = FitProfile(f, pts, options.fit, options.keep_points);
-      if (options.design) {
-        r.design = CompareWithDesign(r.profile, *options.design, DesignOrigin(options, alignment ? &*alignment : nullptr, r.profile),
-                                     options.fit.sectors);
-      }
-      if (b) {
-        const auto pb = SlabPoints(b->points, *index_b, f, options.fit);
-        try {
-          r.epoch_b = FitProfile(f, pb, options.fit, options.keep_points);
-          r.deformation = CompareEpochs(r.profile, *r.epoch_b, options.fit.sectors);
-        } catch (const Error& e) {
-          errors[static_cast<std::size_t>(i)] = "second epoch: " + std::string(e.what());
-        }
-      }
-      slots[static_cast<std::size_t>(i)] = std::move(r);
-    } catch (const Error& e) {
-      errors[static_cast<std::size_t>(i)] = e.what();
-    }
-    progress.Advance();
-  });
-  progress.Finish();
-  for (std::size_t i = 0; i < frames.size(); ++i) {
-    if (!errors[i].empty()) {
-      result.warnings.push_back("section at chainage " + Fmt(frames[i].chainage_m, 2) + " m" +
-                                (slots[i] ? " (kept)" : " skipped") + ": " + errors[i]);
-    }
-    if (slots[i]) {
-      result.sections.push_back(std::move(*slots[i]));
-    } else {
-      ++result.skipped_sections;
-    }
-  }
-  if (result.sections.empty()) {
-    throw Error(source + ": no section could be fitted (" + std::to_string(frames.size()) +
-                " tried); the cloud is too sparse or not a tunnel");
-  }
+  const detail::SlabFunction slab_a = [&](std::size_t i) {
+    return SlabPoints(result.cloud.points, index, frames[i], options.fit);
+  };
+  const detail::SlabFunction slab_b = [&](std::size_t i) {
+    return SlabPoints(b->points, *index_b, frames[i], options.fit);
+  };
+  detail::FitSections(frames, options, alignment ? &*alignment : nullptr, slab_a, b ? &slab_b : nullptr,
+                      source, &result, progress);
   return result;
 }
 
@@ -172,7 +330,8 @@ nlohmann::json ProfilesJson(const ProfilesResult& result, const ProfilesOptions&
                      {"length_m", cl.centreline.length()},
                      {"centres", cl.centres.size()},
                      {"radius_estimate_m", cl.radius_estimate_m},
-                     {"start_chainage_m", options.sections.start_chainage_m}};
+                     {"start_chainage_m", options.sections.start_chainage_m},
+                     {"axis_from_profiles", result.axis_from_profiles}};
   nlohmann::json sections = nlohmann::json::array();
   std::vector<double> raw, filtered;
   double outliers = 0, points = 0;
@@ -180,6 +339,7 @@ nlohmann::json ProfilesJson(const ProfilesResult& result, const ProfilesOptions&
     const Profile& p = s.profile;
     nlohmann::json e;
     e["chainage_m"] = p.frame.chainage_m;
+    if (s.alignment_chainage_m) e["alignment_chainage_m"] = *s.alignment_chainage_m;
     e["curvature"] = p.frame.curvature;
     const Eigen::Vector3d o = p.frame.origin + c.origin;
     e["origin"] = {o.x(), o.y(), o.z()};
@@ -210,6 +370,8 @@ nlohmann::json ProfilesJson(const ProfilesResult& result, const ProfilesOptions&
       const auto& d = *s.deformation;
       e["deformation"] = {{"width_change_m", d.width_change_m},
                           {"height_change_m", d.height_change_m},
+                          {"horizontal_convergence_m", Num(d.horizontal_convergence_m)},
+                          {"vertical_convergence_m", Num(d.vertical_convergence_m)},
                           {"area_change_m2", d.area_change_m2},
                           {"max_inward_m", d.max_inward_m},
                           {"max_outward_m", d.max_outward_m},
@@ -251,7 +413,8 @@ void WriteSectionsCsv(const std::filesystem::path& path, const ProfilesResult& r
   core::WriteFileAtomically(path, [&](std::ostream& out) {
     out << "chainage_m,points,closed,width_m,height_m,area_m2,perimeter_m,rmse_raw_m,"
            "rmse_filtered_m,outlier_share,over_area_m2,under_area_m2,max_over_m,max_under_m,"
-           "width_change_m,height_change_m\n";
+           "width_change_m,height_change_m,horizontal_convergence_m,vertical_convergence_m,"
+           "alignment_chainage_m\n";
     for (const auto& s : result.sections) {
       const auto& p = s.profile;
       out << Fmt(p.frame.chainage_m, 3) << ',' << p.point_count << ',' << (p.closed ? 1 : 0) << ','
@@ -265,10 +428,14 @@ void WriteSectionsCsv(const std::filesystem::path& path, const ProfilesResult& r
         out << ",,,,";
       }
       if (s.deformation) {
-        out << Fmt(s.deformation->width_change_m, 5) << ',' << Fmt(s.deformation->height_change_m, 5);
+        out << Fmt(s.deformation->width_change_m, 5) << ',' << Fmt(s.deformation->height_change_m, 5) << ','
+            << Fmt(s.deformation->horizontal_convergence_m, 5) << ','
+            << Fmt(s.deformation->vertical_convergence_m, 5);
       } else {
-        out << ',';
+        out << ",,,";
       }
+      out << ',';
+      if (s.alignment_chainage_m) out << Fmt(*s.alignment_chainage_m, 3);
       out << '\n';
     }
   });
@@ -389,50 +556,110 @@ void WriteCentreline(const std::filesystem::path& path, const ProfilesResult& re
   }
 }
 
-std::vector<Eigen::Vector3d> ReadPolyline3d(const std::filesystem::path& path) {
+namespace {
+
+std::string Lower(std::string s) {
+  for (char& c : s) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  return s;
+}
+
+// Column of the first header name in `names`, or -1.
+int FindColumn(const std::vector<std::string>& header, std::initializer_list<const char*> names) {
+  for (const char* n : names) {
+    for (std::size_t i = 0; i < header.size(); ++i) {
+      if (header[i] == n) return static_cast<int>(i);
+    }
+  }
+  return -1;
+}
+
+}  // namespace
+
+Polyline3d ReadPolyline3d(const std::filesystem::path& path) {
+  Polyline3d out;
   if (path.extension() == ".ply" || path.extension() == ".las") {
     const io::PointCloud c = io::ReadPointCloud(path);
-    std::vector<Eigen::Vector3d> out;
-    for (const auto& p : c.positions) out.push_back(p + c.origin);
-    if (out.size() < 2) throw Error(path.string() + ": a polyline needs at least 2 points");
+    for (const auto& p : c.positions) out.points.push_back(p + c.origin);
+    if (const auto* f = c.FindField("chainage")) out.chainages = f->values;
+    if (out.points.size() < 2) throw Error(path.string() + ": a polyline needs at least 2 points");
     return out;
   }
   std::ifstream in(path);
   if (!in) throw Error("cannot open polyline '" + path.string() + "'");
-  std::vector<Eigen::Vector3d> out;
   std::string line;
   int no = 0;
+  std::vector<std::string> header;
+  int cx = 0, cy = 1, cz = 2, cs = -1;
+  std::size_t columns = 0;
   while (std::getline(in, line)) {
     ++no;
+    if (!line.empty() && line.back() == '\r') line.pop_back();
     if (line.empty() || line[0] == '#') continue;
     for (char& ch : line) {
       if (ch == ',' || ch == ';' || ch == '\t') ch = ' ';
     }
     std::istringstream ls(line);
+    std::vector<std::string> tokens;
+    for (std::string tok; ls >> tok;) tokens.push_back(tok);
+    if (tokens.empty()) continue;
     std::vector<double> v;
-    std::string tok;
     bool numeric = true;
-    while (ls >> tok) {
+    for (const auto& tok : tokens) {
       char* end = nullptr;
       const double x = std::strtod(tok.c_str(), &end);
-      if (!end || *end != '\0') {
+      if (!end || *end != '\0' || end == tok.c_str()) {
         numeric = false;
         break;
       }
       v.push_back(x);
     }
     if (!numeric) {
-      if (out.empty()) continue;  // a header line
-      throw Error(path.string() + ":" + std::to_string(no) + ": not numbers");
+      if (!out.points.empty() || !header.empty()) {
+        throw Error(path.string() + ":" + std::to_string(no) + ": not numbers");
+      }
+      // The header names the columns: x,y,z (or easting,northing,elevation) and optionally the
+      // chainage (chainage, chainage_m, station, s, s_m); other columns are ignored.
+      for (const auto& t : tokens) header.push_back(Lower(t));
+      cx = FindColumn(header, {"x", "x_m", "easting", "e"});
+      cy = FindColumn(header, {"y", "y_m", "northing", "n"});
+      cz = FindColumn(header, {"z", "z_m", "elevation", "height", "elev"});
+      cs = FindColumn(header, {"chainage_m", "chainage", "station", "station_m", "s_m", "s"});
+      for (const auto& [col, name] : {std::pair{cx, "x"}, std::pair{cy, "y"}, std::pair{cz, "z"}}) {
+        if (col < 0) {
+          throw Error(path.string() + ":" + std::to_string(no) + ": no column '" + name +
+                      "' in the header '" + line + "' (name the columns x,y,z)");
+        }
+      }
+      columns = header.size();
+      continue;
     }
-    if (v.size() < 3) throw Error(path.string() + ":" + std::to_string(no) + ": expected x y z");
-    // "x y z" or "s x y z": the last three columns.
-    const std::size_t k = v.size() >= 4 ? v.size() - 3 : 0;
-    const Eigen::Vector3d p(v[k], v[k + 1], v[k + 2]);
+    if (header.empty()) {
+      // No header: exactly "x y z"; more columns are ambiguous.
+      if (v.size() != 3) {
+        throw Error(path.string() + ":" + std::to_string(no) + ": " + std::to_string(v.size()) +
+                    " columns and no header line; give 'x y z' or a header naming x,y,z");
+      }
+      columns = 3;
+    }
+    if (v.size() != columns) {
+      throw Error(path.string() + ":" + std::to_string(no) + ": " + std::to_string(v.size()) +
+                  " columns, the header has " + std::to_string(columns));
+    }
+    const Eigen::Vector3d p(v[static_cast<std::size_t>(cx)], v[static_cast<std::size_t>(cy)],
+                            v[static_cast<std::size_t>(cz)]);
     if (!p.allFinite()) throw Error(path.string() + ":" + std::to_string(no) + ": not finite");
-    out.push_back(p);
+    out.points.push_back(p);
+    if (cs >= 0) {
+      const double c = v[static_cast<std::size_t>(cs)];
+      if (!std::isfinite(c)) throw Error(path.string() + ":" + std::to_string(no) + ": chainage not finite");
+      if (!out.chainages.empty() && !(c > out.chainages.back())) {
+        throw Error(path.string() + ":" + std::to_string(no) + ": chainage " + Fmt(c, 3) +
+                    " does not increase");
+      }
+      out.chainages.push_back(c);
+    }
   }
-  if (out.size() < 2) throw Error(path.string() + ": a polyline needs at least 2 points");
+  if (out.points.size() < 2) throw Error(path.string() + ": a polyline needs at least 2 points");
   return out;
 }
 

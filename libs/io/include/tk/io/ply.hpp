@@ -21,6 +21,7 @@
 
 #include <cstdint>
 #include <filesystem>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -55,6 +56,14 @@ void WritePlyMesh(const std::filesystem::path& path, const TriangleMesh& mesh,
 
 // Reads the vertex element as a cloud; faces and other elements are skipped.
 PointCloud ReadPly(const std::filesystem::path& path);
+
+// Reads the vertices in chunks of at most `chunk_points`, calling `on_chunk` with each, for clouds
+// too big for memory. Every chunk has the same origin (the first point rounded to whole metres
+// when it is UTM-size, as ReadPly) and the same fields. Fixed-size binary vertices (both endians)
+// stream in O(chunk) memory; ascii files or vertices with list properties are read whole and given
+// as one chunk. Returns the vertex count. Errors as ReadPly.
+std::uint64_t ReadPlyChunks(const std::filesystem::path& path, std::size_t chunk_points,
+                            const std::function<void(const PointCloud& chunk)>& on_chunk);
 
 // Reads vertices and faces. Polygons with more than 3 vertices are triangulated as a fan (their
 // face fields copied to each triangle); faces with fewer than 3 are dropped. Each such event is

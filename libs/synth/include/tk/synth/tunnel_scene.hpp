@@ -62,6 +62,11 @@ struct TunnelOptions {
   double round_length_m = 3.0;          // blast round (lookout period)
   double overbreak_per_100m = 6.0;      // local overbreak pockets per 100 m
   double overbreak_max_m = 0.3;         // deepest pocket
+  // Convergence (a later epoch of the same tunnel, same seed): the walls and roof move inward
+  // along the design normal by convergence_m / 2 (the floor stays; the move fades in over the
+  // 0.3 m past the floor-wall junctions), so the width at the springline shrinks by convergence_m
+  // and the crown comes down by convergence_m / 2.
+  double convergence_m = 0.0;
 
   // Interfering objects.
   bool rails = true;

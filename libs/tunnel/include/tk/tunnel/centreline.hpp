@@ -94,6 +94,10 @@ CentrelineResult ExtractCentreline(const std::vector<Eigen::Vector3d>& points,
                                    const CentrelineOptions& options,
                                    core::Progress& progress = core::NullProgress());
 
+// The smoothing spline of ExtractCentreline's last step through ordered centres (chord-length
+// parameter, a control point every control_spacing_m, lambda = smoothing * centres).
+Centreline SmoothCentreline(const std::vector<Eigen::Vector3d>& centres, const CentrelineOptions& options);
+
 // Geometric median (Weiszfeld iterations from the centroid).
 Eigen::Vector3d GeometricMedian(const std::vector<Eigen::Vector3d>& points,
                                 const std::vector<int>& indices);

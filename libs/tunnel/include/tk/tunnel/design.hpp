@@ -61,15 +61,22 @@ BreakResult CompareWithDesign(const Profile& profile, const DesignProfile& desig
 Eigen::Vector2d FloorCentre(const Profile& profile);
 
 // Deformation of epoch B against epoch A at the same section: radial difference B - A per sector
-// about A's centre (> 0: B lies outside A) and the convergence (B - A) of width and height.
+// about A's centre (> 0: B lies outside A), the change (B - A) of width and height (extents of the
+// fitted curves, which follow their local extremes), and the convergence as a tape extensometer
+// measures it: the change of the horizontal chord through A's centre and of the vertical chord
+// (crown to floor), each the mean over chords within `chord_band_m` of the centre (NaN where a
+// chord misses an open profile).
 struct Deformation {
   double width_change_m = 0.0;
   double height_change_m = 0.0;
+  double horizontal_convergence_m = 0.0;  // < 0: the walls came closer
+  double vertical_convergence_m = 0.0;    // < 0: crown and floor came closer
   double area_change_m2 = 0.0;
   std::vector<double> sector_radial_m;  // NaN where a ray misses either curve
   double max_inward_m = 0.0;            // largest radial shortfall of B (>= 0)
   double max_outward_m = 0.0;
 };
-Deformation CompareEpochs(const Profile& a, const Profile& b, int sectors, int rays = 1440);
+Deformation CompareEpochs(const Profile& a, const Profile& b, int sectors, int rays = 1440,
+                          double chord_band_m = 0.5);
 
 }  // namespace tk::tunnel

@@ -1,0 +1,273 @@
+// The streamed profiles run (profiles_run.hpp RunProfilesFile): two passes over the file.
+#include <algorithm>
+#include <cctype>
+#include <cmath>
+#include <cstdint>
+#include <functional>
+#include <optional>
+#include <unordered_map>
+
+#include "profiles_internal.hpp"
+#include "tk/core/error.hpp"
+#include "tk/core/parallel.hpp"
+#include "tk/io/ply.hpp"
+#include "tk/io/point_cloud_io.hpp"
+#include "tk/tunnel/profiles_run.hpp"
+
+namespace tk::tunnel {
+
+namespace {
+
+using detail::AlignmentLine;
+using detail::Fmt;
+
+constexpr std::size_t kChunkPoints = 1 << 20;
+// Pass 1 keeps one point per cell of voxel / kCellDivisions (then the spacing subsampling at the
+// voxel size runs on those): the cells bound the memory by the wall area, not the point count.
+constexpr double kCellDivisions = 2.0;
+// Pass 2 collects each section's slab this much thicker on both sides, so the outlier removal of
+// the slab points sees their neighbours beyond the slab faces.
+constexpr double kSlabMargin_m = 0.1;
+
+// Calls `fn` with every chunk of the cloud: PLY streamed, other formats read whole.
+void ForEachChunk(const std::filesystem::path& path, const std::function<void(const io::PointCloud&)>& fn) {
+  std::string ext = path.extension().string();
+  for (char& c : ext) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  if (ext == ".ply") {
+    io::ReadPlyChunks(path, kChunkPoints, fn);
+    return;
+  }
+  const io::PointCloud cloud = io::ReadPointCloud(path);
+  fn(cloud);
+}
+
+std::uint64_t CellKey(const Eigen::Vector3d& p, double cell) {
+  // 21 bits per axis about the local origin: +-52 km at 5 cm cells, +-26 km at 2.5 cm.
+  const auto axis = [&](double v) {
+    const auto i = static_cast<std::int64_t>(std::floor(v / cell)) + (std::int64_t{1} << 20);
+    return static_cast<std::uint64_t>(std::clamp<std::int64_t>(i, 0, (std::int64_t{1} << 21) - 1));
+  };
+  return (axis(p.x()) << 42) | (axis(p.y()) << 21) | axis(p.z());
+}
+
+// The wall points of a chunk by the preprocessing filters (labels, crop), in local coordinates.
+// Throws naming the file for NaN coordinates.
+class ChunkFilter {
+ public:
+  ChunkFilter(const PreprocessOptions& o, std::string source) : o_(o), source_(std::move(source)) {}
+
+  // Calls keep(local point) for each kept point. `origin` is set from the first kept point (whole
+  // metres) unless it was given.
+  template <typename F>
+  void Run(const io::PointCloud& chunk, std::optional<Eigen::Vector3d>* origin, PreparedCloud* stats,
+           F&& keep) {
+    const io::ScalarField* labels = o_.use_labels ? chunk.FindField(o_.label_field) : nullptr;
+    if (labels) stats->labels_used = true;
+    for (std::size_t i = 0; i < chunk.size(); ++i) {
+      const Eigen::Vector3d& p = chunk.positions[i];
+      if (!p.allFinite()) {
+        throw Error(source_ + ": point " + std::to_string(stats->input_points + i) +
+                    " has a NaN or infinite coordinate");
+      }
+    }
+    stats->input_points += chunk.size();
+    for (std::size_t i = 0; i < chunk.size(); ++i) {
+      if (labels && std::lround(labels->values[i]) != o_.wall_label) continue;
+      ++stats->after_labels;
+      const Eigen::Vector3d g = chunk.origin + chunk.positions[i];
+      if (o_.crop_min && ((g.array() < crop_min().array()).any() || (g.array() > crop_max().array()).any())) {
+        continue;
+      }
+      ++stats->after_crop;
+      if (!origin->has_value()) *origin = Eigen::Vector3d(std::round(g.x()), std::round(g.y()), std::round(g.z()));
+      keep((chunk.origin - **origin) + chunk.positions[i]);
+    }
+  }
+
+ private:
+  const Eigen::Vector3d& crop_min() const { return *o_.crop_min; }
+  const Eigen::Vector3d& crop_max() const { return *o_.crop_max; }
+  const PreprocessOptions& o_;
+  std::string source_;
+};
+
+// Pass 1: one point per fine cell, then the outlier removal and the subsampling of Preprocess.
+PreparedCloud ReducedCloud(const std::filesystem::path& path, const PreprocessOptions& o,
+                           core::Progress& progress) {
+  PreparedCloud out;
+  std::optional<Eigen::Vector3d> origin;
+  ChunkFilter filter(o, path.string());
+  const double cell = o.voxel_m > 0 ? o.voxel_m / kCellDivisions : 0.0;
+  std::unordered_map<std::uint64_t, std::uint32_t> cells;
+  std::vector<Eigen::Vector3d> sums;  // kVoxel: sums per cell, with counts
+  std::vector<std::uint32_t> counts;
+  const bool centroids = o.downsample == PreprocessOptions::Downsample::kVoxel;
+  progress.Start("pass 1: centreline cloud", 0);
+  ForEachChunk(path, [&](const io::PointCloud& chunk) {
+    if (progress.Cancelled()) throw Error("cancelled");
+    filter.Run(chunk, &origin, &out, [&](const Eigen::Vector3d& p) {
+      if (cell <= 0) {
+        out.points.push_back(p);
+        return;
+      }
+      // kVoxel: exact voxel centroids (cells of the voxel size); kSpacing: the first point of each
+      // fine cell.
+      const std::uint64_t key = CellKey(p, centroids ? o.voxel_m : cell);
+      const auto [it, fresh] = cells.try_emplace(key, static_cast<std::uint32_t>(sums.size()));
+      if (fresh) {
+        sums.push_back(p);
+        counts.push_back(1);
+      } else if (centroids) {
+        sums[it->second] += p;
+        ++counts[it->second];
+      }
+    });
+    progress.Advance(chunk.size());
+  });
+  progress.Finish();
+  if (out.input_points == 0) throw Error(path.string() + ": the cloud has no points");
+  if (cell > 0) {
+    cells = {};
+    out.points.reserve(sums.size());
+    for (std::size_t i = 0; i < sums.size(); ++i) out.points.push_back(sums[i] / counts[i]);
+  }
+  if (out.points.empty()) {
+    throw Error(path.string() + ": no points left after the label filter and crop (" +
+                std::to_string(out.input_points) + " read)");
+  }
+  out.origin = *origin;
+  const auto keep = StatisticalOutliers(out.points, o.sor_k, o.sor_std_ratio);
+  std::vector<Eigen::Vector3d> kept;
+  for (std::size_t i = 0; i < out.points.size(); ++i) {
+    if (keep[i]) kept.push_back(out.points[i]);
+  }
+  out.after_sor = kept.size();
+  out.points = centroids || o.voxel_m <= 0 ? std::move(kept) : SpacingDownsample(kept, o.voxel_m);
+  out.after_voxel = out.points.size();
+  return out;
+}
+
+// Pass 2: the points of every section slab (with margins), one per fine cell per section; then per
+// section the outlier removal, the slab proper and the subsampling.
+std::vector<std::vector<Eigen::Vector2d>> SectionPoints(const std::filesystem::path& path,
+                                                        const ProfilesOptions& options,
+                                                        const Centreline& line,
+                                                        const std::vector<SectionFrame>& frames,
+                                                        const Eigen::Vector3d& origin,
+                                                        std::size_t* input_points,
+                                                        core::Progress& progress) {
+  const auto& o = options.preprocess;
+  const double cell = o.voxel_m > 0 ? o.voxel_m / kCellDivisions : 0.0;
+  const double half_keep = 0.5 * options.fit.thickness_m + kSlabMargin_m;
+  // Candidate sections of a point: those within this much chainage of its projection (on a bend
+  // a point at h from the axis is (1 + kappa h) times farther from a plane than in chainage; the
+  // extra metre covers kappa h down to -0.8).
+  const double window = half_keep + 1.0;
+  std::vector<double> s_of(frames.size());
+  for (std::size_t i = 0; i < frames.size(); ++i) s_of[i] = frames[i].s_m;
+  std::vector<std::size_t> order(frames.size());
+  for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
+  std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return s_of[a] < s_of[b]; });
+  std::vector<double> sorted_s;
+  for (std::size_t i : order) sorted_s.push_back(s_of[i]);
+
+  std::vector<std::unordered_map<std::uint64_t, std::uint32_t>> cells(frames.size());
+  std::vector<std::vector<Eigen::Vector3d>> slabs(frames.size());
+  std::optional<Eigen::Vector3d> fixed = origin;
+  PreparedCloud stats;
+  ChunkFilter filter(o, path.string());
+  std::vector<Eigen::Vector3d> local;
+  std::vector<double> chain;
+  progress.Start("pass 2: section slabs", 0);
+  ForEachChunk(path, [&](const io::PointCloud& chunk) {
+    if (progress.Cancelled()) throw Error("cancelled");
+    local.clear();
+    filter.Run(chunk, &fixed, &stats, [&](const Eigen::Vector3d& p) { local.push_back(p); });
+    chain.resize(local.size());
+    core::ParallelFor(0, static_cast<std::int64_t>(local.size()), [&](std::int64_t i) {
+      chain[static_cast<std::size_t>(i)] = line.Project(local[static_cast<std::size_t>(i)]);
+    });
+    for (std::size_t i = 0; i < local.size(); ++i) {
+      const Eigen::Vector3d& p = local[i];
+      auto it = std::lower_bound(sorted_s.begin(), sorted_s.end(), chain[i] - window);
+      for (; it != sorted_s.end() && *it <= chain[i] + window; ++it) {
+        const std::size_t k = order[static_cast<std::size_t>(it - sorted_s.begin())];
+        const SectionFrame& f = frames[k];
+        const Eigen::Vector3d d = p - f.origin;
+        if (std::abs(d.dot(f.normal)) >= half_keep || d.squaredNorm() >= options.fit.search_radius_m * options.fit.search_radius_m) {
+          continue;
+        }
+        if (cell > 0 && !cells[k].try_emplace(CellKey(p, cell), 0u).second) continue;
+        slabs[k].push_back(p);
+      }
+    }
+    progress.Advance(chunk.size());
+  });
+  progress.Finish();
+  cells = {};
+  *input_points = stats.input_points;
+  std::vector<std::vector<Eigen::Vector2d>> out(frames.size());
+  const double half = 0.5 * options.fit.thickness_m;
+  for (std::size_t k = 0; k < frames.size(); ++k) {
+    const auto keep = StatisticalOutliers(slabs[k], o.sor_k, o.sor_std_ratio);
+    std::vector<Eigen::Vector3d> kept;
+    for (std::size_t i = 0; i < slabs[k].size(); ++i) {
+      if (keep[i] && std::abs((slabs[k][i] - frames[k].origin).dot(frames[k].normal)) < half) {
+        kept.push_back(slabs[k][i]);
+      }
+    }
+    slabs[k] = {};
+    if (o.voxel_m > 0) {
+      kept = o.downsample == PreprocessOptions::Downsample::kVoxel ? VoxelDownsample(kept, o.voxel_m)
+                                                                   : SpacingDownsample(kept, o.voxel_m);
+    }
+    auto& pts = out[k];
+    for (const auto& p : kept) pts.push_back(frames[k].ToSection(p));
+    std::sort(pts.begin(), pts.end(), [](const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
+      return a.x() < b.x() || (a.x() == b.x() && a.y() < b.y());
+    });
+  }
+  return out;
+}
+
+}  // namespace
+
+ProfilesResult RunProfilesFile(const std::filesystem::path& path, const ProfilesOptions& options,
+                               const std::filesystem::path* path_b, core::Progress& progress) {
+  std::string why;
+  if (!options.Check(&why)) throw UsageError(why);
+  const std::string source = path.string();
+  ProfilesResult result;
+  result.cloud = ReducedCloud(path, options.preprocess, progress);
+  if (result.cloud.points.size() < 100) {
+    throw Error(source + ": only " + std::to_string(result.cloud.points.size()) +
+                " points after preprocessing; too few for a tunnel");
+  }
+  try {
+    result.centreline = ExtractCentreline(result.cloud.points, options.centreline, progress);
+  } catch (const UsageError&) {
+    throw;
+  } catch (const Error& e) {
+    throw Error(source + ": " + e.what());
+  }
+  std::optional<AlignmentLine> alignment;
+  if (!options.design_alignment.empty()) alignment.emplace(options, result.cloud.origin);
+  detail::RefineAxis(result.cloud.points, options, alignment ? &*alignment : nullptr, &result, progress);
+  const Centreline& line = result.centreline.centreline;
+  const std::vector<SectionFrame> frames =
+      detail::PlaceFrames(line, options, alignment ? &*alignment : nullptr, &result.warnings);
+  std::size_t read = 0;
+  const auto slabs_a = SectionPoints(path, options, line, frames, result.cloud.origin, &read, progress);
+  std::vector<std::vector<Eigen::Vector2d>> slabs_b;
+  if (path_b) {
+    slabs_b = SectionPoints(*path_b, options, line, frames, result.cloud.origin, &result.epoch_b_points, progress);
+    if (result.epoch_b_points == 0) throw Error(path_b->string() + ": the cloud has no points");
+  }
+  const detail::SlabFunction slab_a = [&](std::size_t i) { return slabs_a[i]; };
+  const detail::SlabFunction slab_b = [&](std::size_t i) { return slabs_b[i]; };
+  detail::FitSections(frames, options, alignment ? &*alignment : nullptr, slab_a, path_b ? &slab_b : nullptr,
+                      source, &result, progress);
+  return result;
+}
+
+}  // namespace tk::tunnel

@@ -1,0 +1,337 @@
+// End-to-end: `synth tunnel` -> `profiles`, checked against the synth truth (issue #7's bars):
+// centreline, profile fit, width/height/area, over/under-break, a planted convergence between two
+// epochs, raw vs filtered RMSE; and the bad inputs (empty, NaN, not a tunnel, a too sparse section).
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <fstream>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+#include "tk/io/ply.hpp"
+#include "tk/testing/run_tool.hpp"
+#include "tk/testing/temp_dir.hpp"
+#include "tk/tunnel/design.hpp"
+
+namespace {
+
+namespace fs = std::filesystem;
+constexpr double kPi = 3.14159265358979323846;
+
+// The issue's acceptance bars.
+constexpr double kCentrelineTolerance_m = 0.02;  // median distance to the true axis
+constexpr double kFitTolerance_m = 0.02;         // RMS of the fit to the true wall at 1 cm noise
+constexpr double kMeasureRelTolerance = 0.01;    // width, height, area
+constexpr double kBreakRelTolerance = 0.05;      // over- and under-break areas
+constexpr double kConvergenceTolerance_m = 0.005;  // the planted (horizontal) convergence
+// The vertical chord adds the crown's and the floor's fit errors of both epochs (measured up to
+// 5 mm on this scene); the issue's bar is for the planted wall convergence.
+constexpr double kVerticalConvergenceTolerance_m = 0.01;
+constexpr double kPlantedConvergence_m = 0.03;
+
+// The scene: 33 m (a straight and a gentle left bend), 1 cm range noise, the default roughness
+// (3 cm RMS, 5 cm lookout per 3 m round, overbreak pockets), rails, duct, cables and pipe (removed
+// through the labels), no cart. Stations avoid the lookout steps at multiples of the 3 m round: a
+// 0.3 m slab there averages the 5 cm step (measured: area +0.5 %, over-break +80 %).
+constexpr double kWidth_m = 5.5;
+constexpr double kHeight_m = 4.8;
+const std::vector<double> kStations = {7, 10, 13, 16, 20, 25};
+// The design profiles compares with: narrower and taller than the synth's own 5.5 x 4.8, so both
+// over-break (walls) and under-break (crown) are large against the noise floor of the areas
+// (measured ~0.005 m^2, which is 5-20 % of the few hundredths of a m^2 of under-break a tunnel
+// has against its own design).
+constexpr double kDesignWidth_m = 5.2;
+constexpr double kDesignHeight_m = 5.0;
+
+// A CSV with a header, as columns by name.
+std::map<std::string, std::vector<double>> ReadCsv(const fs::path& path) {
+  std::ifstream in(path);
+  std::string line;
+  std::getline(in, line);
+  std::vector<std::string> names;
+  std::stringstream hs(line);
+  for (std::string n; std::getline(hs, n, ',');) names.push_back(n);
+  std::map<std::string, std::vector<double>> cols;
+  while (std::getline(in, line)) {
+    std::stringstream fields(line);
+    std::string f;
+    for (std::size_t i = 0; i < names.size() && std::getline(fields, f, ','); ++i) {
+      cols[names[i]].push_back(f.empty() ? std::nan("") : std::atof(f.c_str()));
+    }
+  }
+  return cols;
+}
+
+double Median(std::vector<double> v) {
+  std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2), v.end());
+  return v[v.size() / 2];
+}
+
+double DistanceToPolyline(const std::vector<Eigen::Vector3d>& line, const Eigen::Vector3d& p, bool closed) {
+  double best = 1e300;
+  const std::size_t n = line.size();
+  for (std::size_t i = 0; i + (closed ? 0 : 1) < n; ++i) {
+    const Eigen::Vector3d& a = line[i];
+    const Eigen::Vector3d& b = line[(i + 1) % n];
+    const Eigen::Vector3d ab = b - a;
+    const double t = std::clamp((p - a).dot(ab) / std::max(1e-18, ab.squaredNorm()), 0.0, 1.0);
+    best = std::min(best, (a + t * ab - p).norm());
+  }
+  return best;
+}
+
+// The truth at one station from wall_profiles.csv.
+struct TruthSection {
+  std::vector<Eigen::Vector3d> wall;  // global coordinates, by angle
+  std::vector<Eigen::Vector2d> wall_hv;  // section coordinates (design floor at v = 0)
+  std::map<double, double> radius;       // by angle (deg) from (0, H/2)
+  double width = 0, height = 0, area = 0;
+  double Chord(double angle_deg) const { return radius.at(angle_deg) + radius.at(angle_deg + 180); }
+};
+
+std::map<double, TruthSection> ReadTruth(const fs::path& wall_profiles) {
+  const auto c = ReadCsv(wall_profiles);
+  std::map<double, std::vector<std::size_t>> rows;
+  for (std::size_t i = 0; i < c.at("chainage_m").size(); ++i) rows[c.at("chainage_m")[i]].push_back(i);
+  std::map<double, TruthSection> out;
+  for (const auto& [s, idx] : rows) {
+    TruthSection t;
+    double hmin = 1e300, hmax = -1e300, vmin = 1e300, vmax = -1e300;
+    for (std::size_t k = 0; k < idx.size(); ++k) {
+      const std::size_t i = idx[k];
+      t.wall.emplace_back(c.at("x")[i], c.at("y")[i], c.at("z")[i]);
+      const double h = c.at("h_m")[i], v = c.at("v_m")[i];
+      const std::size_t j = idx[(k + 1) % idx.size()];
+      t.area += 0.5 * (h * c.at("v_m")[j] - c.at("h_m")[j] * v);
+      hmin = std::min(hmin, h);
+      hmax = std::max(hmax, h);
+      vmin = std::min(vmin, v);
+      vmax = std::max(vmax, v);
+      t.wall_hv.emplace_back(h, v);
+      t.radius[c.at("angle_deg")[i]] = c.at("radius_m")[i];
+    }
+    t.width = hmax - hmin;
+    t.height = vmax - vmin;
+    out[s] = t;
+  }
+  return out;
+}
+
+std::string Join(const std::vector<double>& v) {
+  std::string s;
+  for (double x : v) s += (s.empty() ? "" : ",") + std::to_string(x);
+  return s;
+}
+
+std::vector<std::string> SynthArgs(const fs::path& out, double convergence_m) {
+  return {"--seed", "11", "--threads", "2", "-q", "tunnel", "-o", out.string(),
+          "--segment", "straight:16", "--segment", "left:40:25", "--offset", "500000", "4000000", "250",
+          "--profile", "horseshoe", "--width", std::to_string(kWidth_m), "--height", std::to_string(kHeight_m),
+          "--spacing", "0.04", "--noise", "0.01", "--noise-per-m", "0", "--carts", "0",
+          "--station-step", "1", "--angle-step", "0.25", "--convergence", std::to_string(convergence_m)};
+}
+
+class ProfilesOnSynthTunnel : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    dir_ = new tk::testing::TempDir();
+    const fs::path d = dir_->path();
+    synth_a_ = tk::testing::RunTool("synth", SynthArgs(d / "a", 0.0));
+    synth_b_ = tk::testing::RunTool("synth", SynthArgs(d / "b", kPlantedConvergence_m));
+    if (synth_a_.exit_code != 0 || synth_b_.exit_code != 0) return;
+    run_ = tk::testing::RunTool(
+        "profiles", {(d / "a/cloud.ply").string(), "-o", (d / "out").string(), "--report",
+                     (d / "report.json").string(), "-q", "--threads", "2", "--plots", "0",
+                     "--design", "horseshoe:" + std::to_string(kDesignWidth_m) + ":" + std::to_string(kDesignHeight_m),
+                     "--design-alignment", (d / "a/centreline.csv").string(),
+                     "--design-alignment-height", std::to_string(kHeight_m / 2), "--alignment-chainage",
+                     "--chainages", Join(kStations), "--compare", (d / "b/cloud.ply").string()});
+  }
+  static void TearDownTestSuite() {
+    delete dir_;
+    dir_ = nullptr;
+  }
+  static const fs::path& dir() { return dir_->path(); }
+  static nlohmann::json Json(const fs::path& p) {
+    std::ifstream in(p);
+    return nlohmann::json::parse(in);
+  }
+  void SetUp() override {
+    ASSERT_EQ(synth_a_.exit_code, 0) << synth_a_.err;
+    ASSERT_EQ(synth_b_.exit_code, 0) << synth_b_.err;
+    ASSERT_EQ(run_.exit_code, 0) << run_.err;
+  }
+
+  static tk::testing::TempDir* dir_;
+  static tk::testing::ToolResult synth_a_, synth_b_, run_;
+};
+tk::testing::TempDir* ProfilesOnSynthTunnel::dir_ = nullptr;
+tk::testing::ToolResult ProfilesOnSynthTunnel::synth_a_, ProfilesOnSynthTunnel::synth_b_,
+    ProfilesOnSynthTunnel::run_;
+
+TEST_F(ProfilesOnSynthTunnel, CentrelineWithinTwoCentimetresOfTheTruth) {
+  const auto truth = ReadCsv(dir() / "a/centreline.csv");
+  std::vector<Eigen::Vector3d> axis;
+  for (std::size_t i = 0; i < truth.at("x").size(); ++i) {
+    axis.emplace_back(truth.at("x")[i], truth.at("y")[i], truth.at("z")[i]);
+  }
+  const auto ours = ReadCsv(dir() / "out/centreline.csv");
+  const double length = ours.at("s_m").back();
+  std::vector<double> d;
+  for (std::size_t i = 0; i < ours.at("s_m").size(); ++i) {
+    const double s = ours.at("s_m")[i];
+    if (s < 2.0 || s > length - 2.0) continue;  // the ends see the open tunnel ends
+    d.push_back(DistanceToPolyline(axis, {ours.at("x")[i], ours.at("y")[i], ours.at("z")[i]}, false));
+  }
+  ASSERT_GT(d.size(), 100u);
+  EXPECT_LT(Median(d), kCentrelineTolerance_m);
+}
+
+TEST_F(ProfilesOnSynthTunnel, FitsMeasuresAndBreakMatchTheTruth) {
+  const auto truth = ReadTruth(dir() / "a/wall_profiles.csv");
+  const auto result = Json(dir() / "out/profiles.json");
+  const auto curves = ReadCsv(dir() / "out/profiles.csv");
+  const auto& sections = result["sections"];
+  ASSERT_EQ(sections.size(), kStations.size()) << result.dump(1).substr(0, 2000);
+  const auto design = tk::tunnel::MakeDesignShape("horseshoe", kDesignWidth_m, kDesignHeight_m);
+  for (const auto& s : sections) {
+    const double c = s["chainage_m"].get<double>();
+    SCOPED_TRACE("chainage " + std::to_string(c));
+    ASSERT_TRUE(truth.count(c));
+    const TruthSection& t = truth.at(c);
+    // The fitted curve against the true wall at that station.
+    double sum2 = 0;
+    int n = 0;
+    for (std::size_t i = 0; i < curves.at("chainage_m").size(); ++i) {
+      if (std::abs(curves.at("chainage_m")[i] - c) > 1e-6) continue;
+      const double e = DistanceToPolyline(t.wall, {curves.at("x")[i], curves.at("y")[i], curves.at("z")[i]}, true);
+      sum2 += e * e;
+      ++n;
+    }
+    ASSERT_GT(n, 100);
+    EXPECT_LT(std::sqrt(sum2 / n), kFitTolerance_m);
+    EXPECT_NEAR(s["width_m"].get<double>(), t.width, kMeasureRelTolerance * t.width);
+    EXPECT_NEAR(s["height_m"].get<double>(), t.height, kMeasureRelTolerance * t.height);
+    EXPECT_NEAR(s["area_m2"].get<double>(), t.area, kMeasureRelTolerance * t.area);
+    // Over/under-break of the true wall against the design on the true axis.
+    tk::tunnel::Profile wall;
+    wall.curve = t.wall_hv;
+    const auto truth_break = tk::tunnel::CompareWithDesign(wall, design, Eigen::Vector2d::Zero(), 12);
+    ASSERT_GT(truth_break.over_area_m2, 0.3);
+    ASSERT_GT(truth_break.under_area_m2, 0.3);
+    EXPECT_NEAR(s["design"]["over_area_m2"].get<double>(), truth_break.over_area_m2,
+                kBreakRelTolerance * truth_break.over_area_m2);
+    EXPECT_NEAR(s["design"]["under_area_m2"].get<double>(), truth_break.under_area_m2,
+                kBreakRelTolerance * truth_break.under_area_m2);
+    // Paper-style statistics (seeds/000 §3.6.2): the structural backbone fits at least as well.
+    EXPECT_LE(s["rmse_filtered_m"].get<double>(), s["rmse_raw_m"].get<double>());
+    EXPECT_GE(s["outlier_share"].get<double>(), 0.0);
+    EXPECT_LT(s["outlier_share"].get<double>(), 0.5);
+  }
+}
+
+TEST_F(ProfilesOnSynthTunnel, PlantedConvergenceIsDetectedWithinHalfACentimetre) {
+  const auto a = ReadTruth(dir() / "a/wall_profiles.csv");
+  const auto b = ReadTruth(dir() / "b/wall_profiles.csv");
+  const auto result = Json(dir() / "out/profiles.json");
+  for (const auto& s : result["sections"]) {
+    const double c = s["chainage_m"].get<double>();
+    SCOPED_TRACE("chainage " + std::to_string(c));
+    ASSERT_TRUE(s.contains("deformation"));
+    // The true chords through the section centre (0, H/2): horizontal wall to wall, vertical
+    // crown to floor.
+    const double true_horizontal = b.at(c).Chord(0.0) - a.at(c).Chord(0.0);
+    const double true_vertical = b.at(c).Chord(90.0) - a.at(c).Chord(90.0);
+    // The synth moves the walls in by half the convergence along the design normal, which at
+    // mid-height is within 8 degrees of horizontal; the floor stays.
+    EXPECT_NEAR(true_horizontal, -kPlantedConvergence_m, 0.002);
+    EXPECT_NEAR(true_vertical, -kPlantedConvergence_m / 2, 0.002);
+    EXPECT_NEAR(s["deformation"]["horizontal_convergence_m"].get<double>(), true_horizontal,
+                kConvergenceTolerance_m);
+    EXPECT_NEAR(s["deformation"]["vertical_convergence_m"].get<double>(), true_vertical,
+                kVerticalConvergenceTolerance_m);
+  }
+}
+
+// ---------------------------------------------------------------- bad inputs
+
+class ProfilesBadInputs : public ::testing::Test {
+ protected:
+  tk::testing::TempDir dir_;
+  tk::testing::ToolResult Run(const fs::path& cloud, std::vector<std::string> extra = {}) {
+    std::vector<std::string> args = {cloud.string(), "-o", (dir_ / "out").string(), "-q", "--plots", "0",
+                                     "--report", (dir_ / "r.json").string()};
+    args.insert(args.end(), extra.begin(), extra.end());
+    return tk::testing::RunTool("profiles", args);
+  }
+};
+
+TEST_F(ProfilesBadInputs, EmptyNanAndNonTunnelCloudsAreDataErrors) {
+  tk::io::PointCloud empty;
+  tk::io::WritePly(dir_ / "empty.ply", empty);
+  auto r = Run(dir_ / "empty.ply");
+  EXPECT_EQ(r.exit_code, 1) << r.err;
+  EXPECT_NE(r.err.find("empty.ply"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(dir_ / "out"));
+
+  tk::io::PointCloud ball;
+  for (int i = 0; i < 40000; ++i) {
+    const double a = 2 * kPi * std::fmod(i * 0.6180339887, 1.0);
+    const double z = 2.0 * (i + 0.5) / 40000 - 1.0;
+    const double rho = std::sqrt(1 - z * z);
+    ball.positions.emplace_back(3 * rho * std::cos(a), 3 * rho * std::sin(a), 3 * z);
+  }
+  tk::io::WritePly(dir_ / "ball.ply", ball);
+  r = Run(dir_ / "ball.ply");
+  EXPECT_EQ(r.exit_code, 1) << r.err;
+  EXPECT_NE(r.err.find("not a tunnel"), std::string::npos) << r.err;
+
+  // NaN coordinates in an ascii PLY (the binary writer refuses them).
+  tk::testing::WriteBytes(dir_ / "nan.ply",
+                          "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\n"
+                          "property float z\nend_header\n0 0 0\nnan 1 1\n2 2 2\n");
+  r = Run(dir_ / "nan.ply");
+  EXPECT_EQ(r.exit_code, 1) << r.err;
+  EXPECT_NE(r.err.find("nan.ply"), std::string::npos) << r.err;
+
+  // A design alignment without a z column.
+  tk::testing::WriteBytes(dir_ / "axis.csv", "chainage_m,x,y\n0,0,0\n10,10,0\n");
+  r = Run(dir_ / "ball.ply", {"--design", "circle:6:6", "--design-alignment", (dir_ / "axis.csv").string()});
+  EXPECT_EQ(r.exit_code, 1) << r.err;
+  EXPECT_NE(r.err.find("axis.csv"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("'z'"), std::string::npos) << r.err;
+}
+
+TEST_F(ProfilesBadInputs, TooSparseSectionIsSkippedWithAWarning) {
+  ASSERT_EQ(tk::testing::RunTool("synth", {"--seed", "3", "-q", "tunnel", "-o", (dir_ / "t").string(),
+                                           "--segment", "straight:24", "--spacing", "0.08", "--carts", "0"})
+                .exit_code,
+            0);
+  // Heading 0: x is the chainage. Keep 1 in 500 points between 11 and 13 m.
+  tk::io::PointCloud cloud = tk::io::ReadPly(dir_ / "t/cloud.ply");
+  const auto* label = cloud.FindField("label");
+  ASSERT_NE(label, nullptr);
+  tk::io::PointCloud thin;
+  thin.origin = cloud.origin;
+  for (std::size_t i = 0; i < cloud.size(); ++i) {
+    if (label->values[i] != 0) continue;  // wall points only
+    const double x = cloud.positions[i].x() + cloud.origin.x();
+    if (x > 11 && x < 13 && i % 500 != 0) continue;
+    thin.positions.push_back(cloud.positions[i]);
+  }
+  tk::io::WritePly(dir_ / "thin.ply", thin);
+  const auto r = Run(dir_ / "thin.ply", {"--design-alignment", (dir_ / "t/centreline.csv").string(),
+                                         "--alignment-chainage", "--chainages", "6,12,18"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  std::ifstream in(dir_ / "r.json");
+  const auto report = nlohmann::json::parse(in);
+  EXPECT_EQ(report["results"]["sections"].size(), 2u);
+  EXPECT_EQ(report["results"]["accuracy"]["skipped_sections"].get<int>(), 1);
+  bool warned = false;
+  for (const auto& w : report["warnings"]) warned |= w.get<std::string>().find("12.00") != std::string::npos;
+  EXPECT_TRUE(warned) << report["warnings"].dump();
+}
+
+}  // namespace
