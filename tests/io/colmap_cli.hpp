@@ -5,6 +5,8 @@
 
 #include <cstdlib>
 #include <filesystem>
+#include <map>
+#include <regex>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -43,6 +45,18 @@ inline ColmapRun RunColmap(const std::vector<std::string>& args,
   run.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : 128;
   run.log = ReadBytes(log_path);
   return run;
+}
+
+// The numbers `colmap model_analyzer` prints ("Cameras: 1", "Registered images: 10", ...), by
+// label; a label it did not print is absent.
+inline std::map<std::string, double> ParseModelAnalyzerLog(const std::string& log) {
+  std::map<std::string, double> out;
+  const std::regex line_re("(^|\\n)[^\\n]*?([A-Z][a-z ]+):\\s*([0-9.]+)(px)?\\s*(?=\\n|$)");
+  for (auto it = std::sregex_iterator(log.begin(), log.end(), line_re); it != std::sregex_iterator();
+       ++it) {
+    out[(*it)[2]] = std::stod((*it)[3]);
+  }
+  return out;
 }
 
 }  // namespace tk::testing

@@ -3,10 +3,12 @@
 
 #include <fstream>
 #include <nlohmann/json.hpp>
-#include <regex>
+#include <map>
+#include <set>
 
-#include "../io/colmap_cli.hpp"
+#include "colmap_interop.hpp"
 #include "../sfm/synthetic_scene.hpp"
+#include "tk/io/colmap_database.hpp"
 #include "tk/io/colmap_model.hpp"
 #include "tk/io/ply.hpp"
 #include "tk/testing/run_tool.hpp"
@@ -66,19 +68,82 @@ TEST_F(SfmTool, ColmapModelAnalyzerAgreesWithTheReport) {
                                  "--report", (dir_ / "sfm.json").string(), "--quiet"});
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const auto res = ReadJson(dir_ / "sfm.json")["results"];
-  const auto run = tk::testing::RunColmap({"model_analyzer", "--path", (dir_ / "sparse").string()},
-                                          dir_ / "analyzer.log");
-  ASSERT_EQ(run.exit_code, 0) << run.log;
-  const auto number = [&](const std::string& label) {
-    std::smatch m;
-    const std::regex re(label + ":\\s*([0-9.]+)");
-    return std::regex_search(run.log, m, re) ? std::stod(m[1]) : -1.0;
+  tk::testing::ExpectModelAnalyzerAgrees(dir_ / "sparse", res, dir_ / "analyzer.log");
+}
+
+// Copies every image (renamed with `prefix`), keypoint and verified pair of `from` into `to`.
+void AppendDatabase(const std::filesystem::path& from, const std::string& prefix,
+                    tk::io::ColmapDatabase* to) {
+  const tk::io::ColmapDatabase db(from, tk::io::ColmapDatabaseMode::kReadOnly);
+  std::map<std::uint32_t, std::uint32_t> camera_of, image_of;
+  for (const auto& c : db.ReadCameras()) camera_of[c.camera_id] = to->AddCamera(c.camera, c.prior_focal_length);
+  for (auto image : db.ReadImages()) {
+    const std::uint32_t old_id = image.image_id;
+    image.name = prefix + image.name;
+    image.camera_id = camera_of.at(image.camera_id);
+    image_of[old_id] = to->AddImage(image);
+    to->WriteKeypoints(image_of[old_id], db.ReadKeypoints(old_id));
+  }
+  for (const auto& [pair_id, g] : db.ReadAllTwoViewGeometries()) {
+    const auto [id1, id2] = tk::io::ColmapImageIdsFromPairId(pair_id);
+    to->WriteMatches(image_of.at(id1), image_of.at(id2), g.inlier_matches);
+    to->WriteTwoViewGeometry(image_of.at(id1), image_of.at(id2), g);
+  }
+}
+
+TEST(SfmToolSplit, TwoDisjointCapturesGiveTwoModels) {
+  tk::testing::TempDir dir;
+  tk::testing::SyntheticSceneOptions a, b;
+  a.stations = b.stations = 2;
+  a.images_per_station = 5;
+  b.images_per_station = 4;
+  a.num_points = b.num_points = 1200;
+  b.seed = 99;
+  tk::testing::WriteSyntheticScene(a, dir / "a.db");
+  tk::testing::WriteSyntheticScene(b, dir / "b.db");
+  {
+    tk::io::ColmapDatabase both(dir / "both.db", tk::io::ColmapDatabaseMode::kCreate);
+    both.BeginTransaction();
+    AppendDatabase(dir / "a.db", "a_", &both);
+    AppendDatabase(dir / "b.db", "b_", &both);
+    both.Commit();
+  }
+  const auto r = RunTool("sfm", {(dir / "both.db").string(), "-o", (dir / "sparse").string(),
+                                 "--report", (dir / "sfm.json").string(), "--threads", "2"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.err.find("the model split"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("more overlapping images"), std::string::npos) << r.err;
+  const auto res = ReadJson(dir / "sfm.json")["results"];
+  ASSERT_EQ(res["models"].size(), 2u) << res.dump(1);
+  EXPECT_TRUE(res["model_split"].get<bool>());
+  EXPECT_TRUE(res["images_in_no_model"].empty());
+  // Each model holds exactly one capture, every image of it.
+  const auto first = tk::io::ReadColmapModel(dir / "sparse");
+  const auto second = tk::io::ReadColmapModel(dir / "sparse" / "1");
+  const auto capture_of = [](const tk::io::ColmapModel& model) {
+    std::set<char> captures;
+    for (const auto& [id, image] : model.images) captures.insert(image.name[0]);
+    return captures;
   };
-  EXPECT_EQ(number("Registered images"), res["images_registered"].get<double>());
-  EXPECT_EQ(number("Points"), res["points3D"].get<double>());
-  EXPECT_EQ(number("Observations"), res["observations"].get<double>());
-  EXPECT_NEAR(number("Mean track length"), res["mean_track_length"].get<double>(), 1e-5);
-  EXPECT_NEAR(number("Mean reprojection error"), res["mean_point_error_px"].get<double>(), 1e-5);
+  EXPECT_EQ(capture_of(first).size(), 1u);
+  EXPECT_EQ(capture_of(second).size(), 1u);
+  EXPECT_NE(*capture_of(first).begin(), *capture_of(second).begin());
+  EXPECT_EQ(first.images.size() + second.images.size(), 18u);
+  EXPECT_EQ(res["models"][0]["images_registered"].get<std::size_t>(), first.images.size());
+  EXPECT_EQ(res["models"][1]["images_registered"].get<std::size_t>(), second.images.size());
+  EXPECT_EQ(res["models"][1]["path"], "1");
+  EXPECT_EQ(res["models"][1]["points3D"].get<std::size_t>(), second.points3D.size());
+  EXPECT_LT(res["models"][1]["mean_reprojection_error_px"].get<double>(), 1.0);
+
+  // --no-split: one model, the other capture listed as in no model.
+  const auto one = RunTool("sfm", {(dir / "both.db").string(), "-o", (dir / "sparse").string(),
+                                   "--report", (dir / "one.json").string(), "--no-split", "-q"});
+  ASSERT_EQ(one.exit_code, 0) << one.err;
+  const auto res_one = ReadJson(dir / "one.json")["results"];
+  EXPECT_EQ(res_one["models"].size(), 1u);
+  EXPECT_EQ(res_one["images_in_no_model"].size(),
+            18u - res_one["images_registered"].get<std::size_t>());
+  EXPECT_FALSE(std::filesystem::exists(dir / "sparse" / "1"));  // the stale split model is gone
 }
 
 TEST_F(SfmTool, BadInputsExitWithAClearError) {

@@ -1,6 +1,7 @@
 // sfm: incremental structure from motion with bundle adjustment (seeds/001 §2.5(1)). docs/sfm.md
 #include <nlohmann/json.hpp>
 
+#include "tk/core/atomic_file.hpp"
 #include "tk/core/cli.hpp"
 #include "tk/core/error.hpp"
 #include "tk/core/log.hpp"
@@ -38,6 +39,9 @@ int main(int argc, char** argv) {
     cli.add_option("--detections", detections, "Marker detections CSV: image,id,x,y [px, COLMAP]");
     cli.add_option("--scale-bar", scale_bars, "a,b,length: marker ids and distance [m] (repeatable)");
     cli.add_option("--control-points", control, "Control points CSV: id,x,y,z [m, tunnel frame]");
+    bool no_split = false;
+    cli.add_flag("--no-split", no_split,
+                 "Build one model only (images it cannot register are listed, not modelled)");
     cli.add_option("--init-pair", init_pair, "Initial pair: two image names, comma-separated");
     cli.add_option("--min-num-matches", mapper.min_num_matches, "Pairs with fewer verified matches are ignored")
         ->capture_default_str();
@@ -84,6 +88,7 @@ int main(int argc, char** argv) {
     }
     if (format != "binary" && format != "text") throw tk::UsageError("--format must be binary or text");
     options.database = database;
+    options.split_models = !no_split;
     options.camera_yaml = camera;
     options.image_path = images;
     options.detections_csv = detections;
@@ -113,9 +118,22 @@ int main(int argc, char** argv) {
       app.report().AddWarning(w);
     }
     if (!output.empty()) {
-      tk::io::WriteColmapModel(output, tk::sfm::ToColmapModel(run.reconstruction),
-                               format == "text" ? tk::io::ColmapFormat::kText
-                                                : tk::io::ColmapFormat::kBinary);
+      // The first model in OUT itself; further models (a split) in OUT/1, OUT/2, ...
+      const auto model_format =
+          format == "text" ? tk::io::ColmapFormat::kText : tk::io::ColmapFormat::kBinary;
+      tk::core::AtomicDirectory out(output);
+      tk::io::WriteColmapModel(out.path(), tk::sfm::ToColmapModel(run.reconstruction),
+                               model_format);
+      for (std::size_t m = 0; m < run.other_models.size(); ++m) {
+        tk::io::WriteColmapModel(out.path() / std::to_string(m + 1),
+                                 tk::sfm::ToColmapModel(run.other_models[m].reconstruction),
+                                 model_format);
+      }
+      // Split models of an earlier run in OUT would be stale (or block the rename): remove them.
+      for (int m = 1; std::filesystem::is_directory(std::filesystem::path(output) / std::to_string(m)); ++m) {
+        std::filesystem::remove_all(std::filesystem::path(output) / std::to_string(m));
+      }
+      out.Commit();
       app.report().AddOutput(output);
     }
     if (!ply.empty()) {

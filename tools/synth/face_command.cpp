@@ -126,6 +126,8 @@ void AddFaceCommand(tk::core::ToolApp& app, SceneRunner* run) {
       r["faces"] = summary.faces;
       r["face_area_m2"] = summary.face_area_m2;
       r["trace_length_m"] = summary.trace_length_m;
+      r["marker_observations"] = summary.marker_observations;
+      r["marker_detections"] = summary.marker_detections;
       tk::core::LogInfo("wrote " + std::to_string(summary.images) + " images and the truth to " +
                         s->output);
       return 0;

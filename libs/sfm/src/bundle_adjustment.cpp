@@ -1,6 +1,4 @@
-// Ceres lives in this file only. GCC 12 reports -Warray-bounds false positives inside Ceres' Jet
-// autodiff (ceres/jet.h, inlined into our cost functors); they are not ours to fix.
-#pragma GCC diagnostic ignored "-Warray-bounds"
+// Ceres lives in this file only.
 #include "tk/sfm/bundle_adjustment.hpp"
 
 #include <ceres/ceres.h>
@@ -22,30 +20,33 @@ namespace {
 using geometry::CameraModel;
 
 // Pixel from normalised coordinates for the COLMAP models (camera.hpp gives the formulas).
-template <typename T>
+// `p` holds kNumParams values: a parameter beyond them reads as 0 (never out of bounds).
+template <int kNumParams, typename T>
 void ImgFromCam(CameraModel model, const T* p, const T& x, const T& y, T* u, T* v) {
+  const auto at = [p](int i) { return i < kNumParams ? p[i] : T(0); };
   T fx, fy, cx, cy, k1 = T(0), k2 = T(0), p1 = T(0), p2 = T(0), k3 = T(0), k4 = T(0), k5 = T(0),
                     k6 = T(0);
   switch (model) {
     case CameraModel::kSimplePinhole:
-      fx = fy = p[0]; cx = p[1]; cy = p[2];
+      fx = fy = at(0); cx = at(1); cy = at(2);
       break;
     case CameraModel::kPinhole:
-      fx = p[0]; fy = p[1]; cx = p[2]; cy = p[3];
+      fx = at(0); fy = at(1); cx = at(2); cy = at(3);
       break;
     case CameraModel::kSimpleRadial:
-      fx = fy = p[0]; cx = p[1]; cy = p[2]; k1 = p[3];
+      fx = fy = at(0); cx = at(1); cy = at(2); k1 = at(3);
       break;
     case CameraModel::kRadial:
-      fx = fy = p[0]; cx = p[1]; cy = p[2]; k1 = p[3]; k2 = p[4];
+      fx = fy = at(0); cx = at(1); cy = at(2); k1 = at(3); k2 = at(4);
       break;
     case CameraModel::kOpenCV:
-      fx = p[0]; fy = p[1]; cx = p[2]; cy = p[3]; k1 = p[4]; k2 = p[5]; p1 = p[6]; p2 = p[7];
+      fx = at(0); fy = at(1); cx = at(2); cy = at(3); k1 = at(4); k2 = at(5); p1 = at(6);
+      p2 = at(7);
       break;
     case CameraModel::kFullOpenCV:
     default:
-      fx = p[0]; fy = p[1]; cx = p[2]; cy = p[3]; k1 = p[4]; k2 = p[5]; p1 = p[6]; p2 = p[7];
-      k3 = p[8]; k4 = p[9]; k5 = p[10]; k6 = p[11];
+      fx = at(0); fy = at(1); cx = at(2); cy = at(3); k1 = at(4); k2 = at(5); p1 = at(6);
+      p2 = at(7); k3 = at(8); k4 = at(9); k5 = at(10); k6 = at(11);
       break;
   }
   const T r2 = x * x + y * y;
@@ -56,6 +57,35 @@ void ImgFromCam(CameraModel model, const T* p, const T& x, const T& y, T* u, T* 
   *v = fy * yd + cy;
 }
 
+// The residual every cost below shares: observed pixel minus the projection of a point given in
+// the camera frame, through the intrinsics `params`.
+template <int kNumParams, typename T>
+void PixelResidual(CameraModel model, const T* params, const Eigen::Matrix<T, 3, 1>& point_in_cam,
+                   double observed_x, double observed_y, T* residual) {
+  T u, v;
+  ImgFromCam<kNumParams>(model, params, point_in_cam.x() / point_in_cam.z(),
+             point_in_cam.y() / point_in_cam.z(), &u, &v);
+  residual[0] = u - T(observed_x);
+  residual[1] = v - T(observed_y);
+}
+
+// cam_from_world (quaternion x y z w, translation) applied to a world point.
+template <typename T>
+Eigen::Matrix<T, 3, 1> PointInCamera(const T* rotation, const T* translation, const T* point) {
+  const Eigen::Map<const Eigen::Quaternion<T>> q(rotation);
+  const Eigen::Map<const Eigen::Matrix<T, 3, 1>> t(translation);
+  const Eigen::Map<const Eigen::Matrix<T, 3, 1>> X(point);
+  return q * X + t;
+}
+
+// Held intrinsics as Jet constants.
+template <typename T>
+std::array<T, 12> AsConstants(const std::array<double, 12>& intrinsics) {
+  std::array<T, 12> out;
+  for (std::size_t i = 0; i < out.size(); ++i) out[i] = T(intrinsics[i]);
+  return out;
+}
+
 template <int kNumParams>
 struct ReprojectionCost {
   CameraModel model;
@@ -64,16 +94,8 @@ struct ReprojectionCost {
   template <typename T>
   bool operator()(const T* rotation, const T* translation, const T* point, const T* intrinsics,
                   T* residual) const {
-    const Eigen::Map<const Eigen::Quaternion<T>> q(rotation);
-    const Eigen::Map<const Eigen::Matrix<T, 3, 1>> t(translation);
-    const Eigen::Map<const Eigen::Matrix<T, 3, 1>> X(point);
-    const Eigen::Matrix<T, 3, 1> p = q * X + t;
-    const T x = p.x() / p.z();
-    const T y = p.y() / p.z();
-    T u, v;
-    ImgFromCam(model, intrinsics, x, y, &u, &v);
-    residual[0] = u - T(observed_x);
-    residual[1] = v - T(observed_y);
+    PixelResidual<kNumParams>(model, intrinsics, PointInCamera(rotation, translation, point), observed_x,
+                  observed_y, residual);
     return true;
   }
 };
@@ -86,16 +108,8 @@ struct FixedIntrinsicsCost {
 
   template <typename T>
   bool operator()(const T* rotation, const T* translation, const T* point, T* residual) const {
-    const Eigen::Map<const Eigen::Quaternion<T>> q(rotation);
-    const Eigen::Map<const Eigen::Matrix<T, 3, 1>> t(translation);
-    const Eigen::Map<const Eigen::Matrix<T, 3, 1>> X(point);
-    const Eigen::Matrix<T, 3, 1> p = q * X + t;
-    T params[12];
-    for (int i = 0; i < 12; ++i) params[i] = T(intrinsics[static_cast<std::size_t>(i)]);
-    T u, v;
-    ImgFromCam(model, params, p.x() / p.z(), p.y() / p.z(), &u, &v);
-    residual[0] = u - T(observed_x);
-    residual[1] = v - T(observed_y);
+    PixelResidual<12>(model, AsConstants<T>(intrinsics).data(),
+                  PointInCamera(rotation, translation, point), observed_x, observed_y, residual);
     return true;
   }
 };
@@ -111,13 +125,9 @@ struct FixedPoseCost {
   template <typename T>
   bool operator()(const T* point, T* residual) const {
     const Eigen::Map<const Eigen::Matrix<T, 3, 1>> X(point);
-    const Eigen::Matrix<T, 3, 1> p = R.cast<T>() * X + t.cast<T>();
-    T params[12];
-    for (int i = 0; i < 12; ++i) params[i] = T(intrinsics[static_cast<std::size_t>(i)]);
-    T u, v;
-    ImgFromCam(model, params, p.x() / p.z(), p.y() / p.z(), &u, &v);
-    residual[0] = u - T(observed_x);
-    residual[1] = v - T(observed_y);
+    PixelResidual<12>(model, AsConstants<T>(intrinsics).data(),
+                  Eigen::Matrix<T, 3, 1>(R.cast<T>() * X + t.cast<T>()), observed_x, observed_y,
+                  residual);
     return true;
   }
 };
@@ -128,25 +138,20 @@ std::array<double, 12> Padded(const std::vector<double>& params) {
   return out;
 }
 
+template <int kNumParams>
+ceres::CostFunction* MakeCostWith(CameraModel model, const Eigen::Vector2d& pixel) {
+  return new ceres::AutoDiffCostFunction<ReprojectionCost<kNumParams>, 2, 4, 3, 3, kNumParams>(
+      new ReprojectionCost<kNumParams>{model, pixel.x(), pixel.y()});
+}
+
 ceres::CostFunction* MakeCost(CameraModel model, const Eigen::Vector2d& pixel) {
   switch (geometry::NumParams(model)) {
-    case 3:
-      return new ceres::AutoDiffCostFunction<ReprojectionCost<3>, 2, 4, 3, 3, 3>(
-          new ReprojectionCost<3>{model, pixel.x(), pixel.y()});
-    case 4:
-      return new ceres::AutoDiffCostFunction<ReprojectionCost<4>, 2, 4, 3, 3, 4>(
-          new ReprojectionCost<4>{model, pixel.x(), pixel.y()});
-    case 5:
-      return new ceres::AutoDiffCostFunction<ReprojectionCost<5>, 2, 4, 3, 3, 5>(
-          new ReprojectionCost<5>{model, pixel.x(), pixel.y()});
-    case 8:
-      return new ceres::AutoDiffCostFunction<ReprojectionCost<8>, 2, 4, 3, 3, 8>(
-          new ReprojectionCost<8>{model, pixel.x(), pixel.y()});
-    case 12:
-      return new ceres::AutoDiffCostFunction<ReprojectionCost<12>, 2, 4, 3, 3, 12>(
-          new ReprojectionCost<12>{model, pixel.x(), pixel.y()});
-    default:
-      throw Error("bundle adjustment: unsupported camera model");
+    case 3: return MakeCostWith<3>(model, pixel);
+    case 4: return MakeCostWith<4>(model, pixel);
+    case 5: return MakeCostWith<5>(model, pixel);
+    case 8: return MakeCostWith<8>(model, pixel);
+    case 12: return MakeCostWith<12>(model, pixel);
+    default: throw Error("bundle adjustment: unsupported camera model");
   }
 }
 

@@ -301,6 +301,66 @@ void ScaleAndFrame(const SfmOptions& options, SfmRun* run) {
   }
 }
 
+// The images `keep` of `full` (unregistered, no tracks yet) with the pairs among them.
+Reconstruction SubsetOf(const Reconstruction& full, const std::vector<int>& keep) {
+  Reconstruction sub;
+  std::map<int, int> index_of;
+  for (int i : keep) {
+    SfmImage image = full.images[static_cast<std::size_t>(i)];
+    image.registered = false;
+    image.cam_from_world = geometry::Rigid3d();
+    image.track_of_keypoint.clear();
+    sub.cameras[image.camera_id] = full.cameras.at(image.camera_id);
+    index_of[i] = static_cast<int>(sub.images.size());
+    sub.images.push_back(std::move(image));
+  }
+  for (const ImagePair& pair : full.pairs) {
+    const auto a = index_of.find(pair.image1), b = index_of.find(pair.image2);
+    if (a == index_of.end() || b == index_of.end()) continue;
+    ImagePair copy = pair;
+    copy.image1 = a->second;
+    copy.image2 = b->second;
+    sub.pairs.push_back(std::move(copy));
+  }
+  return sub;
+}
+
+// Starts further models from the images no model holds yet, as long as one can be started.
+void SplitModels(const MapperOptions& mapper, core::Progress& progress, SfmRun* run) {
+  const Reconstruction& first = run->reconstruction;
+  std::vector<std::string> remaining_names;
+  for (const SfmImage& image : first.images) {
+    if (!image.registered) remaining_names.push_back(image.name);
+  }
+  std::map<std::string, int> index_of;
+  for (std::size_t i = 0; i < first.images.size(); ++i) index_of[first.images[i].name] = static_cast<int>(i);
+  while (remaining_names.size() >= 2) {
+    std::vector<int> keep;
+    for (const std::string& name : remaining_names) keep.push_back(index_of.at(name));
+    SfmSplitModel model;
+    model.reconstruction = SubsetOf(first, keep);
+    bool usable = false;
+    for (const ImagePair& pair : model.reconstruction.pairs) {
+      usable = usable || static_cast<int>(pair.matches.size()) >= mapper.min_num_matches;
+    }
+    if (!usable) break;
+    model.track_stats = BuildTracks(&model.reconstruction);
+    try {
+      model.mapper = RunIncrementalMapper(mapper, progress, &model.reconstruction);
+    } catch (const UsageError&) {
+      throw;
+    } catch (const Error& e) {
+      run->warnings.push_back("the " + std::to_string(remaining_names.size()) +
+                              " images outside the models form no further model: " + e.what());
+      break;
+    }
+    if (model.reconstruction.NumRegistered() == 0) break;
+    remaining_names = model.mapper.unregistered_images;
+    run->other_models.push_back(std::move(model));
+  }
+  run->images_in_no_model = remaining_names;
+}
+
 std::vector<double> AllErrors(const Reconstruction& rec) {
   std::vector<double> errors;
   for (const Track& track : rec.tracks) {
@@ -400,17 +460,40 @@ SfmRun RunSfm(const SfmOptions& options, core::Progress& progress) {
   run.mapper = RunIncrementalMapper(mapper, progress, &run.reconstruction);
   run.stage_seconds.emplace_back("mapper", Seconds(start));
   for (const auto& w : run.mapper.warnings) run.warnings.push_back(w);
+  run.images_in_no_model = run.mapper.unregistered_images;
   if (!run.mapper.unregistered_images.empty()) {
-    std::string list;
-    for (std::size_t i = 0; i < run.mapper.unregistered_images.size() && i < 10; ++i) {
-      list += (i ? ", " : "") + run.mapper.unregistered_images[i];
+    if (options.split_models) {
+      start = Clock::now();
+      SplitModels(mapper, progress, &run);
+      run.stage_seconds.emplace_back("split_models", Seconds(start));
     }
-    run.warnings.push_back(
+    const auto list_of = [](const std::vector<std::string>& names) {
+      std::string list;
+      for (std::size_t i = 0; i < names.size() && i < 10; ++i) list += (i ? ", " : "") + names[i];
+      return list + (names.size() > 10 ? ", ..." : "");
+    };
+    std::string message =
         "the model split: " + std::to_string(run.mapper.unregistered_images.size()) + " of " +
-        std::to_string(run.reconstruction.images.size()) + " images could not be registered (" +
-        list + (run.mapper.unregistered_images.size() > 10 ? ", ..." : "") +
-        "); they share too few points with the model: take more overlapping images between them "
-        "and the rest");
+        std::to_string(run.reconstruction.images.size()) +
+        " images could not be registered to the first model (" +
+        list_of(run.mapper.unregistered_images) + ")";
+    if (!run.other_models.empty()) {
+      message += "; they form " + std::to_string(run.other_models.size()) +
+                 " further model(s) (";
+      for (std::size_t m = 0; m < run.other_models.size(); ++m) {
+        message += (m ? ", " : "") + std::string("model ") + std::to_string(m + 1) + ": " +
+                   std::to_string(run.other_models[m].reconstruction.NumRegistered()) + " images";
+      }
+      message += ", in arbitrary units)";
+    }
+    if (!run.images_in_no_model.empty()) {
+      message += "; " + std::to_string(run.images_in_no_model.size()) + " image(s) are in no model (" +
+                 list_of(run.images_in_no_model) + ")";
+    }
+    message +=
+        ": they share too few points with the rest; take more overlapping images between them "
+        "and the rest (60-80 % overlap) so that one model holds every image";
+    run.warnings.push_back(message);
   }
 
   start = Clock::now();
@@ -432,7 +515,29 @@ nlohmann::json SfmResultsJson(const SfmRun& run) {
   r["images_total"] = rec.images.size();
   r["images_registered"] = rec.NumRegistered();
   r["unregistered_images"] = run.mapper.unregistered_images;
-  r["model_split"] = !run.mapper.unregistered_images.empty();
+  r["model_split"] = !run.mapper.unregistered_images.empty();  // see "models"
+  r["images_in_no_model"] = run.images_in_no_model;
+  json models = json::array();
+  const auto describe = [&](const Reconstruction& model, const std::string& path, bool first) {
+    json names = json::array();
+    for (const SfmImage& image : model.images) {
+      if (image.registered) names.push_back(image.name);
+    }
+    const auto e = AllErrors(model);
+    double sum = 0.0;
+    for (double v : e) sum += v;
+    models.push_back({{"path", path},
+                      {"images_registered", model.NumRegistered()},
+                      {"points3D", model.NumPoints()},
+                      {"mean_reprojection_error_px", e.empty() ? 0.0 : sum / static_cast<double>(e.size())},
+                      {"units", first && run.frame != "arbitrary" ? "m" : "arbitrary"},
+                      {"images", names}});
+  };
+  describe(rec, ".", true);
+  for (std::size_t m = 0; m < run.other_models.size(); ++m) {
+    describe(run.other_models[m].reconstruction, std::to_string(m + 1), false);
+  }
+  r["models"] = models;
   r["points3D"] = rec.NumPoints();
   std::size_t observations = 0;
   for (const Track& t : rec.tracks) observations += t.triangulated ? t.NumObservations() : 0;

@@ -116,9 +116,14 @@ FaceRunSummary RunFace(const FaceRunOptions& options, const std::filesystem::pat
   std::filesystem::create_directories(out.path() / "images");
   const auto t1 = std::chrono::steady_clock::now();
   progress.Start("render", plan.shots.size());
+  std::vector<std::vector<MarkerObservation>> observed(plan.shots.size()),
+      detected(plan.shots.size());
   for (std::size_t i = 0; i < plan.shots.size(); ++i) {
+    VisibilityBuffer visibility;
     const RgbImage image =
-        RenderFaceImage(scene, plan.camera, plan.shots[i], options.capture, i + 1);
+        RenderFaceImage(scene, plan.camera, plan.shots[i], options.capture, i + 1, &visibility);
+    observed[i] = ObserveMarkers(scene, plan.camera, plan.shots[i], visibility);
+    detected[i] = DetectMarkers(scene, plan.camera, plan.shots[i], image, observed[i]);
     WriteRgbImage(out.path() / "images" / plan.shots[i].name, image,
                   options.capture.jpeg_quality);
     progress.Advance();
@@ -209,6 +214,31 @@ FaceRunSummary RunFace(const FaceRunOptions& options, const std::filesystem::pat
     }
   });
 
+  // Marker observations (the CSV `sfm --detections` reads): truth and the centroid detector.
+  const auto write_observations = [&](const char* name,
+                                      const std::vector<std::vector<MarkerObservation>>& all) {
+    tk::core::WriteFileAtomically(out.path() / name, [&](std::ostream& os) {
+      os << "image,id,x,y\n";
+      char line[160];
+      for (std::size_t i = 0; i < all.size(); ++i) {
+        for (const MarkerObservation& m : all[i]) {
+          std::snprintf(line, sizeof(line), "%s,%d,%.4f,%.4f\n", plan.shots[i].name.c_str(), m.id,
+                        m.pixel.x(), m.pixel.y());
+          os << line;
+        }
+      }
+    });
+  };
+  write_observations("marker_observations.csv", observed);
+  write_observations("marker_detections.csv", detected);
+  std::size_t num_observed = 0, num_detected = 0;
+  for (std::size_t i = 0; i < plan.shots.size(); ++i) {
+    num_observed += observed[i].size();
+    num_detected += detected[i].size();
+  }
+  summary.marker_observations = num_observed;
+  summary.marker_detections = num_detected;
+
   // Summary.
   json images = json::array();
   for (std::size_t i = 0; i < plan.shots.size(); ++i) {
@@ -271,7 +301,10 @@ FaceRunSummary RunFace(const FaceRunOptions& options, const std::filesystem::pat
                   {"mesh", "mesh.ply"},
                   {"joint_sets", "joint_sets.json"},
                   {"traces", "traces.json"},
-                  {"control_points", "control_points.csv"}};
+                  {"control_points", "control_points.csv"},
+                  {"marker_observations", "marker_observations.csv (ideal detector: truth)"},
+                  {"marker_detections", "marker_detections.csv (centroid detector)"}};
+  doc["markers"] = {{"observations", num_observed}, {"detections", num_detected}};
   WriteJson(out.path() / "scene.json", doc);
   out.Commit();
   summary.face_area_m2 = scene.face_area_m2;

@@ -44,6 +44,7 @@ struct SfmOptions {
   std::filesystem::path control_points_csv;
   std::vector<ScaleBar> scale_bars;
   bool refine_intrinsics = false;         // focal length and distortion in global BA
+  bool split_models = true;               // build further models from unregistered images
   MapperOptions mapper;
 
   bool Check(std::string* why) const;
@@ -65,10 +66,22 @@ struct ScaleBarResult {
   double relative_error = 0.0;  // (model_length - length) / length, after the final transform
 };
 
-struct SfmRun {
+// A further model, started (as COLMAP does) from the images the models before it could not
+// register. Only its own images are in `reconstruction`; it stays in arbitrary units.
+struct SfmSplitModel {
   Reconstruction reconstruction;
   TrackStats track_stats;
   MapperSummary mapper;
+};
+
+struct SfmRun {
+  // The first model (the one scale, frame, PLY and PNG describe).
+  Reconstruction reconstruction;
+  TrackStats track_stats;
+  MapperSummary mapper;
+  // When the images split: the further models, in the order they were built.
+  std::vector<SfmSplitModel> other_models;
+  std::vector<std::string> images_in_no_model;
   std::string frame = "arbitrary";  // arbitrary | scale_bar | control_points
   geometry::Sim3d output_from_model;
   std::vector<MarkerResult> markers;
@@ -84,8 +97,10 @@ struct SfmRun {
   double MeanTrackLength() const;
 };
 
-// Throws tk::Error (exit 1) for unreadable inputs and for a model that cannot be started (too
-// few matches, no initial pair: the message says what to do).
+// Throws tk::Error (exit 1) for unreadable inputs and for a first model that cannot be started
+// (too few matches, no initial pair: the message says what to do). Images the first model cannot
+// register start further models (other_models) while two or more of them still share a pair
+// that passes the initial-pair tests.
 SfmRun RunSfm(const SfmOptions& options, core::Progress& progress);
 
 // The report's "results" object.

@@ -26,6 +26,8 @@
 //   joint_sets.json         id, dip, dip direction, spacing, normal, offset, area share
 //   traces.json             trace polylines per set and their lengths
 //   control_points.csv      id,x,y,z of the target centres
+//   marker_observations.csv image,id,x,y: true pixel of every visible target centre (ObserveMarkers)
+//   marker_detections.csv   image,id,x,y: the same refined from the pixels (DetectMarkers)
 //   scene.json              everything above summarised, with the seed and all parameters
 #pragma once
 
@@ -95,6 +97,31 @@ RgbImage RenderFaceImage(const FaceScene& scene, const geometry::Camera& camera,
                          const FaceShot& shot, const FaceCaptureOptions& options,
                          std::uint64_t image_index, VisibilityBuffer* visibility = nullptr);
 
+// One target seen in one photograph (face_markers.cpp).
+struct MarkerObservation {
+  int id = 0;
+  Eigen::Vector2d pixel = Eigen::Vector2d::Zero();  // COLMAP convention: top-left centre (0.5, 0.5)
+};
+
+// The ideal marker detector (truth, not a detection): every target whose centre is in front of
+// the camera and faces it, projects (the true camera, distortion included) inside the image, and
+// is what the z-buffer shows at that pixel (the pixel's triangle is face surface at the centre's
+// depth, so a nearer wall, block or roof hides it). `visibility` is RenderFaceImage's buffer.
+std::vector<MarkerObservation> ObserveMarkers(const FaceScene& scene,
+                                              const geometry::Camera& camera,
+                                              const FaceShot& shot,
+                                              const VisibilityBuffer& visibility);
+
+// A simple detector on the rendered pixels: each true observation is refined to the
+// intensity-weighted centroid of the target's white centre dot in a window of half the target's
+// projected radius around it (iterated); targets whose centre dot is smaller than
+// 1.5 px in radius, or whose window has no contrast, are not detected. It starts from the true
+// position (perfect coarse localisation), so it measures sub-pixel localisation only.
+std::vector<MarkerObservation> DetectMarkers(const FaceScene& scene,
+                                             const geometry::Camera& camera,
+                                             const FaceShot& shot, const RgbImage& image,
+                                             const std::vector<MarkerObservation>& truth);
+
 struct FaceRunOptions {
   FaceSceneOptions scene;
   FaceCaptureOptions capture;
@@ -107,6 +134,7 @@ struct FaceRunSummary {
   std::size_t vertices = 0, faces = 0;
   double face_area_m2 = 0.0, trace_length_m = 0.0;
   double scene_seconds = 0.0, render_seconds = 0.0;
+  std::size_t marker_observations = 0, marker_detections = 0;  // over all images
 };
 
 FaceRunSummary RunFace(const FaceRunOptions& options, const std::filesystem::path& output_dir,

@@ -1,0 +1,336 @@
+// The photogrammetry chain on rendered photographs: synth face -> match -> sfm, with the markers
+// of the ideal detector (marker_observations.csv) for the scale bar and the control points. The
+// issue's bars (#5): every image registered; after a similarity alignment to the true cameras,
+// camera centres within 0.5 % of the scene extent and rotations within 0.2 deg; mean reprojection
+// error below 1 px; the scale bar gives the scale within 0.5 %; control points give the tunnel
+// frame within the same bars without any alignment.
+#include <gtest/gtest.h>
+
+#include <Eigen/Geometry>
+#include <Eigen/SVD>
+#include <cmath>
+#include <fstream>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+#include "colmap_interop.hpp"
+#include "tk/geometry/rigid3.hpp"
+#include "tk/io/colmap_model.hpp"
+#include "tk/testing/run_tool.hpp"
+#include "tk/testing/temp_dir.hpp"
+
+namespace {
+
+using tk::testing::RunTool;
+
+// The acceptance bars.
+constexpr double kMaxCenterErrorOfExtent = 0.005;
+constexpr double kMaxRotationErrorDeg = 0.2;
+constexpr double kMaxMeanReprojPx = 1.0;
+constexpr double kMaxScaleError = 0.005;
+// The centroid detector works on 8-bit noisy pixels: a few tenths of a pixel from the truth.
+constexpr double kMaxDetectionErrorPx = 0.5;
+
+nlohmann::json ReadJson(const std::filesystem::path& path) {
+  std::ifstream in(path);
+  return nlohmann::json::parse(in);
+}
+
+std::map<std::string, Eigen::Vector3d> ReadControlPoints(const std::filesystem::path& path) {
+  std::ifstream in(path);
+  std::string line;
+  std::getline(in, line);  // header
+  std::map<std::string, Eigen::Vector3d> out;
+  while (std::getline(in, line)) {
+    std::stringstream s(line);
+    std::string id, x, y, z;
+    std::getline(s, id, ',');
+    std::getline(s, x, ',');
+    std::getline(s, y, ',');
+    std::getline(s, z, ',');
+    out[id] = Eigen::Vector3d(std::stod(x), std::stod(y), std::stod(z));
+  }
+  return out;
+}
+
+// (image, id) -> pixel.
+std::map<std::pair<std::string, std::string>, Eigen::Vector2d> ReadObservations(
+    const std::filesystem::path& path) {
+  std::ifstream in(path);
+  std::string line;
+  std::getline(in, line);
+  EXPECT_EQ(line, "image,id,x,y");
+  std::map<std::pair<std::string, std::string>, Eigen::Vector2d> out;
+  while (std::getline(in, line)) {
+    std::stringstream s(line);
+    std::string image, id, x, y;
+    std::getline(s, image, ',');
+    std::getline(s, id, ',');
+    std::getline(s, x, ',');
+    std::getline(s, y, ',');
+    out[{image, id}] = Eigen::Vector2d(std::stod(x), std::stod(y));
+  }
+  return out;
+}
+
+struct PoseErrors {
+  std::size_t matched = 0;
+  double max_center_error_m = 0.0;
+  double max_rotation_deg = 0.0;
+  double scale = 1.0;  // of truth_from_model
+};
+
+// The similarity truth_from_model that aligns the cameras: its rotation the chordal mean of the
+// per-camera rotation offsets (so a common tilt of the block is not traded against the centres),
+// its scale and translation the least-squares fit of the centres given that rotation.
+tk::geometry::Sim3d AlignCameras(const std::vector<Eigen::Vector3d>& centers_in_model,
+                                 const std::vector<Eigen::Vector3d>& centers_in_truth,
+                                 const std::vector<Eigen::Matrix3d>& R_model,
+                                 const std::vector<Eigen::Matrix3d>& R_truth) {
+  // cam_from_truth = cam_from_model * model_from_truth: R_truth[i] ~ R_model[i] * R^T.
+  Eigen::Matrix3d sum = Eigen::Matrix3d::Zero();
+  for (std::size_t i = 0; i < R_model.size(); ++i) sum += R_truth[i].transpose() * R_model[i];
+  const Eigen::JacobiSVD<Eigen::Matrix3d> svd(sum, Eigen::ComputeFullU | Eigen::ComputeFullV);
+  Eigen::Matrix3d R = svd.matrixU() * svd.matrixV().transpose();
+  if (R.determinant() < 0) {
+    Eigen::Matrix3d flip = Eigen::Matrix3d::Identity();
+    flip(2, 2) = -1;
+    R = svd.matrixU() * flip * svd.matrixV().transpose();
+  }
+  Eigen::Vector3d mean_model = Eigen::Vector3d::Zero(), mean_truth = Eigen::Vector3d::Zero();
+  for (std::size_t i = 0; i < centers_in_model.size(); ++i) {
+    mean_model += centers_in_model[i];
+    mean_truth += centers_in_truth[i];
+  }
+  mean_model /= static_cast<double>(centers_in_model.size());
+  mean_truth /= static_cast<double>(centers_in_truth.size());
+  double num = 0.0, den = 0.0;
+  for (std::size_t i = 0; i < centers_in_model.size(); ++i) {
+    const Eigen::Vector3d a = R * (centers_in_model[i] - mean_model);
+    num += a.dot(centers_in_truth[i] - mean_truth);
+    den += a.squaredNorm();
+  }
+  tk::geometry::Sim3d out;
+  out.scale = num / den;
+  out.rotation = Eigen::Quaterniond(R);
+  out.translation = mean_truth - out.scale * (R * mean_model);
+  return out;
+}
+
+// Compares the model's cameras with the truth, after a similarity alignment (`align`) or as
+// they are.
+PoseErrors Compare(const tk::io::ColmapModel& truth, const tk::io::ColmapModel& model, bool align) {
+  std::map<std::string, tk::geometry::Rigid3d> true_pose;
+  for (const auto& [id, image] : truth.images) true_pose[image.name] = image.cam_from_world;
+  std::vector<Eigen::Vector3d> in_model, in_truth;
+  std::vector<Eigen::Matrix3d> R_model, R_truth;
+  std::vector<std::pair<tk::geometry::Rigid3d, tk::geometry::Rigid3d>> poses;
+  for (const auto& [id, image] : model.images) {
+    const auto it = true_pose.find(image.name);
+    if (it == true_pose.end()) continue;
+    in_model.push_back(tk::geometry::CameraCenterInWorld(image.cam_from_world));
+    in_truth.push_back(tk::geometry::CameraCenterInWorld(it->second));
+    R_model.push_back(image.cam_from_world.rotation.toRotationMatrix());
+    R_truth.push_back(it->second.rotation.toRotationMatrix());
+    poses.emplace_back(image.cam_from_world, it->second);
+  }
+  PoseErrors e;
+  e.matched = poses.size();
+  tk::geometry::Sim3d truth_from_model;
+  if (align) truth_from_model = AlignCameras(in_model, in_truth, R_model, R_truth);
+  e.scale = truth_from_model.scale;
+  for (std::size_t j = 0; j < poses.size(); ++j) {
+    e.max_center_error_m =
+        std::max(e.max_center_error_m, (truth_from_model * in_model[j] - in_truth[j]).norm());
+    const auto aligned = truth_from_model.TransformPose(poses[j].first);
+    e.max_rotation_deg = std::max(
+        e.max_rotation_deg, aligned.rotation.angularDistance(poses[j].second.rotation) * 180 / M_PI);
+  }
+  return e;
+}
+
+// Bounding-box diagonal of the true camera centres and the design face's corners.
+double SceneExtent(const nlohmann::json& scene, const tk::io::ColmapModel& truth) {
+  const auto vec = [](const nlohmann::json& v) {
+    return Eigen::Vector3d(v[0].get<double>(), v[1].get<double>(), v[2].get<double>());
+  };
+  const Eigen::Vector3d r = vec(scene["frame"]["right_r"]), u = vec(scene["frame"]["up_u"]);
+  const double w = scene["parameters"]["scene"]["width_m"], h = scene["parameters"]["scene"]["height_m"];
+  Eigen::AlignedBox3d box;
+  for (double a : {-0.5 * w, 0.5 * w}) {
+    for (double z : {0.0, h}) box.extend(a * r + z * u);
+  }
+  for (const auto& [id, image] : truth.images) {
+    box.extend(tk::geometry::CameraCenterInWorld(image.cam_from_world));
+  }
+  return box.diagonal().norm();
+}
+
+struct Chain {
+  tk::testing::TempDir dir;
+  std::filesystem::path face, db;
+  tk::io::ColmapModel truth;
+  nlohmann::json scene;
+  double extent_m = 0.0;
+};
+
+// synth face with `synth_args`, then match (with the true camera and `match_args`).
+void SynthAndMatch(const std::vector<std::string>& synth_args,
+                   const std::vector<std::string>& match_args, Chain* chain) {
+  chain->face = chain->dir / "face";
+  chain->db = chain->dir / "matches.db";
+  std::vector<std::string> args = {"face", "-o", chain->face.string(), "-q"};
+  args.insert(args.end(), synth_args.begin(), synth_args.end());
+  auto r = RunTool("synth", args);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  std::vector<std::string> match = {(chain->face / "images").string(), "-o", chain->db.string(),
+                                    "--camera", (chain->face / "camera.yml").string(), "-q"};
+  match.insert(match.end(), match_args.begin(), match_args.end());
+  r = RunTool("match", match);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  chain->truth = tk::io::ReadColmapModel(chain->face / "sparse");
+  chain->scene = ReadJson(chain->face / "scene.json");
+  chain->extent_m = SceneExtent(chain->scene, chain->truth);
+}
+
+// Every marker observation lies inside its image and the detections are near it.
+void CheckMarkerFiles(const Chain& chain) {
+  const auto observed = ReadObservations(chain.face / "marker_observations.csv");
+  const auto detected = ReadObservations(chain.face / "marker_detections.csv");
+  const int width = chain.scene["camera"]["width"], height = chain.scene["camera"]["height"];
+  EXPECT_GT(observed.size(), chain.truth.images.size());  // most images see several targets
+  EXPECT_EQ(chain.scene["markers"]["observations"].get<std::size_t>(), observed.size());
+  for (const auto& [key, px] : observed) {
+    EXPECT_TRUE(px.x() >= 0 && px.y() >= 0 && px.x() < width && px.y() < height) << key.first;
+  }
+  double worst = 0.0;
+  for (const auto& [key, px] : detected) {
+    const auto it = observed.find(key);
+    ASSERT_NE(it, observed.end()) << key.first << " " << key.second;
+    worst = std::max(worst, (px - it->second).norm());
+  }
+  EXPECT_LT(worst, kMaxDetectionErrorPx);
+  std::printf("markers: %zu true observations, %zu detections, worst detection %.3f px\n",
+              observed.size(), detected.size(), worst);
+}
+
+nlohmann::json RunSfm(const Chain& chain, const std::string& name,
+                      const std::vector<std::string>& extra) {
+  std::vector<std::string> args = {chain.db.string(),
+                                   "--camera",
+                                   (chain.face / "camera.yml").string(),
+                                   "-o",
+                                   (chain.dir / name).string(),
+                                   "--detections",
+                                   (chain.face / "marker_observations.csv").string(),
+                                   "--report",
+                                   (chain.dir / (name + ".json")).string(),
+                                   "--threads",
+                                   "2",
+                                   "-q"};
+  args.insert(args.end(), extra.begin(), extra.end());
+  const auto r = RunTool("sfm", args);
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  if (r.exit_code != 0) return {};
+  return ReadJson(chain.dir / (name + ".json"))["results"];
+}
+
+std::string ScaleBarArgument(const Chain& chain) {
+  const auto cps = ReadControlPoints(chain.face / "control_points.csv");
+  EXPECT_GE(cps.size(), 3u);
+  char bar[64];
+  std::snprintf(bar, sizeof bar, "1,2,%.6f", (cps.at("1") - cps.at("2")).norm());
+  return bar;
+}
+
+// Every image registered, reprojection error, and the cameras against the truth after a
+// similarity alignment.
+PoseErrors CheckAligned(const Chain& chain, const nlohmann::json& res, const std::string& name) {
+  const std::size_t images = chain.truth.images.size();
+  EXPECT_EQ(res["images_registered"].get<std::size_t>(), images);
+  EXPECT_LT(res["mean_reprojection_error_px"].get<double>(), kMaxMeanReprojPx);
+  const PoseErrors e = Compare(chain.truth, tk::io::ReadColmapModel(chain.dir / name), true);
+  EXPECT_EQ(e.matched, images);
+  EXPECT_LT(e.max_center_error_m / chain.extent_m, kMaxCenterErrorOfExtent);
+  EXPECT_LT(e.max_rotation_deg, kMaxRotationErrorDeg);
+  EXPECT_NEAR(e.scale, 1.0, kMaxScaleError);  // the model is in metres
+  return e;
+}
+
+// The model in the tunnel frame: the cameras against the truth as they are.
+PoseErrors CheckTunnelFrame(const Chain& chain, const nlohmann::json& res, const std::string& name) {
+  EXPECT_EQ(res["frame"], "control_points");
+  const PoseErrors f = Compare(chain.truth, tk::io::ReadColmapModel(chain.dir / name), false);
+  EXPECT_EQ(f.matched, chain.truth.images.size());
+  EXPECT_LT(f.max_center_error_m / chain.extent_m, kMaxCenterErrorOfExtent);
+  EXPECT_LT(f.max_rotation_deg, kMaxRotationErrorDeg);
+  return f;
+}
+
+TEST(SfmOnSynthFace, DefaultCapture) {
+  Chain chain;
+  SynthAndMatch({}, {}, &chain);
+  if (HasFatalFailure()) return;
+  ASSERT_EQ(chain.truth.images.size(), 12u);
+  CheckMarkerFiles(chain);
+
+  // Scale bar: metres, arbitrary orientation.
+  const auto res = RunSfm(chain, "scaled", {"--scale-bar", ScaleBarArgument(chain)});
+  ASSERT_FALSE(res.is_null());
+  EXPECT_EQ(res["frame"], "scale_bar");
+  const PoseErrors e = CheckAligned(chain, res, "scaled");
+
+  // Control points: the tunnel frame, compared without any alignment.
+  const auto res_cp = RunSfm(chain, "framed",
+                             {"--control-points", (chain.face / "control_points.csv").string()});
+  ASSERT_FALSE(res_cp.is_null());
+  EXPECT_EQ(res_cp["images_registered"].get<std::size_t>(), chain.truth.images.size());
+  const PoseErrors f = CheckTunnelFrame(chain, res_cp, "framed");
+  // Interop: colmap reads the model folder and counts what the report says.
+  if (!tk::testing::FindColmap().empty()) {
+    tk::testing::ExpectModelAnalyzerAgrees(chain.dir / "scaled", res, chain.dir / "analyzer.log");
+  }
+  std::printf(
+      "default capture: %zu images, %d points, extent %.2f m; scale bar: centres %.4f %% of "
+      "extent, rotation %.4f deg, reproj %.3f px, scale %+.4f %%; control points (no alignment): "
+      "centres %.4f %%, rotation %.4f deg, control rms %.4f m\n",
+      chain.truth.images.size(), res["points3D"].get<int>(), chain.extent_m,
+      100 * e.max_center_error_m / chain.extent_m, e.max_rotation_deg,
+      res["mean_reprojection_error_px"].get<double>(), 100 * (e.scale - 1.0),
+      100 * f.max_center_error_m / chain.extent_m, f.max_rotation_deg,
+      res_cp["control_points_rms_m"].get<double>());
+}
+
+TEST(SfmOnSynthFace, SixtyImageCapture) {
+  Chain chain;
+  // 5 stations 1 m apart x 4 x 3 images at 640 px; each image matched with the next 13 in name
+  // order (its station and the same position at the next station), to keep the test fast.
+  SynthAndMatch({"--stations", "5", "--cols", "4", "--rows", "3", "--station-spacing-m", "1.0",
+                 "--width-px", "640"},
+                {"--sequential", "13"}, &chain);
+  if (HasFatalFailure()) return;
+  ASSERT_EQ(chain.truth.images.size(), 60u);
+  CheckMarkerFiles(chain);
+
+  // One run (for time): control points give the tunnel frame, the scale bar is measured in it.
+  const auto res = RunSfm(chain, "framed",
+                          {"--control-points", (chain.face / "control_points.csv").string(),
+                           "--scale-bar", ScaleBarArgument(chain)});
+  ASSERT_FALSE(res.is_null());
+  const PoseErrors e = CheckAligned(chain, res, "framed");
+  const PoseErrors f = CheckTunnelFrame(chain, res, "framed");
+  ASSERT_EQ(res["scale_bars"].size(), 1u);
+  const double bar_error = res["scale_bars"][0]["relative_error"].get<double>();
+  EXPECT_LT(std::abs(bar_error), kMaxScaleError);
+  std::printf(
+      "60 images: %d points, extent %.2f m, reproj %.3f px; aligned: centres %.4f %% of extent, "
+      "rotation %.4f deg, scale %+.4f %%; tunnel frame (no alignment): centres %.4f %%, rotation "
+      "%.4f deg, control rms %.4f m, scale bar %+.4f %%\n",
+      res["points3D"].get<int>(), chain.extent_m, res["mean_reprojection_error_px"].get<double>(),
+      100 * e.max_center_error_m / chain.extent_m, e.max_rotation_deg, 100 * (e.scale - 1.0),
+      100 * f.max_center_error_m / chain.extent_m, f.max_rotation_deg,
+      res["control_points_rms_m"].get<double>(), 100 * bar_error);
+}
+
+}  // namespace
