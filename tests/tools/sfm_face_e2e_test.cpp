@@ -304,10 +304,10 @@ TEST(SfmOnSynthFace, DefaultCapture) {
 
 TEST(SfmOnSynthFace, SixtyImageCapture) {
   Chain chain;
-  // 5 stations 1 m apart x 4 x 3 images at 640 px; each image matched with the next 13 in name
+  // 5 stations 1 m apart x 4 x 3 images at 480 px; each image matched with the next 13 in name
   // order (its station and the same position at the next station), to keep the test fast.
   SynthAndMatch({"--stations", "5", "--cols", "4", "--rows", "3", "--station-spacing-m", "1.0",
-                 "--width-px", "640"},
+                 "--width-px", "480"},
                 {"--sequential", "13"}, &chain);
   if (HasFatalFailure()) return;
   ASSERT_EQ(chain.truth.images.size(), 60u);
