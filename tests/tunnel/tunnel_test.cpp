@@ -285,6 +285,9 @@ TEST(Profiles, AdaptiveSpacingIsDenserOnTheBend) {
 TEST(Profiles, SparseSectionIsSkippedWithAWarning) {
   Alignment al{30.0, 40.0, 0.0, 0.0};
   SweepOptions so;
+  // 10 cm sampling: a 0.3 m slab still holds ~470 points, the thinned one ~8.
+  so.along_step_m = 0.1;
+  so.around_step_m = 0.1;
   auto cloud = SweepTunnel(al, CircleProfile(2.5), so);
   // Thin the points between 14 and 16 m to 1 in 400.
   tk::io::PointCloud thin;

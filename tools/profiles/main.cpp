@@ -81,6 +81,11 @@ int main(int argc, char** argv) {
     cli.add_option("--fold-tolerance", o.centreline.fold_tolerance_m,
                    "auto: switch to graph when |p - p0| drops this much along the tunnel [m] (0 = tunnel radius)")
         ->capture_default_str();
+    bool in_memory = false;
+    cli.add_flag("--in-memory", in_memory,
+                 "Read the whole cloud into memory (the one-pass path; for comparison) instead of "
+                 "streaming it in two passes");
+    cli.add_option("--max-points", o.max_points, "--in-memory: refuse larger inputs")->capture_default_str();
     cli.add_flag("!--no-axis-from-profiles", o.axis_from_profiles,
                  "Keep the bin-median centreline (default: move it to the bounding-box centres of "
                  "profiles fitted every --axis-spacing)");
@@ -182,8 +187,15 @@ int main(int argc, char** argv) {
     if (!compare.empty()) app.report().AddInput(compare);
     const fs::path compare_path = compare;
     tk::core::StageTimer timer(app.report(), "profiles");
-    const ProfilesResult res =
-        RunProfilesFile(input, o, compare.empty() ? nullptr : &compare_path, app.progress());
+    ProfilesResult res;
+    if (in_memory) {
+      const tk::io::PointCloud cloud = tk::io::ReadPointCloud(input);
+      std::optional<tk::io::PointCloud> cloud_b;
+      if (!compare.empty()) cloud_b = tk::io::ReadPointCloud(compare);
+      res = RunProfiles(cloud, input, o, cloud_b ? &*cloud_b : nullptr, compare, app.progress());
+    } else {
+      res = RunProfilesFile(input, o, compare.empty() ? nullptr : &compare_path, app.progress());
+    }
     timer.Stop();
     for (const auto& w : res.warnings) {
       tk::core::LogWarning(w);

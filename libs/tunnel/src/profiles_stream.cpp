@@ -5,7 +5,7 @@
 #include <cstdint>
 #include <functional>
 #include <optional>
-#include <unordered_map>
+#include <vector>
 
 #include "profiles_internal.hpp"
 #include "tk/core/error.hpp"
@@ -22,9 +22,11 @@ using detail::AlignmentLine;
 using detail::Fmt;
 
 constexpr std::size_t kChunkPoints = 1 << 20;
-// Pass 1 keeps one point per cell of voxel / kCellDivisions (then the spacing subsampling at the
-// voxel size runs on those): the cells bound the memory by the wall area, not the point count.
-constexpr double kCellDivisions = 2.0;
+// Pass 1 keeps one point per voxel-size cell for the centreline (then the spacing subsampling
+// runs on those); pass 2 one per cell of voxel / kSlabCellDivisions in each slab, so that the
+// spacing subsampling of a section sees nearly the full-density choice. The cells bound the
+// memory by the wall area, not the point count.
+constexpr double kSlabCellDivisions = 2.0;
 // Pass 2 collects each section's slab this much thicker on both sides, so the outlier removal of
 // the slab points sees their neighbours beyond the slab faces.
 constexpr double kSlabMargin_m = 0.1;
@@ -49,6 +51,55 @@ std::uint64_t CellKey(const Eigen::Vector3d& p, double cell) {
   };
   return (axis(p.x()) << 42) | (axis(p.y()) << 21) | axis(p.z());
 }
+
+// An open-addressing hash table of cell keys with a 32-bit value each (linear probing, grows at
+// half load): 12 bytes a slot, against ~64 for a std::unordered_map node.
+class CellTable {
+ public:
+  // The value of `key`, inserting `value` when it is new; `*fresh` says which.
+  std::uint32_t Insert(std::uint64_t key, std::uint32_t value, bool* fresh) {
+    if (2 * (size_ + 1) > keys_.size()) Grow();
+    std::size_t i = Slot(key);
+    while (keys_[i] != kEmpty) {
+      if (keys_[i] == key) {
+        *fresh = false;
+        return values_[i];
+      }
+      i = (i + 1) & (keys_.size() - 1);
+    }
+    keys_[i] = key;
+    values_[i] = value;
+    ++size_;
+    *fresh = true;
+    return value;
+  }
+  std::size_t size() const { return size_; }
+
+ private:
+  static constexpr std::uint64_t kEmpty = ~std::uint64_t{0};  // CellKey uses 63 bits
+  std::size_t Slot(std::uint64_t key) const {
+    key ^= key >> 33;
+    key *= 0xff51afd7ed558ccdull;
+    key ^= key >> 33;
+    return static_cast<std::size_t>(key) & (keys_.size() - 1);
+  }
+  void Grow() {
+    std::vector<std::uint64_t> keys = std::move(keys_);
+    std::vector<std::uint32_t> values = std::move(values_);
+    keys_.assign(std::max<std::size_t>(64, 2 * keys.size()), kEmpty);
+    values_.assign(keys_.size(), 0);
+    for (std::size_t j = 0; j < keys.size(); ++j) {
+      if (keys[j] == kEmpty) continue;
+      std::size_t i = Slot(keys[j]);
+      while (keys_[i] != kEmpty) i = (i + 1) & (keys_.size() - 1);
+      keys_[i] = keys[j];
+      values_[i] = values[j];
+    }
+  }
+  std::vector<std::uint64_t> keys_;
+  std::vector<std::uint32_t> values_;
+  std::size_t size_ = 0;
+};
 
 // The wall points of a chunk by the preprocessing filters (labels, crop), in local coordinates.
 // Throws naming the file for NaN coordinates.
@@ -91,14 +142,15 @@ class ChunkFilter {
   std::string source_;
 };
 
-// Pass 1: one point per fine cell, then the outlier removal and the subsampling of Preprocess.
+// Pass 1: one point (kSpacing) or the centroid (kVoxel) per voxel cell, then the outlier removal
+// and the subsampling of Preprocess.
 PreparedCloud ReducedCloud(const std::filesystem::path& path, const PreprocessOptions& o,
                            core::Progress& progress) {
   PreparedCloud out;
   std::optional<Eigen::Vector3d> origin;
   ChunkFilter filter(o, path.string());
-  const double cell = o.voxel_m > 0 ? o.voxel_m / kCellDivisions : 0.0;
-  std::unordered_map<std::uint64_t, std::uint32_t> cells;
+  const double cell = o.voxel_m > 0 ? o.voxel_m : 0.0;
+  CellTable cells;
   std::vector<Eigen::Vector3d> sums;  // kVoxel: sums per cell, with counts
   std::vector<std::uint32_t> counts;
   const bool centroids = o.downsample == PreprocessOptions::Downsample::kVoxel;
@@ -110,16 +162,16 @@ PreparedCloud ReducedCloud(const std::filesystem::path& path, const PreprocessOp
         out.points.push_back(p);
         return;
       }
-      // kVoxel: exact voxel centroids (cells of the voxel size); kSpacing: the first point of each
-      // fine cell.
-      const std::uint64_t key = CellKey(p, centroids ? o.voxel_m : cell);
-      const auto [it, fresh] = cells.try_emplace(key, static_cast<std::uint32_t>(sums.size()));
+      // kVoxel: exact voxel centroids; kSpacing: the first point of each cell.
+      const std::uint64_t key = CellKey(p, cell);
+      bool fresh = false;
+      const std::uint32_t at = cells.Insert(key, static_cast<std::uint32_t>(sums.size()), &fresh);
       if (fresh) {
         sums.push_back(p);
         counts.push_back(1);
       } else if (centroids) {
-        sums[it->second] += p;
-        ++counts[it->second];
+        sums[at] += p;
+        ++counts[at];
       }
     });
     progress.Advance(chunk.size());
@@ -157,7 +209,7 @@ std::vector<std::vector<Eigen::Vector2d>> SectionPoints(const std::filesystem::p
                                                         std::size_t* input_points,
                                                         core::Progress& progress) {
   const auto& o = options.preprocess;
-  const double cell = o.voxel_m > 0 ? o.voxel_m / kCellDivisions : 0.0;
+  const double cell = o.voxel_m > 0 ? o.voxel_m / kSlabCellDivisions : 0.0;
   const double half_keep = 0.5 * options.fit.thickness_m + kSlabMargin_m;
   // Candidate sections of a point: those within this much chainage of its projection (on a bend
   // a point at h from the axis is (1 + kappa h) times farther from a plane than in chainage; the
@@ -171,7 +223,7 @@ std::vector<std::vector<Eigen::Vector2d>> SectionPoints(const std::filesystem::p
   std::vector<double> sorted_s;
   for (std::size_t i : order) sorted_s.push_back(s_of[i]);
 
-  std::vector<std::unordered_map<std::uint64_t, std::uint32_t>> cells(frames.size());
+  std::vector<CellTable> cells(frames.size());
   std::vector<std::vector<Eigen::Vector3d>> slabs(frames.size());
   std::optional<Eigen::Vector3d> fixed = origin;
   PreparedCloud stats;
@@ -197,7 +249,9 @@ std::vector<std::vector<Eigen::Vector2d>> SectionPoints(const std::filesystem::p
         if (std::abs(d.dot(f.normal)) >= half_keep || d.squaredNorm() >= options.fit.search_radius_m * options.fit.search_radius_m) {
           continue;
         }
-        if (cell > 0 && !cells[k].try_emplace(CellKey(p, cell), 0u).second) continue;
+        bool fresh = true;
+        if (cell > 0) cells[k].Insert(CellKey(p, cell), 0u, &fresh);
+        if (!fresh) continue;
         slabs[k].push_back(p);
       }
     }
