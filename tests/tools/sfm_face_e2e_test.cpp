@@ -37,40 +37,40 @@ nlohmann::json ReadJson(const std::filesystem::path& path) {
   return nlohmann::json::parse(in);
 }
 
-std::map<std::string, Eigen::Vector3d> ReadControlPoints(const std::filesystem::path& path) {
+// The rows of a CSV after its header line (returned in `header`), split at commas.
+std::vector<std::vector<std::string>> ReadCsvRows(const std::filesystem::path& path,
+                                                  std::string* header) {
   std::ifstream in(path);
-  std::string line;
-  std::getline(in, line);  // header
-  std::map<std::string, Eigen::Vector3d> out;
+  std::getline(in, *header);
+  std::vector<std::vector<std::string>> rows;
+  std::string line, field;
   while (std::getline(in, line)) {
     std::stringstream s(line);
-    std::string id, x, y, z;
-    std::getline(s, id, ',');
-    std::getline(s, x, ',');
-    std::getline(s, y, ',');
-    std::getline(s, z, ',');
-    out[id] = Eigen::Vector3d(std::stod(x), std::stod(y), std::stod(z));
+    rows.emplace_back();
+    while (std::getline(s, field, ',')) rows.back().push_back(field);
   }
+  return rows;
+}
+
+std::map<std::string, Eigen::Vector3d> ReadControlPoints(const std::filesystem::path& path) {
+  std::string header;
+  std::map<std::string, Eigen::Vector3d> out;
+  for (const auto& row : ReadCsvRows(path, &header)) {
+    out[row.at(0)] = Eigen::Vector3d(std::stod(row.at(1)), std::stod(row.at(2)), std::stod(row.at(3)));
+  }
+  EXPECT_EQ(header, "id,x,y,z");
   return out;
 }
 
 // (image, id) -> pixel.
 std::map<std::pair<std::string, std::string>, Eigen::Vector2d> ReadObservations(
     const std::filesystem::path& path) {
-  std::ifstream in(path);
-  std::string line;
-  std::getline(in, line);
-  EXPECT_EQ(line, "image,id,x,y");
+  std::string header;
   std::map<std::pair<std::string, std::string>, Eigen::Vector2d> out;
-  while (std::getline(in, line)) {
-    std::stringstream s(line);
-    std::string image, id, x, y;
-    std::getline(s, image, ',');
-    std::getline(s, id, ',');
-    std::getline(s, x, ',');
-    std::getline(s, y, ',');
-    out[{image, id}] = Eigen::Vector2d(std::stod(x), std::stod(y));
+  for (const auto& row : ReadCsvRows(path, &header)) {
+    out[{row.at(0), row.at(1)}] = Eigen::Vector2d(std::stod(row.at(2)), std::stod(row.at(3)));
   }
+  EXPECT_EQ(header, "image,id,x,y");
   return out;
 }
 
