@@ -6,6 +6,7 @@ tk_library(synth
     src/face_output.cpp
     src/face_render.cpp
     src/face_scene.cpp
+    src/face_volume.cpp
     src/rasterizer.cpp
     src/lidar_sampler.cpp
     src/roadway_generator.cpp

@@ -14,6 +14,8 @@ namespace {
 // normal to rounding; 0.05 deg leaves room for nothing but float noise.
 constexpr double kFacetNormalTolDeg = 0.05;
 constexpr double kAreaTolRel = 1e-9;  // the same sum computed twice
+// Probe distance off a facet: far above rounding, far below any feature of the scene.
+constexpr double kProbeM = 1e-5;
 
 FaceSceneOptions SmallOptions() {
   FaceSceneOptions o;
@@ -64,6 +66,7 @@ TEST(FaceSceneTest, FacetNormalsMatchTheirJointSet) {
   const auto* set_id = mesh.FindFaceField("set_id");
   ASSERT_NE(set_id, nullptr);
   std::vector<int> count(scene.sets.size() + 1, 0);
+  int wrong_side = 0;
   for (std::size_t f = 0; f < mesh.faces.size(); ++f) {
     const int id = static_cast<int>(set_id->values[f]);
     if (id <= 0) continue;
@@ -71,13 +74,18 @@ TEST(FaceSceneTest, FacetNormalsMatchTheirJointSet) {
     const auto& p = mesh.vertices.positions;
     const Eigen::Vector3d n = (p[t[1]] - p[t[0]]).cross(p[t[2]] - p[t[0]]);
     ASSERT_LT(AngleDeg(n, scene.sets[id - 1].normal), kFacetNormalTolDeg) << "face " << f;
-    // Facets face the tunnel (outward normal toward the cameras, -t).
-    EXPECT_LT(n.dot(scene.frame.t), 0.0);
+    // Facets face out of the rock: rock just behind the centroid, air just in front of it.
+    const Eigen::Vector3d c = (p[t[0]] + p[t[1]] + p[t[2]]) / 3.0;
+    const Eigen::Vector3d unit = n.normalized();
+    wrong_side += !scene.InRock(c - kProbeM * unit) || scene.InRock(c + kProbeM * unit);
     ++count[id];
   }
   for (std::size_t k = 0; k < scene.sets.size(); ++k) {
     EXPECT_GT(count[k + 1], 100) << "set " << k + 1 << " has almost no facets";
   }
+  // Where a facet meets the pull-out bottom, a few triangles interpolate the plane between
+  // nodes of which one is beyond the bottom: allow one in a thousand facets on the wrong side.
+  EXPECT_LE(wrong_side, (count[1] + count[2] + count[3]) / 1000 + 1);
 }
 
 TEST(FaceSceneTest, AreaSharesAreTheMeshAreasPerSet) {
@@ -166,6 +174,65 @@ TEST(FaceSceneTest, TracesLieOnTheirJointPlanes) {
   }
   EXPECT_NEAR(total, scene.trace_length_m, 1e-9);
   EXPECT_GT(total, 5.0);
+}
+
+TEST(FaceSceneTest, PullOutsHaveSteepAndSubHorizontalFacets) {
+  // A sub-horizontal set: its facets are the roofs and floors of pull-outs, parallel to the
+  // tunnel axis; a depth map along t cannot hold them, the solid's boundary does.
+  FaceSceneOptions o = SmallOptions();
+  o.joint_sets = {{10.0, 120.0, 0.35}, {75.0, 90.0, 0.5}, {60.0, 200.0, 0.5}};
+  const FaceScene scene = BuildFaceScene(o);
+  const auto& p = scene.mesh.vertices.positions;
+  const auto* set_id = scene.mesh.FindFaceField("set_id");
+  double roof = 0.0, floor = 0.0, side = 0.0;  // facet areas by which way they face
+  for (std::size_t f = 0; f < scene.mesh.faces.size(); ++f) {
+    const int id = static_cast<int>(set_id->values[f]);
+    if (id <= 0) continue;
+    const auto& t = scene.mesh.faces[f];
+    const Eigen::Vector3d n = (p[t[1]] - p[t[0]]).cross(p[t[2]] - p[t[0]]);
+    const double area = 0.5 * n.norm();
+    if (id == 1) (n.z() < 0 ? roof : floor) += area;  // a roof faces down
+    if (id == 2 && std::abs(n.normalized().dot(scene.frame.t)) < 0.1) side += area;
+  }
+  EXPECT_GT(roof, 0.05);   // m^2
+  EXPECT_GT(floor, 0.05);
+  EXPECT_GT(side, 0.05);   // side walls of the 75/090 set, parallel to the axis
+  EXPECT_GT(scene.sets[0].area_share, 0.02);
+}
+
+TEST(FaceSceneTest, VerticesLieOnTheSolidsBoundary) {
+  // Face vertices have rock within a mesh step behind them and air within a step in front
+  // (along the vertex normal).
+  const FaceScene& scene = SmallScene();
+  const auto& mesh = scene.mesh;
+  const double step = scene.options.mesh_step_m;
+  std::vector<Eigen::Vector3d> normal(mesh.vertices.positions.size(), Eigen::Vector3d::Zero());
+  const auto* region = mesh.FindFaceField("region");
+  for (std::size_t f = 0; f < mesh.faces.size(); ++f) {
+    if (region->values[f] != kRegionFace) continue;
+    const auto& t = mesh.faces[f];
+    const auto& p = mesh.vertices.positions;
+    const Eigen::Vector3d n = (p[t[1]] - p[t[0]]).cross(p[t[2]] - p[t[0]]);
+    for (int c = 0; c < 3; ++c) normal[t[c]] += n;
+  }
+  int checked = 0, failed = 0;
+  for (std::size_t v = 0; v < normal.size(); v += 7) {
+    if (normal[v].norm() == 0) continue;
+    const Eigen::Vector3d n = normal[v].normalized();
+    const Eigen::Vector3d& x = mesh.vertices.positions[v];
+    // Off the surface by less than a step at a chamfered crease: probe at several distances.
+    bool rock = false, air = false;
+    for (double d : {1e-3, 0.1, 0.3, 1.0}) {
+      rock |= scene.InRock(x - d * step * n);
+      air |= !scene.InRock(x + d * step * n);
+    }
+    failed += !(rock && air);
+    ++checked;
+  }
+  EXPECT_GT(checked, 1000);
+  // Where an intact block leaves a skin of rock thinner than a step over a pull-out behind it,
+  // the grid cannot hold the skin and its vertices are off by up to a step: allow 1 %.
+  EXPECT_LE(failed, checked / 100) << failed << " of " << checked;
 }
 
 TEST(FaceSceneTest, ControlPointsSitOnTheSurface) {

@@ -3,6 +3,7 @@
 #include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <numeric>
 
 #include "tk/core/error.hpp"
@@ -13,6 +14,9 @@ namespace {
 
 constexpr double kDeg = M_PI / 180.0;
 constexpr int kDensityGridNodes = 20000;  // full-sphere Fibonacci grid, ~1.4 deg spacing
+constexpr int kLikelihoodRounds = 3;      // final relabelling by the Fisher mixture likelihood
+// Spread floor of a cluster in that likelihood: exact planes would otherwise give K = infinity.
+constexpr double kMinSpreadDeg = 1.0;
 
 double AxialCos(const Eigen::Vector3d& a, const Eigen::Vector3d& b) { return std::abs(a.dot(b)); }
 
@@ -21,6 +25,8 @@ double AxialAngle(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
 }
 
 Eigen::Vector3d Upward(Eigen::Vector3d v) { return v.z() < 0 ? Eigen::Vector3d(-v) : v; }
+
+double Chord(double angle) { return 2.0 * std::sin(std::min(M_PI, angle) / 2.0); }
 
 struct Members {
   std::vector<Eigen::Vector3d> axes;  // unit
@@ -139,7 +145,23 @@ bool UncoveredSeed(const Members& m, const std::vector<Eigen::Vector3d>& means, 
   return best_mass >= min_weight;
 }
 
-std::vector<Eigen::Vector3d> DensityPeaks(const Members& m, const SphereClusterOptions& o);
+// Gaussian kernel density of the members (both signs) on a Fibonacci grid over the sphere.
+class SphereDensity {
+ public:
+  SphereDensity(const Members& m, double bandwidth_deg);
+  double At(const Eigen::Vector3d& x) const {
+    index_.Nearest(x, 1, &nearest_, &d2_);
+    return density_[nearest_[0]];
+  }
+  std::vector<Eigen::Vector3d> Peaks(const Members& m, const SphereClusterOptions& o) const;
+
+ private:
+  std::vector<Eigen::Vector3d> grid_;
+  geometry::PointIndex index_;
+  std::vector<double> density_;
+  mutable std::vector<int> nearest_;
+  mutable std::vector<double> d2_;
+};
 
 // ISODATA iterations; k-means when `adapt` is false.
 std::vector<Eigen::Vector3d> Iterate(const Members& m, const SphereClusterOptions& o, bool adapt,
@@ -148,7 +170,17 @@ std::vector<Eigen::Vector3d> Iterate(const Members& m, const SphereClusterOption
   // random start alone can leave a set unseeded, which no later split recovers when a larger
   // neighbour has absorbed it.
   std::vector<Eigen::Vector3d> means;
-  if (adapt) means = DensityPeaks(m, o);
+  if (adapt) {
+    // Peaks at the bandwidth, then those of a twice sharper density that no peak is near: a
+    // small planar set beside a broad cluster (a joint set next to the face-parallel fresh
+    // fracture) is only a shoulder at the full bandwidth.
+    means = SphereDensity(m, o.bandwidth_deg).Peaks(m, o);
+    for (const auto& peak : SphereDensity(m, 0.5 * o.bandwidth_deg).Peaks(m, o)) {
+      bool near = false;
+      for (const auto& c : means) near = near || AxialAngle(c, peak) < o.merge_angle_deg * kDeg;
+      if (!near && static_cast<int>(means.size()) < o.max_clusters) means.push_back(peak);
+    }
+  }
   if (static_cast<int>(means.size()) < o.initial_clusters) {
     for (const auto& seed : SeedMeans(m, o.initial_clusters, rng)) {
       if (static_cast<int>(means.size()) >= o.initial_clusters) break;
@@ -237,40 +269,48 @@ std::vector<Eigen::Vector3d> Iterate(const Members& m, const SphereClusterOption
   return means;
 }
 
-// Peaks of a Gaussian kernel density evaluated on a Fibonacci grid over the whole sphere.
-std::vector<Eigen::Vector3d> DensityPeaks(const Members& m, const SphereClusterOptions& o) {
-  std::vector<Eigen::Vector3d> grid(kDensityGridNodes);
-  const double golden = M_PI * (3.0 - std::sqrt(5.0));
-  for (int i = 0; i < kDensityGridNodes; ++i) {
-    const double z = 1.0 - (i + 0.5) * 2.0 / kDensityGridNodes;
-    const double r = std::sqrt(1.0 - z * z);
-    grid[i] = Eigen::Vector3d(r * std::cos(golden * i), r * std::sin(golden * i), z);
-  }
-  const geometry::PointIndex index(grid);
+SphereDensity::SphereDensity(const Members& m, double bandwidth_deg)
+    : grid_(kDensityGridNodes), index_([&] {
+        const double golden = M_PI * (3.0 - std::sqrt(5.0));
+        for (int i = 0; i < kDensityGridNodes; ++i) {
+          const double z = 1.0 - (i + 0.5) * 2.0 / kDensityGridNodes;
+          const double r = std::sqrt(1.0 - z * z);
+          grid_[i] = Eigen::Vector3d(r * std::cos(golden * i), r * std::sin(golden * i), z);
+        }
+        return geometry::PointIndex(grid_);
+      }()) {
   // Bin the axes (both signs) onto the grid, then smooth bin masses over the kernel support.
-  std::vector<double> mass(grid.size(), 0.0);
+  std::vector<double> mass(grid_.size(), 0.0);
   std::vector<int> nearest;
   std::vector<double> d2;
   for (std::size_t i = 0; i < m.axes.size(); ++i) {
     for (double sign : {1.0, -1.0}) {
-      index.Nearest(sign * m.axes[i], 1, &nearest, &d2);
+      index_.Nearest(sign * m.axes[i], 1, &nearest, &d2);
       mass[nearest[0]] += m.weights[i];
     }
   }
-  const double bw = o.bandwidth_deg * kDeg;
-  auto chord = [](double angle) { return 2.0 * std::sin(std::min(M_PI, angle) / 2.0); };
+  const double bw = bandwidth_deg * kDeg;
   // Scatter each occupied node's mass over the kernel support (3 sigma): cost grows with the
   // occupied nodes, which clustered data keeps few.
-  std::vector<double> density(grid.size(), 0.0);
+  density_.assign(grid_.size(), 0.0);
   std::vector<int> around;
-  for (std::size_t j = 0; j < grid.size(); ++j) {
+  for (std::size_t j = 0; j < grid_.size(); ++j) {
     if (mass[j] == 0) continue;
-    index.Radius(grid[j], chord(3.0 * bw), &around);
+    index_.Radius(grid_[j], Chord(3.0 * bw), &around);
     for (int g : around) {
-      const double a = std::acos(std::clamp(grid[g].dot(grid[j]), -1.0, 1.0));
-      density[g] += mass[j] * std::exp(-0.5 * a * a / (bw * bw));
+      const double a = std::acos(std::clamp(grid_[g].dot(grid_[j]), -1.0, 1.0));
+      density_[g] += mass[j] * std::exp(-0.5 * a * a / (bw * bw));
     }
   }
+}
+
+// Peaks of the density.
+std::vector<Eigen::Vector3d> SphereDensity::Peaks(const Members& /*m*/,
+                                                  const SphereClusterOptions& o) const {
+  const double bw = o.bandwidth_deg * kDeg;
+  const std::vector<double>& density = density_;
+  const std::vector<Eigen::Vector3d>& grid = grid_;
+  std::vector<int> around;
   // A peak is a node of the upper hemisphere that no node within one bandwidth exceeds, and that
   // stands above `min_peak_density` times the density a uniform spread of the same mass gives
   // (the mean over the sphere): this keeps noise bumps and set tails out.
@@ -279,7 +319,7 @@ std::vector<Eigen::Vector3d> DensityPeaks(const Members& m, const SphereClusterO
   std::vector<std::size_t> candidates;
   for (std::size_t g = 0; g < grid.size(); ++g) {
     if (grid[g].z() < -1e-9 || density[g] < o.min_peak_density * mean_density) continue;
-    index.Radius(grid[g], chord(bw), &around);
+    index_.Radius(grid[g], Chord(bw), &around);
     bool is_max = true;
     for (int j : around) {
       if (density[j] > density[g] || (density[j] == density[g] && static_cast<std::size_t>(j) < g)) {
@@ -365,7 +405,7 @@ SphereClustering ClusterAxes(const std::vector<Eigen::Vector3d>& axes,
   std::vector<Eigen::Vector3d> means;
   const double noise_cos = std::cos(options.noise_angle_deg * kDeg);
   if (options.method == ClusterMethod::kDensityPeaks) {
-    means = DensityPeaks(m, options);
+    means = SphereDensity(m, options.bandwidth_deg).Peaks(m, options);
     label.assign(m.axes.size(), -2);
     Assign(m, means, noise_cos, &label);
     // Refine each peak to the axial mean of its members, then drop small ones.
@@ -393,6 +433,36 @@ SphereClustering ClusterAxes(const std::vector<Eigen::Vector3d>& axes,
   means.clear();
   for (const auto& k : kept) means.push_back(k.second);
   Assign(m, means, noise_cos, &label);
+  if (options.method != ClusterMethod::kKMeans) {
+    // Nearest-mean labels let a broad cluster's tail swell a tight neighbour (a joint set beside
+    // the face-parallel fresh fracture): relabel by the likelihood under a mixture of Fisher
+    // distributions, log share + log K + K (|cos| - 1) with K = 1 / rms^2, a few rounds.
+    for (int round = 0; round < kLikelihoodRounds; ++round) {
+      std::vector<double> score_offset(means.size()), kappa(means.size());
+      for (std::size_t c = 0; c < means.size(); ++c) {
+        double w = 0;
+        means[c] = AxialMean(m, label, static_cast<int>(c), &w);
+        const double rms = std::max(RmsAngle(m, label, static_cast<int>(c), means[c], nullptr),
+                                    kMinSpreadDeg * kDeg);
+        kappa[c] = 1.0 / (rms * rms);
+        score_offset[c] = std::log(std::max(w, 1e-300) / total) + std::log(kappa[c]);
+      }
+      for (std::size_t i = 0; i < m.axes.size(); ++i) {
+        int best = -1;
+        double best_score = -std::numeric_limits<double>::infinity();
+        for (std::size_t c = 0; c < means.size(); ++c) {
+          const double cs = AxialCos(m.axes[i], means[c]);
+          if (cs < noise_cos) continue;
+          const double score = score_offset[c] + kappa[c] * (cs - 1.0);
+          if (score > best_score) {
+            best_score = score;
+            best = static_cast<int>(c);
+          }
+        }
+        label[i] = best;
+      }
+    }
+  }
   for (std::size_t c = 0; c < means.size(); ++c) {
     SphereCluster sc;
     sc.mean_axis = AxialMean(m, label, static_cast<int>(c), &sc.weight);

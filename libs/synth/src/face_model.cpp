@@ -1,6 +1,8 @@
 #include "face_model.hpp"
 
+#include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include "noise.hpp"
 
@@ -10,6 +12,7 @@ namespace {
 constexpr std::uint64_t kRoughnessStream = 0x524f554748ULL;  // "ROUGH"
 constexpr std::uint64_t kPulloutStream = 0x50554c4cULL;      // "PULL"
 constexpr int kMaxMarchSteps = 256;
+constexpr double kCurvatureStepM = 1e-3;  // central differences of the C2 fracture surface
 
 }  // namespace
 
@@ -71,6 +74,18 @@ double FaceModel::Fracture(double a, double h) const {
   return s;
 }
 
+double FaceModel::FractureMeanCurvature(double a, double h) const {
+  const double e = kCurvatureStepM;
+  const double f0 = Fracture(a, h);
+  const double fa1 = Fracture(a + e, h), fa0 = Fracture(a - e, h);
+  const double fh1 = Fracture(a, h + e), fh0 = Fracture(a, h - e);
+  const double fpp = Fracture(a + e, h + e), fpm = Fracture(a + e, h - e);
+  const double fmp = Fracture(a - e, h + e), fmm = Fracture(a - e, h - e);
+  return MeanCurvatureOfDepth((fa1 - fa0) / (2 * e), (fh1 - fh0) / (2 * e),
+                              (fa1 - 2 * f0 + fa0) / (e * e), (fh1 - 2 * f0 + fh0) / (e * e),
+                              (fpp - fpm - fmp + fmm) / (4 * e * e));
+}
+
 std::array<std::int64_t, kMaxSets> FaceModel::Cell(const Eigen::Vector3d& p) const {
   std::array<std::int64_t, kMaxSets> cell{};
   for (int k = 0; k < num_sets_; ++k) {
@@ -93,16 +108,84 @@ bool FaceModel::Removed(const std::array<std::int64_t, kMaxSets>& cell) const {
   return noise::Unit(CellHash(cell)) < scene_.options.pullout_probability;
 }
 
-SurfaceSample FaceModel::Surface(double a, double h) const {
+bool FaceModel::Pulled(const std::array<std::int64_t, kMaxSets>& cell) const {
+  if (!Removed(cell)) return false;
+  return pulled_ == nullptr || std::binary_search(pulled_->begin(), pulled_->end(), CellHash(cell));
+}
+
+double FaceModel::MarkerClearance(double a, double h) const {
+  double clearance = std::numeric_limits<double>::max();
+  for (const MarkerDisc& m : markers_) {
+    clearance = std::min(clearance, std::hypot(a - m.a, h - m.h) - m.outer);
+  }
+  return clearance;
+}
+
+double FaceModel::pullout_depth_m() const { return scene_.options.pullout_depth_m; }
+
+FaceModel::PhiValue FaceModel::Phi(const Eigen::Vector3d& p, double s, double fracture,
+                                   double clearance, double band_m) const {
+  PhiValue best{fracture - s, kTermFront};
+  const double cap = fracture + scene_.options.pullout_depth_m - s;
+  if (num_sets_ == 0) return best;
+  // Candidate blocks: the one holding p and its neighbours across planes nearer than the band.
+  std::array<double, kMaxSets> coord{};
+  std::array<std::int64_t, kMaxSets> base{};
+  std::array<int, kMaxSets> lo{}, hi{};
+  for (int k = 0; k < num_sets_; ++k) {
+    coord[k] = PlaneCoordinate(k, p);
+    base[k] = static_cast<std::int64_t>(std::floor(coord[k]));
+    const double f = coord[k] - static_cast<double>(base[k]);
+    lo[k] = f * spacing_[k] < band_m ? -1 : 0;
+    hi[k] = (1.0 - f) * spacing_[k] < band_m ? 1 : 0;
+  }
+  std::array<int, kMaxSets> offset{};
+  for (int k = 0; k < num_sets_; ++k) offset[k] = lo[k];
+  for (;;) {
+    std::array<std::int64_t, kMaxSets> cell{};
+    for (int k = 0; k < num_sets_; ++k) cell[k] = base[k] + offset[k];
+    if (Pulled(cell)) {
+      // min over the block's planes, the pull-out depth and the marker rims.
+      PhiValue v{cap, kTermBottom};
+      if (clearance < v.value) v = {clearance, kTermMarker};
+      for (int k = 0; k < num_sets_; ++k) {
+        const double below = (coord[k] - static_cast<double>(cell[k])) * spacing_[k];
+        const double above = (static_cast<double>(cell[k] + 1) - coord[k]) * spacing_[k];
+        if (below < v.value) v = {below, PlaneTerm(k, cell[k], true)};
+        if (above < v.value) v = {above, PlaneTerm(k, cell[k] + 1, false)};
+      }
+      if (v.value > best.value) best = v;
+    }
+    int k = 0;
+    while (k < num_sets_ && offset[k] == hi[k]) {
+      offset[k] = lo[k];
+      ++k;
+    }
+    if (k == num_sets_) break;
+    ++offset[k];
+  }
+  return best;
+}
+
+double FaceModel::TermValue(std::int64_t term, const Eigen::Vector3d& p, double a, double s,
+                            double h) const {
+  if (term == kTermFront) return Fracture(a, h) - s;
+  if (term == kTermBottom) return Fracture(a, h) + scene_.options.pullout_depth_m - s;
+  if (term == kTermMarker) return MarkerClearance(a, h);
+  const int k = TermSet(term);
+  const double d = (PlaneCoordinate(k, p) - static_cast<double>(TermPlane(term))) * spacing_[k];
+  return TermAbove(term) ? d : -d;
+}
+
+SurfaceSample FaceModel::Surface(double a, double h, std::vector<std::uint64_t>* visited) const {
   SurfaceSample out;
   const double s0 = Fracture(a, h);
   const Eigen::Vector3d p0 = scene_.frame.World(a, s0, h);
   out.s = s0;
   out.cell = Cell(p0);
-  if (!Removed(out.cell)) return out;
-  for (const MarkerDisc& m : markers_) {
-    if (std::hypot(a - m.a, h - m.h) < m.outer) return out;  // markers sit on intact rock
-  }
+  if (!Pulled(out.cell)) return out;
+  if (MarkerClearance(a, h) < 0.0) return out;  // markers sit on intact rock
+  if (visited) visited->push_back(CellHash(out.cell));
   const double s_max = s0 + scene_.options.pullout_depth_m;
   std::array<double, kMaxSets> coord{};
   for (int k = 0; k < num_sets_; ++k) coord[k] = PlaneCoordinate(k, p0);
@@ -127,13 +210,14 @@ SurfaceSample FaceModel::Surface(double a, double h) const {
     if (best < 0 || s0 + best_ds >= s_max) break;
     s = s0 + best_ds;
     out.cell[best] = rate_[best] > 0 ? best_plane : best_plane - 1;
-    if (!Removed(out.cell)) {
+    if (!Pulled(out.cell)) {
       out.s = s;
       out.kind = SurfaceKind::kJoint;
       out.set = best;
       out.plane = best_plane;
       return out;
     }
+    if (visited) visited->push_back(CellHash(out.cell));
   }
   out.s = s_max;
   out.kind = SurfaceKind::kBottom;

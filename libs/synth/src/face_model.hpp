@@ -5,6 +5,7 @@
 
 #include <Eigen/Core>
 #include <array>
+#include <cmath>
 #include <cstdint>
 #include <vector>
 
@@ -13,6 +14,14 @@
 namespace tk::synth::detail {
 
 inline constexpr int kMaxSets = 4;
+
+// Mean curvature of a depth map s = D(a, h) from its derivatives, positive where it bulges toward
+// the tunnel (-t).
+inline double MeanCurvatureOfDepth(double da, double dh, double daa, double dhh, double dah) {
+  const double g = 1.0 + da * da + dh * dh;
+  return ((1.0 + dh * dh) * daa - 2.0 * da * dh * dah + (1.0 + da * da) * dhh) /
+         (2.0 * g * std::sqrt(g));
+}
 
 enum class SurfaceKind : std::uint8_t { kFracture, kJoint, kBottom };
 
@@ -30,8 +39,48 @@ class FaceModel {
 
   // Fracture surface depth F(a, h) (zones + roughness, flattened under the markers).
   double Fracture(double a, double h) const;
-  // The exposed surface at (a, h): march from F along t through pulled-out blocks.
-  SurfaceSample Surface(double a, double h) const;
+  // Signed mean curvature of s = F(a, h) (1/m), positive where it bulges toward the tunnel:
+  // central differences of the C2 surface at 1 mm.
+  double FractureMeanCurvature(double a, double h) const;
+  // The exposed surface at (a, h): march from F along t through pulled-out blocks. Blocks count
+  // as pulled out when Removed and, once UsePulledBlocks was called, listed there; `visited`
+  // (when given) receives the hashes of the pulled-out blocks the march passes.
+  SurfaceSample Surface(double a, double h, std::vector<std::uint64_t>* visited = nullptr) const;
+  // Restricts the pulled-out blocks to these (sorted CellHash values; the pointer must outlive
+  // the model).
+  void UsePulledBlocks(const std::vector<std::uint64_t>* sorted_hashes) { pulled_ = sorted_hashes; }
+  bool Pulled(const std::array<std::int64_t, kMaxSets>& cell) const;
+  // Clearance (m) of (a, h) from the marker discs' outer rims: < 0 on a disc (intact rock there);
+  // a large value when there are no markers.
+  double MarkerClearance(double a, double h) const;
+
+  // ---- The solid as an implicit function (docs/synth.md "face", "Face mesh").
+  // Phi(p) = max(F - s, max over pulled blocks C of min(g_C(p), F + D - s, marker clearance)),
+  // g_C the least distance from p to the planes bounding C (> 0 inside). Phi > 0 in the air,
+  // <= 0 in the rock; each term is linear in p on its plane (exactly so for the joint planes).
+  // Term identifiers: kTermFront, kTermBottom, kTermMarker or a joint plane (PlaneTerm).
+  struct PhiValue {
+    double value = 0.0;
+    std::int64_t term = 0;
+  };
+  // A plane term is the signed distance to plane `plane` of set k, positive on the side `above`
+  // (increasing plane coordinate) or below it.
+  static constexpr std::int64_t kTermFront = -1, kTermBottom = -2, kTermMarker = -3;
+  static std::int64_t PlaneTerm(int k, std::int64_t plane, bool above) {
+    return ((plane + (std::int64_t{1} << 40)) << 4) | (above ? 8 : 0) | k;
+  }
+  static bool IsPlaneTerm(std::int64_t term) { return term >= 0; }
+  static int TermSet(std::int64_t term) { return static_cast<int>(term & 7); }
+  static bool TermAbove(std::int64_t term) { return (term & 8) != 0; }
+  static std::int64_t TermPlane(std::int64_t term) { return (term >> 4) - (std::int64_t{1} << 40); }
+  // `fracture` = F(a, h) and `clearance` = MarkerClearance(a, h) of p's column (a, s, h); `band_m`:
+  // blocks farther than this from p do not enter the max (their terms are < -band_m).
+  PhiValue Phi(const Eigen::Vector3d& p, double s, double fracture, double clearance,
+               double band_m) const;
+  // The value of one term at p (tunnel coordinates a, s, h; p = World(a, s, h)).
+  double TermValue(std::int64_t term, const Eigen::Vector3d& p, double a, double s,
+                   double h) const;
+  double pullout_depth_m() const;
   std::array<std::int64_t, kMaxSets> Cell(const Eigen::Vector3d& p) const;
   bool Removed(const std::array<std::int64_t, kMaxSets>& cell) const;
   std::uint64_t CellHash(const std::array<std::int64_t, kMaxSets>& cell) const;
@@ -51,6 +100,7 @@ class FaceModel {
     double a, h, inner, outer, depth;
   };
   std::vector<MarkerDisc> markers_;
+  const std::vector<std::uint64_t>* pulled_ = nullptr;
 };
 
 }  // namespace tk::synth::detail

@@ -8,6 +8,7 @@
 #include <sstream>
 
 #include "face_model.hpp"
+#include "face_volume.hpp"
 #include "noise.hpp"
 #include "tk/core/error.hpp"
 #include "tk/core/parallel.hpp"
@@ -22,7 +23,6 @@ using detail::SurfaceKind;
 using detail::SurfaceSample;
 
 constexpr double kDeg = M_PI / 180.0;
-constexpr double kCurvatureStepM = 1e-3;  // central differences of the C2 fracture surface
 constexpr double kPersistenceWavelengthM = 1.2;
 constexpr double kWallFlangeM = 0.1;  // walls and floor reach this far behind the face edge
 constexpr std::uint64_t kPersistenceStream = 0x50455253ULL;
@@ -46,26 +46,6 @@ bool InsideDilated(const Contour& c, double a, double h, double margin) {
   const double x = a / (c.half_width + margin);
   const double y = (h - c.spring) / (c.arch_height + margin);
   return x * x + y * y <= 1.0;
-}
-
-// Grid node of the face: label for the curvature / step logic.
-struct Node {
-  SurfaceSample sample;
-  bool active = false;
-  int vertex = -1;
-};
-
-bool SameSurface(const SurfaceSample& x, const SurfaceSample& y) {
-  if (x.kind == SurfaceKind::kJoint || y.kind == SurfaceKind::kJoint) {
-    return x.kind == y.kind && x.set == y.set && x.plane == y.plane;
-  }
-  return x.kind == y.kind;
-}
-
-double MeanCurvatureOfDepth(double da, double dh, double daa, double dhh, double dah) {
-  const double g = 1.0 + da * da + dh * dh;
-  return ((1.0 + dh * dh) * daa - 2.0 * da * dh * dah + (1.0 + da * da) * dhh) /
-         (2.0 * g * std::sqrt(g));
 }
 
 Eigen::Vector3d FaceNormal(const tk::io::TriangleMesh& mesh, int f) {
@@ -147,10 +127,19 @@ bool FaceScene::InsideContour(double a, double h) const {
 }
 
 double FaceScene::Depth(double a, double h, int* label) const {
-  const FaceModel model(*this);
+  FaceModel model(*this);
+  model.UsePulledBlocks(&pulled_blocks);
   const SurfaceSample s = model.Surface(a, h);
   if (label) *label = s.kind == SurfaceKind::kJoint ? s.set + 1 : kSetFaceOther;
   return s.s;
+}
+
+bool FaceScene::InRock(const Eigen::Vector3d& p) const {
+  FaceModel model(*this);
+  model.UsePulledBlocks(&pulled_blocks);
+  const double a = p.dot(frame.r), s = p.dot(frame.t), h = p.dot(frame.u);
+  const double band = 0.0;  // only the block holding p decides the sign
+  return model.Phi(p, s, model.Fracture(a, h), model.MarkerClearance(a, h), band).value <= 0.0;
 }
 
 std::uint64_t FaceScene::BlockHash(const Eigen::Vector3d& p) const {
@@ -259,128 +248,44 @@ FaceScene BuildFaceScene(const FaceSceneOptions& options, tk::core::Progress& pr
     }
   }
 
-  const FaceModel model(scene);
+  FaceModel model(scene);
   tk::io::TriangleMesh& mesh = scene.mesh;
   auto& positions = mesh.vertices.positions;
   std::vector<double> curvature;
   std::vector<int> face_set, face_region;
 
-  // ---- Face: depth map on a regular grid over the contour plus a hidden fringe.
+  // ---- Face: the boundary of the rock solid, marching tetrahedra on a 3D grid over the contour
+  // plus a hidden fringe (face_volume.hpp).
   const double step = options.mesh_step_m;
   const double margin = options.overbreak_m + 2.0 * step;
-  const int na = static_cast<int>(std::ceil((W + 2 * margin) / step)) + 1;
-  const int nh = static_cast<int>(std::ceil((H + 2 * margin) / step)) + 1;
-  const double a_min = -0.5 * W - margin, h_min = -margin;
-  std::vector<Node> nodes(static_cast<std::size_t>(na) * nh);
-  auto node = [&](int i, int j) -> Node& { return nodes[static_cast<std::size_t>(j) * na + i]; };
-  progress.Start("face surface", static_cast<std::uint64_t>(nh));
-  tk::core::ParallelFor(0, nh, [&](std::int64_t j) {
-    for (int i = 0; i < na; ++i) {
-      const double a = a_min + i * step, h = h_min + static_cast<double>(j) * step;
-      Node& n = node(i, static_cast<int>(j));
-      n.active = InsideDilated(contour, a, h, margin);
-      if (n.active) n.sample = model.Surface(a, h);
-    }
-    progress.Advance();
-  });
-  progress.Finish();
-  for (int j = 0; j < nh; ++j) {
-    for (int i = 0; i < na; ++i) {
-      Node& n = node(i, j);
-      if (!n.active) continue;
-      n.vertex = static_cast<int>(positions.size());
-      positions.push_back(scene.frame.World(a_min + i * step, n.sample.s, h_min + j * step));
+  detail::FaceGrid grid;
+  grid.step = step;
+  grid.na = static_cast<int>(std::ceil((W + 2 * margin) / step)) + 1;
+  grid.nh = static_cast<int>(std::ceil((H + 2 * margin) / step)) + 1;
+  grid.a_min = -0.5 * W - margin;
+  grid.h_min = -margin;
+  grid.column_active.assign(static_cast<std::size_t>(grid.na) * grid.nh, 0);
+  for (int j = 0; j < grid.nh; ++j) {
+    for (int i = 0; i < grid.na; ++i) {
+      grid.column_active[static_cast<std::size_t>(j) * grid.na + i] =
+          InsideDilated(contour, grid.a_min + i * step, grid.h_min + j * step, margin);
     }
   }
+  detail::FaceSurfaceMesh solid =
+      detail::MeshFaceSolid(model, scene.frame, grid, &scene.pulled_blocks, progress);
+  positions = std::move(solid.positions);
+  mesh.faces = std::move(solid.faces);
+  curvature = std::move(solid.curvature);
+  scene.vertex_open = std::move(solid.vertex_open);
+  const std::vector<std::array<std::int64_t, detail::kMaxSets>> vertex_cell =
+      std::move(solid.vertex_cell);
+  face_set = std::move(solid.face_set);
   const int face_vertices = static_cast<int>(positions.size());
-  curvature.assign(face_vertices, 0.0);
-  scene.vertex_open.assign(face_vertices, 0.0f);
-  std::vector<std::array<std::int64_t, detail::kMaxSets>> vertex_cell(face_vertices);
-  tk::core::ParallelFor(0, nh, [&](std::int64_t jj) {
-    const int j = static_cast<int>(jj);
-    for (int i = 0; i < na; ++i) {
-      const Node& n = node(i, j);
-      if (!n.active) continue;
-      vertex_cell[n.vertex] = n.sample.cell;
-      bool uniform = true;
-      bool near_pullout = n.sample.kind != SurfaceKind::kFracture;
-      for (int dj = -1; dj <= 1; ++dj) {
-        for (int di = -1; di <= 1; ++di) {
-          const int ii = std::clamp(i + di, 0, na - 1), jn = std::clamp(j + dj, 0, nh - 1);
-          const Node& m = node(ii, jn);
-          if (!m.active || !SameSurface(m.sample, n.sample)) uniform = false;
-          if (m.active && m.sample.kind != SurfaceKind::kFracture) near_pullout = true;
-        }
-      }
-      scene.vertex_open[n.vertex] = near_pullout ? 1.0f : 0.0f;
-      const double a = a_min + i * step, h = h_min + j * step;
-      double H_mean = 0.0;
-      if (uniform && n.sample.kind == SurfaceKind::kJoint) {
-        H_mean = 0.0;  // a plane
-      } else if (uniform) {
-        const double e = kCurvatureStepM;
-        const double f0 = model.Fracture(a, h);
-        const double fa1 = model.Fracture(a + e, h), fa0 = model.Fracture(a - e, h);
-        const double fh1 = model.Fracture(a, h + e), fh0 = model.Fracture(a, h - e);
-        const double fpp = model.Fracture(a + e, h + e), fpm = model.Fracture(a + e, h - e);
-        const double fmp = model.Fracture(a - e, h + e), fmm = model.Fracture(a - e, h - e);
-        H_mean = MeanCurvatureOfDepth((fa1 - fa0) / (2 * e), (fh1 - fh0) / (2 * e),
-                                      (fa1 - 2 * f0 + fa0) / (e * e),
-                                      (fh1 - 2 * f0 + fh0) / (e * e),
-                                      (fpp - fpm - fmp + fmm) / (4 * e * e));
-      } else {
-        auto D = [&](int di, int dj) {
-          const Node& m = node(std::clamp(i + di, 0, na - 1), std::clamp(j + dj, 0, nh - 1));
-          return m.active ? m.sample.s : n.sample.s;
-        };
-        const double d0 = D(0, 0);
-        H_mean = MeanCurvatureOfDepth(
-            (D(1, 0) - D(-1, 0)) / (2 * step), (D(0, 1) - D(0, -1)) / (2 * step),
-            (D(1, 0) - 2 * d0 + D(-1, 0)) / (step * step),
-            (D(0, 1) - 2 * d0 + D(0, -1)) / (step * step),
-            (D(1, 1) - D(1, -1) - D(-1, 1) + D(-1, -1)) / (4 * step * step));
-      }
-      curvature[n.vertex] = H_mean;
-    }
-  });
-  // Two triangles per grid cell; the diagonal is chosen to keep planar facets whole.
-  for (int j = 0; j + 1 < nh; ++j) {
-    for (int i = 0; i + 1 < na; ++i) {
-      const Node& n00 = node(i, j);
-      const Node& n10 = node(i + 1, j);
-      const Node& n01 = node(i, j + 1);
-      const Node& n11 = node(i + 1, j + 1);
-      if (!n00.active || !n10.active || !n01.active || !n11.active) continue;
-      bool main_diagonal;  // 00-11
-      if (SameSurface(n00.sample, n11.sample) != SameSurface(n10.sample, n01.sample)) {
-        main_diagonal = SameSurface(n00.sample, n11.sample);
-      } else {
-        main_diagonal = std::abs(n00.sample.s - n11.sample.s) <=
-                        std::abs(n10.sample.s - n01.sample.s);
-      }
-      const Node* tris[2][3];
-      if (main_diagonal) {
-        tris[0][0] = &n00, tris[0][1] = &n10, tris[0][2] = &n11;
-        tris[1][0] = &n00, tris[1][1] = &n11, tris[1][2] = &n01;
-      } else {
-        tris[0][0] = &n00, tris[0][1] = &n10, tris[0][2] = &n01;
-        tris[1][0] = &n10, tris[1][1] = &n11, tris[1][2] = &n01;
-      }
-      for (auto& tri : tris) {
-        mesh.faces.emplace_back(tri[0]->vertex, tri[1]->vertex, tri[2]->vertex);
-        const SurfaceSample& s0 = tri[0]->sample;
-        const bool joint = s0.kind == SurfaceKind::kJoint && SameSurface(s0, tri[1]->sample) &&
-                           SameSurface(s0, tri[2]->sample);
-        face_set.push_back(joint ? s0.set + 1 : kSetFaceOther);
-        // Region 0 inside the design contour (by the centroid), 3 for the hidden fringe.
-        const Eigen::Vector3d c =
-            (positions[tri[0]->vertex] + positions[tri[1]->vertex] + positions[tri[2]->vertex]) /
-            3.0;
-        face_region.push_back(
-            InsideDilated(contour, c.dot(scene.frame.r), c.dot(scene.frame.u), 0.0) ? kRegionFace
-                                                                                    : 3);
-      }
-    }
+  for (const Eigen::Vector3i& tri : mesh.faces) {
+    // Region 0 inside the design contour (by the centroid), 3 for the hidden fringe.
+    const Eigen::Vector3d c = (positions[tri[0]] + positions[tri[1]] + positions[tri[2]]) / 3.0;
+    face_region.push_back(
+        InsideDilated(contour, c.dot(scene.frame.r), c.dot(scene.frame.u), 0.0) ? kRegionFace : 3);
   }
   const std::size_t face_faces = mesh.faces.size();
 

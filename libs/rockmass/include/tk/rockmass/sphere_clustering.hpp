@@ -30,7 +30,7 @@ struct SphereClusterOptions {
   int initial_clusters = 4;         // ISODATA start / k-means k
   int max_clusters = 8;             // ISODATA never splits beyond this
   double split_spread_deg = 15.0;   // ISODATA: split a cluster whose RMS angle exceeds this
-  double merge_angle_deg = 20.0;    // merge clusters (or density peaks) closer than this
+  double merge_angle_deg = 15.0;    // merge clusters (or density peaks) closer than this
   double min_cluster_share = 0.03;  // discard clusters holding less of the total weight
   double noise_angle_deg = 25.0;    // farther from every mean: noise
   int max_iterations = 100;

@@ -138,9 +138,15 @@ struct FaceScene {
   double face_area_m2 = 0.0;       // region 0
   double trace_length_m = 0.0;
   double open_threshold = 0.0;     // persistence noise level above which a joint is open
+  // The pulled-out blocks (hashes of their plane indices, sorted): the blocks the fracture
+  // surface cuts that fell out, and those behind them along t, down to pullout_depth_m.
+  std::vector<std::uint64_t> pulled_blocks;
 
   // Depth s of the face surface at tunnel coordinates (a, h); label as in set_id.
   double Depth(double a, double h, int* label = nullptr) const;
+  // Whether world point p lies in the rock (behind the exposed face surface; the tunnel in
+  // front of the face counts as air, the walls are not considered).
+  bool InRock(const Eigen::Vector3d& p) const;
   // Whether the joint of set index k (0-based), plane `plane_index`, is open at world point p.
   bool JointOpen(int k, std::int64_t plane_index, const Eigen::Vector3d& p) const;
   // The block (cell) behind a world point: a hash of its plane indices.
