@@ -116,7 +116,14 @@ void ExpectTrueSetsFound(const io::TriangleMesh& face, const std::vector<synth::
   frame.georeferenced = true;
   const auto result = AnalyseDiscontinuities(face, measures, frame, options, nullptr, rng);
   const std::string found = Describe(result);
-  ::testing::Test::RecordProperty("found_sets", found);  // --gtest_output=xml shows the numbers
+  std::ostringstream true_sets;
+  for (const auto& t : truth) {
+    true_sets << " [" << t.spec.dip_deg << "/" << t.spec.dip_direction_deg << " share "
+              << t.area_share << "]";
+  }
+  // --gtest_output=xml shows the numbers (docs/structplanes.md quotes them).
+  ::testing::Test::RecordProperty("true_sets", true_sets.str());
+  ::testing::Test::RecordProperty("found_sets", found);
   for (const auto& t : truth) {
     const std::string name = std::to_string(t.spec.dip_deg) + "/" +
                              std::to_string(t.spec.dip_direction_deg) + " share " +

@@ -67,11 +67,9 @@ struct Texture {
     return 1.0 + cover * fade * (tone - 1.0);
   }
 
-  // `n`: the unit surface normal, out of the rock.
-  Vec3 Albedo(const Vec3& p, const Vec3& n, int set_id, int region, float open_weight,
-              double footprint) const {
+  Vec3 Albedo(const Vec3& p, int set_id, int region, float open_weight, double footprint) const {
     // Colour of the block behind the surface (3 mm inside the rock).
-    const std::uint64_t block = model.CellHash(model.Cell(p - 0.003 * n));
+    const std::uint64_t block = model.CellHash(model.Cell(p + 0.003 * scene.frame.t));
     const double brightness = 0.8 + 0.4 * noise::Unit(noise::Mix(block + 11));
     Vec3 colour = Vec3(0.30, 0.29, 0.27) * brightness;
     colour.x() *= 0.95 + 0.1 * noise::Unit(noise::Mix(block + 12));
@@ -304,7 +302,7 @@ RgbImage RenderFaceImage(const FaceScene& scene, const geometry::Camera& camera,
       }
       const double depth = vis.depth[i];
       const double footprint = depth / focal;
-      const Vec3 albedo = texture.Albedo(p, n, set_id, region, open, footprint);
+      const Vec3 albedo = texture.Albedo(p, set_id, region, open, footprint);
       const Vec3 to_lamp = lamp - p;
       const double dist2 = to_lamp.squaredNorm();
       const double lambert = std::max(0.0, n.dot(to_lamp) / std::sqrt(dist2));

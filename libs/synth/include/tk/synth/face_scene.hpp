@@ -17,25 +17,25 @@
 // face + zones of protrusion and undercut + multi-scale roughness); some blocks cut by it are
 // pulled out whole (probability `pullout_probability`), down to at most `pullout_depth_m`
 // behind F, exposing the joint planes that bound them as exact planar facets with steps between
-// them. The face is therefore a depth map s = D(a, h) over the tunnel cross-section, meshed on a
-// regular grid of `mesh_step_m`.
+// them. The exposed face is the boundary of that rock solid (fallen blocks included wherever
+// they reach, so pull-outs have steep side walls, roofs and floors), meshed by marching
+// tetrahedra on a 3D grid of `mesh_step_m` (docs/synth.md "Face mesh").
 //
 // Labels (per-face `set_id` in the mesh): 1..K a facet lying exactly in a plane of joint set k;
-// -1 face surface that is no joint plane (fresh fracture, pull-out bottom, and the step faces
-// that span an edge between two surfaces); -2 tunnel wall and roof; -3 floor. Per-face `region`:
-// 0 face, 1 wall/roof, 2 floor.
+// -1 face surface that is no joint plane (fresh fracture, pull-out bottom, and the one-cell
+// chamfer along creases); -2 tunnel wall and roof; -3 floor. Per-face `region`: 0 face, 1
+// wall/roof, 2 floor, 3 hidden face fringe.
 //
 // Traces (seeds/001 §3.2.2): where the exposed surface crosses a joint plane, i.e. where the
 // block behind the surface changes. A joint is open (a visible trace) where its persistence noise
 // is above a threshold (`persistence` = open share of the plane) or next to a pull-out.
 //
-// Curvature (per-vertex `curvature`, 1/m): the signed mean curvature of the face as a depth map,
-// positive where the surface bulges toward the tunnel (protrusion), negative in hollows.
-// Analytic (central differences of D at 1 mm, D being C2) where the vertex and its 8 grid
-// neighbours lie on one smooth surface; 0 inside joint facets; at edges and steps a discrete
-// estimate from central differences of the grid depths at the mesh step. Walls and roof carry the
-// curvature of the smooth design contour (0 on straight walls, -1/(2 R) on a circular arch of
-// radius R); the floor 0.
+// Curvature (per-vertex `curvature`, 1/m): the signed mean curvature of the face, positive
+// where the surface bulges toward the tunnel (protrusion), negative in hollows. Analytic (central
+// differences of the C2 fracture surface F at 1 mm) on the fracture and the pull-out bottom; 0 on
+// joint facets; at creases the discrete mean curvature of the mesh (dihedral angles). Walls and
+// roof carry the curvature of the smooth design contour (0 on straight walls, -1/(2 R) on a
+// circular arch of radius R); the floor 0.
 #pragma once
 
 #include <Eigen/Core>
@@ -142,7 +142,8 @@ struct FaceScene {
   // surface cuts that fell out, and those behind them along t, down to pullout_depth_m.
   std::vector<std::uint64_t> pulled_blocks;
 
-  // Depth s of the face surface at tunnel coordinates (a, h); label as in set_id.
+  // Depth s of the first rock along t at tunnel coordinates (a, h) (behind an overhang the mesh
+  // has more surface); label as in set_id.
   double Depth(double a, double h, int* label = nullptr) const;
   // Whether world point p lies in the rock (behind the exposed face surface; the tunnel in
   // front of the face counts as air, the walls are not considered).
