@@ -121,6 +121,68 @@ INSTANTIATE_TEST_SUITE_P(Encodings, PlyRoundTrip,
                          ::testing::Values(PlyEncoding::kBinaryLittleEndian,
                                            PlyEncoding::kBinaryBigEndian, PlyEncoding::kAscii));
 
+// Chunks of a streamed read put together are the cloud ReadPly gives, in every encoding (ascii
+// comes as one chunk), with one origin for all chunks of a UTM-size cloud.
+TEST_P(PlyRoundTrip, ChunksConcatenateToTheWholeCloud) {
+  TempDir dir;
+  PointCloud cloud = Sample(2500);
+  cloud.origin = {500000, 4000000, 100};
+  PlyWriteOptions options;
+  options.encoding = GetParam();
+  WritePly(dir / "c.ply", cloud, options);
+  const PointCloud whole = ReadPly(dir / "c.ply");
+  std::vector<std::size_t> sizes;
+  std::size_t next = 0;
+  const std::uint64_t n = ReadPlyChunks(dir / "c.ply", 1000, [&](const PointCloud& chunk) {
+    sizes.push_back(chunk.size());
+    ASSERT_EQ(chunk.origin, whole.origin);
+    ASSERT_EQ(chunk.fields.size(), whole.fields.size());
+    for (std::size_t i = 0; i < chunk.size(); ++i, ++next) {
+      ASSERT_EQ(chunk.positions[i], whole.positions[next]) << "point " << next;
+      ASSERT_EQ(chunk.normals[i], whole.normals[next]) << "point " << next;
+      ASSERT_EQ(chunk.colors[i], whole.colors[next]) << "point " << next;
+      for (std::size_t f = 0; f < chunk.fields.size(); ++f) {
+        ASSERT_EQ(chunk.fields[f].values[i], whole.fields[f].values[next]) << chunk.fields[f].name;
+      }
+    }
+  });
+  EXPECT_EQ(n, 2500u);
+  EXPECT_EQ(next, 2500u);
+  if (GetParam() == PlyEncoding::kAscii) {
+    EXPECT_EQ(sizes, std::vector<std::size_t>({2500}));
+  } else {
+    EXPECT_EQ(sizes, std::vector<std::size_t>({1000, 1000, 500}));
+  }
+}
+
+TEST(PlyReaderBadInput, NanInALaterChunkNamesItsIndexInTheFile) {
+  TempDir dir;
+  PointCloud cloud = Sample(2500);
+  cloud.positions[1700].y() = std::numeric_limits<double>::quiet_NaN();
+  PlyWriteOptions options;
+  options.coordinates = CoordinatePrecision::kFloat64;
+  std::string raw;
+  {
+    // The writer refuses NaN, so write finite values and patch point 1700's y in the bytes.
+    PointCloud finite = cloud;
+    finite.positions[1700].y() = 12345.0;
+    WritePly(dir / "c.ply", finite, options);
+  }
+  std::string bytes = tk::testing::ReadBytes(dir / "c.ply");
+  const double marker = 12345.0, nan = std::numeric_limits<double>::quiet_NaN();
+  const std::string needle(reinterpret_cast<const char*>(&marker), sizeof marker);
+  const auto at = bytes.find(needle);
+  ASSERT_NE(at, std::string::npos);
+  std::memcpy(&bytes[at], &nan, sizeof nan);
+  WriteBytes(dir / "c.ply", bytes);
+  try {
+    ReadPlyChunks(dir / "c.ply", 1000, [](const PointCloud&) {});
+    FAIL() << "no error";
+  } catch (const tk::Error& e) {
+    EXPECT_NE(std::string(e.what()).find("vertex 1700 has a NaN"), std::string::npos) << e.what();
+  }
+}
+
 TEST(PlyReader, StreamWrittenFileReadsBack) {
   TempDir dir;
   const PointCloud chunk = Sample(1000);

@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <cstring>
 #include <limits>
 
@@ -108,8 +109,9 @@ void ForEachSlice(const unsigned char* block, std::size_t stride, std::size_t k,
 
 // Throws "<file>: point i has a NaN or infinite coordinate" for the first such point in
 // [begin, begin + n). `what` names the element ("vertex", "point").
+// `index_base`: the file index of cloud point 0 (a chunk of a streamed read starts later).
 inline void CheckFinite(const PointCloud& cloud, std::size_t begin, std::size_t n,
-                        const InputFile& file, const char* what) {
+                        const InputFile& file, const char* what, std::uint64_t index_base = 0) {
   const double* v = cloud.positions[begin].data();
   bool ok = true;
   for (std::size_t i = 0; i < 3 * n; ++i)
@@ -117,7 +119,8 @@ inline void CheckFinite(const PointCloud& cloud, std::size_t begin, std::size_t 
   if (ok) return;
   for (std::size_t i = begin; i < begin + n; ++i) {
     if (!cloud.positions[i].allFinite()) {
-      file.Fail(std::string(what) + " " + std::to_string(i) + " has a NaN or infinite coordinate");
+      file.Fail(std::string(what) + " " + std::to_string(index_base + i) +
+                " has a NaN or infinite coordinate");
     }
   }
 }

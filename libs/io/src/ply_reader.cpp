@@ -133,7 +133,7 @@ void CheckCountFits(const InputFile& file, const PlyElement& e, PlyEncoding enco
 
 void ReadFixedVertices(BlockReader& reader, const PlyElement& e,
                        const std::vector<Binding>& bindings, ByteOrder order, PointCloud* cloud,
-                       const InputFile& file) {
+                       const InputFile& file, std::uint64_t index_base = 0) {
   const std::size_t stride = e.fixed_bytes;
   const std::size_t n = cloud->size();
   const std::size_t per_block = std::max<std::size_t>(1, BlockReader::kDefaultBlockBytes / stride);
@@ -151,7 +151,7 @@ void ReadFixedVertices(BlockReader& reader, const PlyElement& e,
                              detail::DecodeBound(bindings[i], e.properties[i].type, swap,
                                                  records + offsets[i], stride, m, first, cloud);
                            }
-                           detail::CheckFinite(*cloud, first, m, file, "vertex");
+                           detail::CheckFinite(*cloud, first, m, file, "vertex", index_base);
                          });
     reader.Consume(k * stride);
   }
@@ -431,7 +431,7 @@ std::uint64_t ReadPlyChunks(const std::filesystem::path& path, std::size_t chunk
     part.count = std::min(step, n - begin);
     PointCloud chunk;
     const auto bindings = BindVertices(part, &chunk, file);
-    ReadFixedVertices(reader, part, bindings, OrderOf(header.encoding), &chunk, file);
+    ReadFixedVertices(reader, part, bindings, OrderOf(header.encoding), &chunk, file, begin);
     if (begin == 0) {
       detail::ShiftOriginToFirstPoint(&chunk);
       origin = chunk.origin;
