@@ -26,18 +26,25 @@ int ThreadCount() {
 void ParallelFor(std::int64_t begin, std::int64_t end,
                  const std::function<void(std::int64_t)>& body) {
   if (end <= begin) return;
+  // After a failure, items above the lowest failed index are skipped but those below still run,
+  // so the error rethrown is always that of the lowest failing index: the same message at any
+  // thread count and timing.
   std::exception_ptr error;
+  std::int64_t error_index = end;
   std::mutex error_mutex;
-  std::atomic<bool> failed{false};
+  std::atomic<std::int64_t> first_failed{end};
 #pragma omp parallel for schedule(static) num_threads(ThreadCount())
   for (std::int64_t i = begin; i < end; ++i) {
-    if (failed.load(std::memory_order_relaxed)) continue;
+    if (i > first_failed.load(std::memory_order_relaxed)) continue;
     try {
       body(i);
     } catch (...) {
       std::lock_guard<std::mutex> lock(error_mutex);
-      if (!error) error = std::current_exception();
-      failed = true;
+      if (i < error_index) {
+        error_index = i;
+        error = std::current_exception();
+        first_failed = i;
+      }
     }
   }
   if (error) std::rethrow_exception(error);

@@ -11,7 +11,8 @@ void SetThreadCount(int threads);
 int ThreadCount();
 
 // Calls body(i) for i in [begin, end) on ThreadCount() threads, in static chunks so results that
-// are written by index are deterministic. The first exception thrown by a body is rethrown here.
+// are written by index are deterministic. When bodies throw, the exception of the lowest failing
+// index is rethrown here (items above it may be skipped), whatever the thread count.
 void ParallelFor(std::int64_t begin, std::int64_t end,
                  const std::function<void(std::int64_t)>& body);
 
