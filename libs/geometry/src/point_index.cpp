@@ -37,11 +37,12 @@ PointIndex::~PointIndex() = default;
 
 std::size_t PointIndex::size() const { return impl_->adaptor.points.size(); }
 
-void PointIndex::Radius(const Eigen::Vector3d& query, double radius,
-                        std::vector<int>* indices) const {
-  std::vector<std::pair<std::size_t, double>> found;
+void PointIndex::Radius(const Eigen::Vector3d& query, double radius, std::vector<int>* indices,
+                        Order order) const {
+  thread_local std::vector<std::pair<std::size_t, double>> found;  // reused: no allocation a query
+  found.clear();
   nanoflann::SearchParams params;
-  params.sorted = true;
+  params.sorted = order == Order::kByDistance;
   // nanoflann's L2 adaptor works in squared distances.
   impl_->tree.radiusSearch(query.data(), radius * radius, found, params);
   indices->resize(found.size());

@@ -114,15 +114,20 @@ std::vector<double> SurfaceVariation(const io::TriangleMesh& mesh, const MeshMea
   progress.Start("surface variation", p.size());
   core::ParallelFor(0, static_cast<std::int64_t>(p.size()), [&](std::int64_t v) {
     thread_local std::vector<int> neighbours;
-    index.Radius(p[v], radius, &neighbours);
+    index.Radius(p[v], radius, &neighbours, geometry::PointIndex::Order::kAny);
+    // One pass of weighted sums about the query point (local coordinates keep the
+    // sum-of-squares form free of cancellation at UTM-size or far-from-origin positions).
     double weight_sum = 0;
-    Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+    Eigen::Vector3d weighted = Eigen::Vector3d::Zero();
+    Eigen::Matrix3d sum_outer = Eigen::Matrix3d::Zero();
     int used = 0;
     for (int j : neighbours) {
       const double w = m.vertex_areas[j];
       if (w <= 0) continue;
+      const Eigen::Vector3d d = p[j] - p[v];
       weight_sum += w;
-      mean += w * p[j];
+      weighted += w * d;
+      sum_outer.selfadjointView<Eigen::Lower>().rankUpdate(d, w);
       ++used;
     }
     progress.Advance();
@@ -130,20 +135,14 @@ std::vector<double> SurfaceVariation(const io::TriangleMesh& mesh, const MeshMea
       is_sparse[v] = 1;
       return;
     }
-    mean /= weight_sum;
-    Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
-    for (int j : neighbours) {
-      const double w = m.vertex_areas[j];
-      if (w <= 0) continue;
-      const Eigen::Vector3d d = p[j] - mean;
-      cov += w * d * d.transpose();
-    }
-    cov /= weight_sum;
+    const Eigen::Vector3d mean = weighted / weight_sum;
+    Eigen::Matrix3d cov = sum_outer.selfadjointView<Eigen::Lower>();
+    cov = cov / weight_sum - mean * mean.transpose();
     Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> solver;
     solver.computeDirect(cov, Eigen::EigenvaluesOnly);
     const Eigen::Vector3d lambda = solver.eigenvalues().cwiseMax(0.0);  // ascending
-    const double sum = lambda.sum();
-    out[v] = sum > 0 ? lambda[0] / sum : 0.0;
+    const double total = lambda.sum();
+    out[v] = total > 0 ? lambda[0] / total : 0.0;
   });
   progress.Finish();
   for (char s : is_sparse) *sparse += s;

@@ -16,9 +16,12 @@ class PointIndex {
   PointIndex(const PointIndex&) = delete;
   PointIndex& operator=(const PointIndex&) = delete;
 
+  enum class Order { kByDistance, kAny };
   // Indices of the points within `radius` of `query` (the query point itself included when it is
-  // one of the points), in increasing distance. Replaces the contents of `indices`.
-  void Radius(const Eigen::Vector3d& query, double radius, std::vector<int>* indices) const;
+  // one of the points), in increasing distance (or in no particular order with Order::kAny,
+  // which skips the sort). Replaces the contents of `indices`.
+  void Radius(const Eigen::Vector3d& query, double radius, std::vector<int>* indices,
+              Order order = Order::kByDistance) const;
   // The k nearest points (fewer when there are fewer points), nearest first, with squared
   // distances.
   void Nearest(const Eigen::Vector3d& query, int k, std::vector<int>* indices,
