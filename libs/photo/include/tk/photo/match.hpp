@@ -52,9 +52,9 @@ struct FeatureOptions {
   int max_features = 8192;        // COLMAP's SiftExtraction.max_num_features
   int octave_layers = 3;          // cv::SIFT nOctaveLayers
   // cv::SIFT's contrast threshold (OpenCV's default 0.04; 0.02 equals COLMAP's VLFeat
-  // peak_threshold 0.02 / 3): 0.01 keeps more weak features, which on the bench images add
-  // verified inliers that stay correct (docs/match.md "Benchmark").
-  double contrast_threshold = 0.01;
+  // peak_threshold 0.02 / 3): 0.004 keeps more weak features, which on the bench images add
+  // verified inliers that stay correct, on wide-baseline pairs too (docs/match.md "Benchmark").
+  double contrast_threshold = 0.004;
   double edge_threshold = 10.0;   // cv::SIFT, Lowe's r
   double sigma = 1.6;
   bool root_sift = true;          // COLMAP's default normalisation (L1_ROOT)
