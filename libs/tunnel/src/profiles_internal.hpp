@@ -102,6 +102,13 @@ std::vector<SectionFrame> PlaceFrames(const Centreline& line, const ProfilesOpti
 void RefineAxis(const std::vector<Eigen::Vector3d>& points, const ProfilesOptions& options,
                 const AlignmentLine* alignment, ProfilesResult* result, core::Progress& progress);
 
+// The steps both pipelines take on the preprocessed cloud in result->cloud: refuses a cloud of
+// fewer than 100 points, fits the centreline (errors name `source`), builds the design alignment
+// when the options give one, refines the axis (RefineAxis) and places the section frames.
+std::vector<SectionFrame> LocateSections(const std::string& source, const ProfilesOptions& options,
+                                         std::optional<AlignmentLine>* alignment,
+                                         ProfilesResult* result, core::Progress& progress);
+
 // Section points (section coordinates, sorted) of frame i for epoch A, and for epoch B (nullopt
 // when there is no second epoch).
 using SlabFunction = std::function<std::vector<Eigen::Vector2d>(std::size_t)>;

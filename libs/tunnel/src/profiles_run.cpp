@@ -78,6 +78,28 @@ bool ProfilesOptions::Check(std::string* why) const {
   return true;
 }
 
+std::vector<SectionFrame> detail::LocateSections(const std::string& source,
+                                                 const ProfilesOptions& options,
+                                                 std::optional<AlignmentLine>* alignment,
+                                                 ProfilesResult* result, core::Progress& progress) {
+  const std::vector<Eigen::Vector3d>& points = result->cloud.points;
+  if (points.size() < 100) {
+    throw Error(source + ": only " + std::to_string(points.size()) +
+                " points after preprocessing; too few for a tunnel");
+  }
+  try {
+    result->centreline = ExtractCentreline(points, options.centreline, progress);
+  } catch (const UsageError&) {
+    throw;
+  } catch (const Error& e) {
+    throw Error(source + ": " + e.what());
+  }
+  if (!options.design_alignment.empty()) alignment->emplace(options, result->cloud.origin);
+  const AlignmentLine* line_of_design = alignment->has_value() ? &**alignment : nullptr;
+  RefineAxis(points, options, line_of_design, result, progress);
+  return PlaceFrames(result->centreline.centreline, options, line_of_design, &result->warnings);
+}
+
 std::vector<SectionFrame> detail::PlaceFrames(const Centreline& line, const ProfilesOptions& options,
                                       const AlignmentLine* alignment, std::vector<std::string>* warnings) {
   const auto& so = options.sections;
@@ -279,22 +301,9 @@ ProfilesResult RunProfiles(const io::PointCloud& cloud, const std::string& sourc
   }
   ProfilesResult result;
   result.cloud = Preprocess(cloud, options.preprocess, source, std::nullopt, progress);
-  if (result.cloud.points.size() < 100) {
-    throw Error(source + ": only " + std::to_string(result.cloud.points.size()) +
-                " points after preprocessing; too few for a tunnel");
-  }
-  try {
-    result.centreline = ExtractCentreline(result.cloud.points, options.centreline, progress);
-  } catch (const UsageError&) {
-    throw;
-  } catch (const Error& e) {
-    throw Error(source + ": " + e.what());
-  }
   std::optional<AlignmentLine> alignment;
-  if (!options.design_alignment.empty()) alignment.emplace(options, result.cloud.origin);
-  detail::RefineAxis(result.cloud.points, options, alignment ? &*alignment : nullptr, &result, progress);
-  const Centreline& line = result.centreline.centreline;
-  std::vector<SectionFrame> frames = detail::PlaceFrames(line, options, alignment ? &*alignment : nullptr, &result.warnings);
+  std::vector<SectionFrame> frames =
+      detail::LocateSections(source, options, &alignment, &result, progress);
   std::optional<PreparedCloud> b;
   if (cloud_b) {
     b = Preprocess(*cloud_b, options.preprocess, source_b, result.cloud.origin, progress);

@@ -293,23 +293,10 @@ ProfilesResult RunProfilesFile(const std::filesystem::path& path, const Profiles
   const std::string source = path.string();
   ProfilesResult result;
   result.cloud = ReducedCloud(path, options.preprocess, progress);
-  if (result.cloud.points.size() < 100) {
-    throw Error(source + ": only " + std::to_string(result.cloud.points.size()) +
-                " points after preprocessing; too few for a tunnel");
-  }
-  try {
-    result.centreline = ExtractCentreline(result.cloud.points, options.centreline, progress);
-  } catch (const UsageError&) {
-    throw;
-  } catch (const Error& e) {
-    throw Error(source + ": " + e.what());
-  }
   std::optional<AlignmentLine> alignment;
-  if (!options.design_alignment.empty()) alignment.emplace(options, result.cloud.origin);
-  detail::RefineAxis(result.cloud.points, options, alignment ? &*alignment : nullptr, &result, progress);
-  const Centreline& line = result.centreline.centreline;
   const std::vector<SectionFrame> frames =
-      detail::PlaceFrames(line, options, alignment ? &*alignment : nullptr, &result.warnings);
+      detail::LocateSections(source, options, &alignment, &result, progress);
+  const Centreline& line = result.centreline.centreline;
   std::size_t read = 0;
   const auto slabs_a = SectionPoints(path, options, line, frames, result.cloud.origin, &read, progress);
   std::vector<std::vector<Eigen::Vector2d>> slabs_b;
