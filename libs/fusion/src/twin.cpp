@@ -8,7 +8,7 @@
 #include "tk/core/error.hpp"
 #include "tk/fusion/rig.hpp"
 #include "tk/io/ply.hpp"
-#include "tk/report/web_viewer.hpp"
+#include "tk/report/viewer.hpp"
 
 namespace tk::fusion {
 namespace {
@@ -158,23 +158,22 @@ nlohmann::json RunTwinView(const std::filesystem::path& glb, const TwinViewOptio
   const double span = std::max({w, h, 0.3 * d, 1e-3});
   const Eigen::Vector3d target(0.5 * (lo.x() + hi.x()), lo.y() + 0.5 * h, lo.z() + 0.4 * d);
   const double back = hi.z() + 1.2 * span;
-  report::WebViewerOptions vo;
-  vo.title = options.title;
+  report::ViewerScene view = report::ViewerSceneFromGltf(scene);
   // The paper's views of the twin (bottom, left and right rotated, front): looking into the
   // roadway through its open near end.
-  vo.presets = {
+  view.presets = {
       {"front", Eigen::Vector3d(target.x(), lo.y() + 0.55 * h, back), target, Eigen::Vector3d::UnitY()},
       {"bottom", Eigen::Vector3d(target.x(), lo.y() - 0.9 * h, back), target, Eigen::Vector3d::UnitY()},
       {"left", Eigen::Vector3d(lo.x() - 1.0 * w, lo.y() + 0.6 * h, back - 0.3 * span), target, Eigen::Vector3d::UnitY()},
       {"right", Eigen::Vector3d(hi.x() + 1.0 * w, lo.y() + 0.6 * h, back - 0.3 * span), target, Eigen::Vector3d::UnitY()},
   };
-  report::WriteWebViewer(output_dir, scene, vo);
+  report::WriteViewerFolder(output_dir, options.title, view);
   nlohmann::json results;
   results["meshes"] = scene.meshes.size();
   results["textures"] = scene.textures_png.size();
   results["page"] = (output_dir / "index.html").string();
   nlohmann::json presets = nlohmann::json::array();
-  for (const auto& p : vo.presets) presets.push_back(p.name);
+  for (const auto& p : view.presets) presets.push_back(p.name);
   results["presets"] = presets;
   return results;
 }

@@ -13,6 +13,7 @@
 #include "tk/core/error.hpp"
 #include "tk/io/ply.hpp"
 #include "tk/report/figures.hpp"
+#include "tk/report/html.hpp"
 
 namespace tk::report {
 namespace fs = std::filesystem;
@@ -987,7 +988,7 @@ std::string ReportPageHtml(const ReportPage& page) {
   if (page.has_view) {
     h << "<p class=\"tk-note\">" << HtmlEscape(page.view_source) << ": " << page.view_faces
       << " faces, " << page.view_polylines << " polylines.</p>\n"
-      << EmbeddedViewerHtml(page.viewer);
+      << ViewerHtml(page.viewer);
   } else {
     h << "<p class=\"tk-not-run\">not run: no mesh in this folder (curvature or structplanes "
          "output, or --mesh).</p>\n";

@@ -7,6 +7,7 @@
 
 #include "tk/core/atomic_file.hpp"
 #include "tk/core/error.hpp"
+#include "tk/report/html.hpp"
 #include "tk/report/report_page.hpp"
 
 namespace tk::report {

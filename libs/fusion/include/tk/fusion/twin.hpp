@@ -7,7 +7,7 @@
 //
 // Outputs: twin.obj + twin.mtl + the five PNG textures (OBJ's v is flipped: v_obj = 1 - v),
 // twin.glb (glTF 2.0 binary, textures embedded; tk/io/gltf.hpp), twin.json.
-// `twin view` turns twin.glb into a self-contained HTML viewer (tk/report/web_viewer.hpp) with
+// `twin view` turns twin.glb into a self-contained HTML viewer (tk/report/viewer.hpp) with
 // the paper's preset views: bottom, left, right and front.
 #pragma once
 

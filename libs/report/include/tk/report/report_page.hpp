@@ -16,7 +16,7 @@
 #include <vector>
 
 #include "tk/core/progress.hpp"
-#include "tk/report/embedded_viewer.hpp"
+#include "tk/report/viewer.hpp"
 
 namespace tk::report {
 
@@ -63,7 +63,7 @@ struct ReportPage {
   std::vector<std::filesystem::path> inputs;  // every file the page was built from
   std::vector<std::filesystem::path> photos;
   bool has_view = false;
-  EmbeddedViewer viewer;
+  ViewerScene viewer;
   std::string view_source;  // what the 3D view draws, in words
   std::size_t view_faces = 0, view_polylines = 0;
   std::vector<std::string> warnings;
