@@ -95,4 +95,5 @@ tk_test(thread_count_test
   SOURCES thread_count_test.cpp ../rockmass/test_meshes.cpp
   DEPS tk_io tk_sfm_testing
   LABELS e2e)
-add_dependencies(thread_count_test convert synth profiles curvature structplanes sfm)
+add_dependencies(thread_count_test convert synth profiles curvature structplanes sfm enhance calibrate traces
+  blastrules report fuse regiongrow orthoview twin)

@@ -1,7 +1,8 @@
 // Same inputs and seed -> same bytes at any --threads (docs/cli.md): each tool runs at 1 and at 2
 // threads, and a second time at 2 (a run-to-run difference would show there), and every output
 // file must be byte-identical. Tools with their own such test elsewhere: match, densify, poisson,
-// synth (tunnel, roadway, face).
+// synth (tunnel, roadway, face). Run reports are left out (they hold timings), so each tool's
+// --report goes to a file named report.json.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -111,6 +112,107 @@ TEST(SameBytesAtAnyThreadCount, Sfm) {
   ExpectSameBytesAtAnyThreadCount("sfm", dir.path(), [&](const fs::path& out) {
     return std::vector<std::string>{(dir / "db.db").string(), "-o", (out / "sparse").string(), "--format", "text",
                                     "--ply", (out / "sparse.ply").string()};
+  });
+}
+
+// A small synth face with the short trace population: its mesh feeds curvature, structplanes,
+// traces, blastrules and report; two 480 px photos feed enhance.
+fs::path FaceScene(const TempDir& dir) {
+  const fs::path s = dir / "face";
+  const auto r = RunTool("synth", {"--seed", "9", "-q", "face", "-o", s.string(), "--traces", "short", "--width-m", "4",
+                                   "--height-m", "3", "--mesh-step-m", "0.03", "--stations", "1", "--cols", "2",
+                                   "--rows", "1", "--width-px", "480", "--markers", "0", "--format", "png"});
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  return s;
+}
+
+TEST(SameBytesAtAnyThreadCount, EnhanceAndCalibrate) {
+  TempDir dir;
+  const fs::path face = FaceScene(dir);
+  ExpectSameBytesAtAnyThreadCount("enhance", dir.path(), [&](const fs::path& out) {
+    return std::vector<std::string>{(face / "images").string(), "-o", (out / "images").string(), "--count-sift",
+                                    "--report", (out / "report.json").string()};
+  });
+  const auto r = RunTool("synth", {"--seed", "11", "-q", "chessboard", "-o", (dir / "board").string(), "--views", "6",
+                                   "--width-px", "480", "--height-px", "360"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  ExpectSameBytesAtAnyThreadCount("calibrate", dir.path(), [&](const fs::path& out) {
+    return std::vector<std::string>{(dir / "board" / "images").string(), "-o", (out / "camera.yml").string(),
+                                    "--errors-png", (out / "errors.png").string()};
+  });
+}
+
+TEST(SameBytesAtAnyThreadCount, TracesBlastrulesAndReport) {
+  TempDir dir;
+  const fs::path face = FaceScene(dir);
+  const std::string mesh = (face / "mesh.ply").string();
+  ExpectSameBytesAtAnyThreadCount("traces", dir.path(), [&](const fs::path& out) {
+    return std::vector<std::string>{mesh, "--only", "region=0", "-o", (out / "t.json").string(), "--csv",
+                                    (out / "t.csv").string(), "--obj", (out / "t.obj").string(), "--png",
+                                    (out / "t.png").string(), "--report", (out / "report.json").string()};
+  });
+  // The indices once, then the rule engine and the report page over them.
+  const fs::path steps = dir / "steps";
+  fs::create_directories(steps);
+  for (const auto& [tool, args] : std::vector<std::pair<std::string, std::vector<std::string>>>{
+           {"curvature", {mesh, "--only", "region=0", "-o", (steps / "curv.ply").string(), "--report",
+                          (steps / "curvature.json").string()}},
+           {"structplanes", {mesh, "--only", "region=0", "--frame", "enu", "-o", (steps / "sp.ply").string(),
+                             "--report", (steps / "structplanes.json").string()}},
+           {"traces", {mesh, "--only", "region=0", "-o", (steps / "traces_found.json").string(), "--obj",
+                       (steps / "traces.obj").string(), "--report", (steps / "traces.json").string()}}}) {
+    std::vector<std::string> a = {"-q"};
+    a.insert(a.end(), args.begin(), args.end());
+    const auto r = RunTool(tool, a);
+    ASSERT_EQ(r.exit_code, 0) << tool << ": " << r.err;
+  }
+  ExpectSameBytesAtAnyThreadCount("blastrules", dir.path(), [&](const fs::path& out) {
+    return std::vector<std::string>{"--design", (SourceDir() / "datasets/blast/huangtai.json").string(), "--rules",
+                                    (SourceDir() / "datasets/blast/rules-face-blasting.json").string(), "--mesh",
+                                    (steps / "curv.ply").string(), "--curvature", (steps / "curvature.json").string(),
+                                    "--structplanes", (steps / "structplanes.json").string(), "--traces",
+                                    (steps / "traces.json").string(), "-o", (out / "adjusted.json").string(),
+                                    "--markdown", (out / "rules.md").string(), "--svg", (out / "layout.svg").string(),
+                                    "--png", (out / "layout.png").string()};
+  });
+  ExpectSameBytesAtAnyThreadCount("report", dir.path(), [&](const fs::path& out) {
+    return std::vector<std::string>{steps.string(), "--kind", "face", "-o", (out / "face.html").string()};
+  });
+}
+
+// The roadway tools on the small twin scene: calibration, split, regions, views and the model.
+TEST(SameBytesAtAnyThreadCount, RoadwayTools) {
+  TempDir dir;
+  const std::string s = (dir / "scene").string();
+  auto r = RunTool("synth", {"--config", (SourceDir() / "datasets/synth/roadway-twin-small.json").string(), "-q",
+                             "roadway", "-o", s});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  ExpectSameBytesAtAnyThreadCount("fuse", dir.path(), [&](const fs::path& out) {
+    return std::vector<std::string>{"calibrate", s + "/calib", "--camera", s + "/camera.yml", "-o",
+                                    (out / "extrinsics.json").string()};
+  });
+  const std::string extrinsics = (dir / "fuse_run0" / "extrinsics.json").string();
+  ExpectSameBytesAtAnyThreadCount("fuse", dir.path() / "segment", [&](const fs::path& out) {
+    return std::vector<std::string>{"segment", s + "/lidar.ply", "--image", s + "/image.png", "--camera",
+                                    s + "/camera.yml", "--extrinsics", extrinsics, "--navigation",
+                                    s + "/navigation.json", "--rig", s + "/rig.json", "--corners",
+                                    s + "/corners.json", "-o", (out / "segment").string()};
+  });
+  const fs::path seg = dir / "segment" / "fuse_run0" / "segment";
+  ExpectSameBytesAtAnyThreadCount("regiongrow", dir.path(), [&](const fs::path& out) {
+    return std::vector<std::string>{(seg / "segmented.ply").string(), "-o", (out / "regions").string(), "--image",
+                                    s + "/image.png", "--camera", s + "/camera.yml", "--segment",
+                                    (seg / "segment.json").string()};
+  });
+  ExpectSameBytesAtAnyThreadCount("orthoview", dir.path(), [&](const fs::path& out) {
+    return std::vector<std::string>{"--image", s + "/image.png", "--camera", s + "/camera.yml", "--segment",
+                                    (seg / "segment.json").string(), "-o", (out / "ortho").string()};
+  });
+  const fs::path regions = dir / "regiongrow_run0" / "regions";
+  const fs::path ortho = dir / "orthoview_run0" / "ortho";
+  ExpectSameBytesAtAnyThreadCount("twin", dir.path(), [&](const fs::path& out) {
+    return std::vector<std::string>{"--orthoview", ortho.string(), "--features", (regions / "features.ply").string(),
+                                    "-o", (out / "twin").string()};
   });
 }
 
