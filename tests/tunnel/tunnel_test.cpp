@@ -166,9 +166,9 @@ TEST(Centreline, UTurnTunnelSwitchesToTheGraphOrdering) {
   }
 }
 
-// The 2 cm bar on the U-turn (radius 9 m, 4 m tube). Disabled: the smoothing spline through the
-// 1 m slab centres cuts the tight bend, measured 6 cm median (docs/profiles.md); not fixed yet.
-TEST(Centreline, DISABLED_UTurnTunnelWithinTwoCentimetres) {
+// The 2 cm bar on the U-turn (radius 9 m, 4 m tube): the bend is where a smoothing spline cuts
+// inside (by about smoothing / R^3), and where its penalty once grew with the tunnel's length.
+TEST(Centreline, UTurnTunnelWithinTwoCentimetres) {
   Alignment al{25.0, 9.0, 180.0, 25.0};
   SweepOptions so;
   so.along_step_m = 0.1;
@@ -178,6 +178,7 @@ TEST(Centreline, DISABLED_UTurnTunnelWithinTwoCentimetres) {
   const auto prepared = Preprocess(cloud, opts.preprocess, "uturn");
   const auto res = ExtractCentreline(prepared.points, opts.centreline);
   const double err = CentrelineError(res.centreline, al, prepared.origin);
+  std::cerr << "U-turn: median centreline error " << err * 1000 << " mm\n";
   EXPECT_LT(err, kCentrelineTolerance) << "median centreline error " << err;
 }
 

@@ -322,6 +322,10 @@ BinPass CentresFromKeys(const std::vector<Eigen::Vector3d>& points, const std::v
   return pass;
 }
 
+// Smoothing (m^4) of the lines that only place the refinement's slabs: damps wiggles shorter
+// than about 2.5 m, so that the coarse first centres give straight slabs and steady end tangents.
+constexpr double kCoarseSmoothing = 40.0;
+
 CubicBSpline SmoothCentres(const std::vector<Eigen::Vector3d>& centres,
                            const CentrelineOptions& options) {
   std::vector<double> t{0.0};
@@ -332,7 +336,14 @@ CubicBSpline SmoothCentres(const std::vector<Eigen::Vector3d>& centres,
   for (std::size_t i = 0; i < centres.size(); ++i) v.row(static_cast<Eigen::Index>(i)) = centres[i];
   const int k = std::clamp(static_cast<int>(std::ceil(len / options.control_spacing_m)) + 3, 4,
                            static_cast<int>(centres.size()) + 2);
-  return CubicBSpline::Fit(t, v, k, options.smoothing * static_cast<double>(centres.size()), false);
+  // The penalty is on second differences of the control points (spacing h), so per metre of
+  // tunnel it weighs about h^3 f''^2 against (centres per metre) squared residuals: scaling lambda
+  // by (centres per metre) / h^3 makes `smoothing` a physical constant, independent of the
+  // tunnel's length and of the control spacing. The line then runs inside a bend of radius R by
+  // about smoothing / R^3.
+  const double h = len / static_cast<double>(k - 3);
+  const double per_metre = static_cast<double>(centres.size()) / len;
+  return CubicBSpline::Fit(t, v, k, options.smoothing * per_metre / (h * h * h), false);
 }
 
 // The area centroid of the profile fitted to a slab (section frame at c with normal t); the
@@ -482,13 +493,16 @@ CentrelineResult ExtractCentreline(const std::vector<Eigen::Vector3d>& points,
     throw Error("not a tunnel: the points give only " + std::to_string(pass.centres.size()) +
                 " distinct centres along their extent");
   }
-  CubicBSpline spline = SmoothCentres(pass.centres, options);
-  Centreline line(spline);
+  // The first centres (bins of a distance or graph key) are coarse, so the lines that only place
+  // the next slabs are smoothed more; the last line, through slab centres, gets `smoothing`.
+  CentrelineOptions coarse = options;
+  coarse.smoothing = std::max(options.smoothing, kCoarseSmoothing);
+  Centreline line(SmoothCentres(pass.centres, options.refine_iterations > 0 ? coarse : options));
   const geometry::PointIndex point_index(points);
   for (int it = 0; it < options.refine_iterations; ++it) {
     pass = RecentreSlabs(points, point_index, line, options, pass.radius);
     if (pass.centres.size() < 4) break;
-    line = Centreline(SmoothCentres(pass.centres, options));
+    line = Centreline(SmoothCentres(pass.centres, it + 1 < options.refine_iterations ? coarse : options));
     progress.Advance();
   }
   result.radius_estimate_m = pass.radius;

@@ -11,7 +11,7 @@
 //             than the fold tolerance (the tunnel comes back): then graph.
 // Then: equal-count bins of the ordered points, the geometric median of each bin (Weiszfeld),
 // centres closer than min_centre_spacing_m to the previous one removed, and an open cubic
-// smoothing B-spline through the centres (chord-length parameter, lambda = smoothing * centres).
+// smoothing B-spline through the centres (chord-length parameter; SmoothCentreline).
 // `refine_iterations` times (ours) the points are re-keyed by their chainage on that spline and
 // binned again, which removes the bias of the spherical distance shells near p0.
 #pragma once
@@ -35,7 +35,7 @@ struct CentrelineOptions {
   CentrelineMethod method = CentrelineMethod::kAuto;
   double bin_length_m = 1.0;          // bins = key range / this (equal point counts)
   double min_centre_spacing_m = 0.1;  // [tunnel-pointnet] §2.3.2
-  double smoothing = 0.5;             // lambda = smoothing * number of centres
+  double smoothing = 2.0;             // m^4: bending penalty per metre of tunnel (see SmoothCentreline)
   double control_spacing_m = 1.0;     // spline control points every so many metres
   int refine_iterations = 2;
   double graph_voxel_m = 0.5;
@@ -91,7 +91,10 @@ CentrelineResult ExtractCentreline(const std::vector<Eigen::Vector3d>& points,
                                    core::Progress& progress = core::NullProgress());
 
 // The smoothing spline of ExtractCentreline's last step through ordered centres (chord-length
-// parameter, a control point every control_spacing_m, lambda = smoothing * centres).
+// parameter, a control point every control_spacing_m). Its second-difference penalty is scaled so
+// that `smoothing` is a physical constant (m^4), the same for any tunnel length and control
+// spacing: the line runs inside a bend of radius R by about smoothing / R^3 (2 mm at R = 9 m for
+// the default 2) and wiggles shorter than about smoothing^(1/4) metres (1.2 m) are damped.
 Centreline SmoothCentreline(const std::vector<Eigen::Vector3d>& centres, const CentrelineOptions& options);
 
 // Geometric median (Weiszfeld iterations from the centroid).
