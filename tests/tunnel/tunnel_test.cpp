@@ -235,12 +235,10 @@ TEST(Profiles, HorseshoeFitMeasuresWithinTolerance) {
   EXPECT_LT(err, kCentrelineTolerance) << "median global centreline error " << err;
 }
 
-// Disabled: since the in-memory run shares the streamed pipeline (outlier removal and
-// subsampling per section on 2.5 cm cell representatives), one of the three sections measures
-// 0.2966 m^2 of under-break against the true 0.2785 (+6.5 %, bar 5 %); over-break and the maxima
-// stay within their bars. The full-density in-memory pipeline passed; the streamed default path
-// had this error all along but was never run by this test.
-TEST(Profiles, DISABLED_OverAndUnderBreakAreasWithinFivePercent) {
+// Once disabled: one of the three sections measured 0.2966 m^2 of under-break against the true
+// 0.2785 (+6.5 %, bar 5 %) while the centreline's smoothing grew with the tunnel's length; the
+// sections now stand normal to a line within millimetres of the axis.
+TEST(Profiles, OverAndUnderBreakAreasWithinFivePercent) {
   const double r = 3.0, a_over = 0.25, a_under = 0.12;
   const double w_over = kPi / 3, w_under = kPi / 2;
   const double o0 = kPi / 3, u0 = 7 * kPi / 6;
@@ -265,6 +263,8 @@ TEST(Profiles, DISABLED_OverAndUnderBreakAreasWithinFivePercent) {
   ASSERT_EQ(res.sections.size(), 3u);
   for (const auto& s : res.sections) {
     ASSERT_TRUE(s.design.has_value());
+    std::cerr << "section at " << s.profile.frame.s_m << " m: over " << s.design->over_area_m2 / true_over - 1
+              << ", under " << s.design->under_area_m2 / true_under - 1 << " (relative)\n";
     EXPECT_NEAR(s.design->over_area_m2, true_over, kBreakRelTolerance * true_over);
     EXPECT_NEAR(s.design->under_area_m2, true_under, kBreakRelTolerance * true_under);
     EXPECT_NEAR(s.design->max_over_m, a_over, 0.02);
