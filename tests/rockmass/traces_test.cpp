@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 
 #include "test_meshes.hpp"
 #include "tk/core/error.hpp"
@@ -11,7 +12,7 @@ namespace tk::rockmass {
 namespace {
 
 // The bars: >= 80 % of the true length found and <= 20 % of the extracted length false,
-// within two mean edge lengths; total length within 15 %.
+// within two mean edge lengths; total length and density within 15 %.
 constexpr double kMinRecall = 0.8;
 constexpr double kMinPrecision = 0.8;
 constexpr double kLengthTolRel = 0.15;
@@ -26,11 +27,14 @@ double DistanceToSegment(const Eigen::Vector2d& p, const Crease& c) {
   return (c.a + t * ab - p).norm();
 }
 
-// A 2 x 2 m grid (step 2 cm) over a gentle wave, with V-shaped creases of depth `depth` and
-// half-width `half_width` planted along the segments: a mesh that did not come from synth.
+// A 2 x 2 m grid (step 2 cm) over [-1, 1]^2 on a gentle wave, with V-shaped creases of depth
+// `depth` and half-width `half_width` planted along the segments: a mesh that did not come from
+// synth.
 io::TriangleMesh CreasedPlane(const std::vector<Crease>& creases, double depth, double half_width) {
-  io::TriangleMesh mesh = testing::PlaneGrid(2.0, 100);
+  io::TriangleMesh mesh = testing::PlaneGrid(2.0, 100);  // [0, 2]^2
   for (Eigen::Vector3d& p : mesh.vertices.positions) {
+    p.x() -= 1.0;
+    p.y() -= 1.0;
     const Eigen::Vector2d q(p.x(), p.y());
     double z = 0.01 * std::sin(2 * M_PI * q.x()) * std::cos(2 * M_PI * q.y() / 1.5);
     double groove = 0;
@@ -59,13 +63,11 @@ std::vector<std::vector<Eigen::Vector3d>> CreaseLines(const io::TriangleMesh& me
   return lines;
 }
 
-// DISABLED: on this analytic V-groove mesh (computed cotangent mean curvature, no field) only
-// 15 % of the planted crease length is recovered (measured: recall 0.147, length ratio 0.22,
-// 1 trace of 3): the crease bottom and the two groove rims are three kinks one or two edges
-// apart and the thresholded response fragments. The synth face e2e test (grooves, curvature
-// field) meets the bars; this one is the open problem.
-TEST(Traces, DISABLED_FindsPlantedCreasesOnAnAnalyticMesh) {
-  // PlaneGrid spans [-1, 1]^2.
+// Three V-grooves planted in a mesh that did not come from synth (computed cotangent mean
+// curvature, no field), with the bars. Measured: 3 traces, recall 1.000, precision 1.000,
+// length ratio 1.040 (the groove's end caps add a little length beyond the crease's ends).
+TEST(Traces, FindsPlantedCreasesOnAnAnalyticMesh) {
+  // CreasedPlane spans [-1, 1]^2.
   const std::vector<Crease> creases = {{{-0.8, -0.7}, {0.5, -0.5}},
                                        {{-0.6, 0.6}, {-0.1, 0.0}},
                                        {{0.4, 0.4}, {0.7, 0.6}}};
@@ -76,9 +78,13 @@ TEST(Traces, DISABLED_FindsPlantedCreasesOnAnAnalyticMesh) {
   const auto truth = CreaseLines(mesh, creases, 0.03);
   const auto cmp =
       CompareWithTruth(mesh, TracePolylines(mesh, result), truth, 2 * result.mean_edge_length_m);
+  std::printf("planted creases: %zu traces, recall %.3f, precision %.3f, length ratio %.3f, "
+              "density ratio %.3f\n",
+              result.traces.size(), cmp.recall, cmp.precision, cmp.length_ratio, cmp.density_ratio);
   EXPECT_GE(cmp.recall, kMinRecall);
   EXPECT_GE(cmp.precision, kMinPrecision);
   EXPECT_NEAR(cmp.length_ratio, 1.0, kLengthTolRel);
+  EXPECT_NEAR(cmp.density_ratio, 1.0, kLengthTolRel);
   EXPECT_EQ(result.stats.count, 3u);
   // The longest crease (1.32 m, from (-0.8,-0.7) to (0.5,-0.5)): trend of the line pointing down
   // is along +-x, plunge near the slope of the wave (small).

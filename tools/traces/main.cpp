@@ -109,6 +109,10 @@ int main(int argc, char** argv) {
                    "A path with more than this share of vertices next to a longer one is a "
                    "duplicate")
         ->capture_default_str();
+    cli.add_option("--end-trim", options.end_trim,
+                   "Trim a path's end vertices whose response is below this share of the path's "
+                   "median (the rim of a groove's end cap; 0 = none)")
+        ->capture_default_str();
     cli.add_option("--min-branch-m", options.min_branch_m,
                    "A skeleton branch must reach at least this far from the rest of it [m]")
         ->capture_default_str();

@@ -299,6 +299,7 @@ bool TraceOptions::Check(std::string* why) const {
   if (!(duplicate_share > 0 && duplicate_share <= 1)) {
     return fail("--duplicate-share must be in (0, 1]");
   }
+  if (!(end_trim >= 0 && end_trim <= 1)) return fail("--end-trim must be in [0, 1]");
   if (max_branches < 0 || max_branches > 1000) return fail("--max-branches must be in [0, 1000]");
   if (smooth_half_window < 0 || smooth_half_window > 50) return fail("--smooth must be in [0, 50]");
   if (!(up.norm() > 0) || !up.allFinite()) return fail("--up must be a non-zero vector");
@@ -501,8 +502,19 @@ TraceResult ExtractTraces(const io::TriangleMesh& mesh, const TraceOptions& opti
       ++result.removed_duplicate;
       continue;
     }
-    // Trim the parts that run along an accepted trace (a branch's junction end).
     std::size_t first = 0, last = p.size();
+    // Trim the ends where the response falls off: a region's extremities lie on the rim of the
+    // crease's end cap, up to a groove half-width beyond where the crease itself ends.
+    if (options.end_trim > 0) {
+      std::vector<double> r;
+      r.reserve(p.size());
+      for (int v : p) r.push_back(result.response[v]);
+      std::nth_element(r.begin(), r.begin() + r.size() / 2, r.end());
+      const double floor = options.end_trim * r[r.size() / 2];
+      while (first + 1 < last && result.response[p[first]] < floor) ++first;
+      while (last - 1 > first + 1 && result.response[p[last - 1]] < floor) --last;
+    }
+    // Trim the parts that run along an accepted trace (a branch's junction end).
     while (first + 1 < last && covered[p[first]] && covered[p[first + 1]]) ++first;
     while (last - 1 > first + 1 && covered[p[last - 1]] && covered[p[last - 2]]) --last;
     Trace t;

@@ -58,6 +58,9 @@ struct TraceOptions {
   double min_length_m = 0.1;        // shorter paths are removed (Table 3 starts at 0.1 m)
   double min_support = 0.6;         // share of a path's vertices in the high-response region
   double duplicate_share = 0.5;     // a path with more of its length near a longer one is dropped
+  // A path's end vertices with a response below this share of the path's median response are
+  // trimmed (the end cap of a groove: its rim is high-response but lies beyond the crease's end).
+  double end_trim = 0.9;            // 0 = no trimming
   int max_branches = 12;            // skeleton branches per region
   double min_branch_m = 0.2;        // a skeleton branch reaches at least this far from the rest
   // Half-window of the moving average along a path before its length is measured: a path on
