@@ -48,7 +48,7 @@ tk_test(report_tool_test
   SOURCES report_test.cpp
   DEPS tk_io nlohmann_json::nlohmann_json opencv_core opencv_imgcodecs
   LABELS e2e)
-add_dependencies(report_tool_test report convert)
+add_dependencies(report_tool_test report convert traces)
 tk_test(workflows_test
   SOURCES workflows_test.cpp
   DEPS nlohmann_json::nlohmann_json

@@ -3,6 +3,7 @@
 // errors (skipped with a message where chromium is not installed).
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -99,6 +100,55 @@ TEST(ReportTool, BadFoldersAreRefusedWithTheirName) {
   const auto usage = RunTool("report", {(dir / "bad").string(), "--kind", "bridge", "-o",
                                         (dir / "d.html").string()});
   EXPECT_EQ(usage.exit_code, 2);
+}
+
+// A grid with one V-groove along y = 2 (x from 0.5 to 3.5), 3 cm deep: traces finds it.
+tk::io::TriangleMesh GroovedGrid() {
+  tk::io::TriangleMesh mesh = BumpyGrid();
+  for (auto& p : mesh.vertices.positions) {
+    const double dx = std::max({0.5 - p.x(), p.x() - 3.5, 0.0});
+    const double d = std::hypot(dx, p.y() - 2.0);
+    p.z() = -0.3 * std::max(0.0, 0.1 - d);
+  }
+  mesh.face_fields.clear();
+  return mesh;
+}
+
+// The traces step writes two JSON files with its tool name, its data (-o) and its run report
+// (with the comparison against the truth): the face page shows the run report's recall and
+// precision, whatever the file names' order.
+TEST(ReportTool, FacePageShowsTracesRecallAndPrecisionFromTheRunReport) {
+  for (const char* data_name : {"traces_found.json", "z_traces.json"}) {
+    TempDir dir;
+    std::filesystem::create_directories(dir / "steps");
+    tk::io::WritePlyMesh(dir / "grid.ply", GroovedGrid());
+    tk::testing::WriteBytes(dir / "truth.json",
+                            R"({"traces": [{"points": [[0.5, 2, -0.03], [3.5, 2, -0.03]]}]})");
+    auto r = RunTool("traces", {(dir / "grid.ply").string(), "--truth", (dir / "truth.json").string(),
+                                "-o", (dir / "steps" / data_name).string(), "--report",
+                                (dir / "steps" / "traces_report.json").string(), "-q"});
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    const auto truth = ReadJson(dir / "steps" / "traces_report.json")["results"]["truth"];
+    r = RunTool("report", {(dir / "steps").string(), "--kind", "face", "--no-3d", "-o",
+                           (dir / "page.html").string(), "-q", "--report",
+                           (dir / "report.json").string()});
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    const auto doc = ReadJson(dir / "report.json");
+    bool found = false;
+    for (const auto& s : doc["results"]["sections"]) {
+      if (s["id"] != "traces") continue;
+      found = true;
+      EXPECT_TRUE(s["run"].get<bool>());
+      const auto& hl = s["highlights"];
+      char recall[32], precision[32];
+      std::snprintf(recall, sizeof recall, "%.1f %%", 100 * truth["recall"].get<double>());
+      std::snprintf(precision, sizeof precision, "%.1f %%", 100 * truth["precision"].get<double>());
+      EXPECT_EQ(hl["recall against the truth"], recall) << data_name << ": " << hl.dump();
+      EXPECT_EQ(hl["precision against the truth"], precision) << data_name << ": " << hl.dump();
+      EXPECT_NE(hl["traces"], "not reported") << hl.dump();
+    }
+    EXPECT_TRUE(found) << doc.dump();
+  }
 }
 
 bool HaveChromium() { return std::system("command -v chromium > /dev/null 2>&1") == 0; }

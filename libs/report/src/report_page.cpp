@@ -65,6 +65,19 @@ std::map<std::string, StepReport> FindReports(const fs::path& folder,
     }
     std::string tool = doc["tool"];
     if (tool == "report") continue;
+    // A step's data output may carry its tool name too (traces -o traces_found.json beside the
+    // run report): the run report (inputs, outputs, stages) takes the tool's name, the data file
+    // is kept under its file name.
+    auto is_run_report = [](const json& d) {
+      return d.contains("outputs") && d["outputs"].is_array() && d.contains("stages") &&
+             d["stages"].is_array();
+    };
+    if (reports.count(tool) && is_run_report(doc) && !is_run_report(reports[tool].doc)) {
+      const std::string alt = tool + ":" + reports[tool].path.stem().string();
+      if (!reports.count(alt)) reports[alt] = std::move(reports[tool]);
+      reports[tool] = {path, std::move(doc)};
+      continue;
+    }
     // Tools with subcommands (fuse calibrate / fuse segment, segment predict) are told apart by
     // the report's file name when the tool name repeats.
     if (reports.count(tool)) {
