@@ -2,6 +2,8 @@
 // -> structplanes -> traces -> blastrules, against the truth synth writes.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
 #include <fstream>
 #include <set>
 #include <nlohmann/json.hpp>
@@ -86,6 +88,52 @@ TEST(TracesTool, BadInputsGiveExitOneNamingTheFile) {
   const auto usage = RunTool("traces", {(dir / "cloud.ply").string(), "--cost", "cubic", "-o",
                                         (dir / "o.json").string()});
   EXPECT_EQ(usage.exit_code, 2);
+}
+
+// A 2 x 2 m grid (5 cm) with one V-groove along y = 1 from x = 0.4 to 1.6 and no vertex or face
+// fields: not a mesh from synth and not one `curvature` wrote.
+tk::io::TriangleMesh GroovedGridWithoutFields() {
+  tk::io::TriangleMesh mesh;
+  constexpr int n = 41;
+  for (int j = 0; j < n; ++j) {
+    for (int i = 0; i < n; ++i) {
+      const double x = 0.05 * i, y = 0.05 * j;
+      const double d = std::hypot(std::max({0.4 - x, x - 1.6, 0.0}), y - 1.0);
+      mesh.vertices.positions.emplace_back(x, y, -0.5 * std::max(0.0, 0.1 - d));
+    }
+  }
+  for (int j = 0; j + 1 < n; ++j) {
+    for (int i = 0; i + 1 < n; ++i) {
+      const int a = j * n + i;
+      mesh.faces.emplace_back(a, a + 1, a + n + 1);
+      mesh.faces.emplace_back(a, a + n + 1, a + n);
+    }
+  }
+  return mesh;
+}
+
+// The bad input "a mesh without curvature fields": traces computes the curvature (and
+// says so), blastrules refuses the mesh naming the file and the missing field, writing nothing.
+TEST(TracesTool, MeshWithoutCurvatureFieldsIsComputedOrRefused) {
+  TempDir dir;
+  tk::io::WritePlyMesh(dir / "bare.ply", GroovedGridWithoutFields());
+  auto res = RunTool("traces", {(dir / "bare.ply").string(), "--report", (dir / "tr.json").string(),
+                                "-o", (dir / "t.json").string(), "-q"});
+  ASSERT_EQ(res.exit_code, 0) << res.err;
+  const auto r = ReadJson(dir / "tr.json")["results"];
+  EXPECT_EQ(r["curvature_source"], "computed (mean)");
+  ASSERT_GE(r["count"].get<int>(), 1);
+  EXPECT_NEAR(r["max_length_m"].get<double>(), 1.2, 0.15);  // the groove
+  res = RunTool("blastrules",
+                {"--design", Source("datasets/blast/huangtai.json"), "--rules",
+                 Source("datasets/blast/rules-face-blasting.json"), "--mesh",
+                 (dir / "bare.ply").string(), "--traces", (dir / "tr.json").string(), "-o",
+                 (dir / "adjusted.json").string(), "--report", (dir / "br.json").string()});
+  EXPECT_EQ(res.exit_code, 1);
+  EXPECT_NE(res.err.find("bare.ply"), std::string::npos) << res.err;
+  EXPECT_NE(res.err.find("`high` field"), std::string::npos) << res.err;
+  EXPECT_FALSE(std::filesystem::exists(dir / "adjusted.json"));
+  EXPECT_FALSE(std::filesystem::exists(dir / "br.json"));
 }
 
 // Runs curvature -> structplanes -> traces -> blastrules on a synth face; returns the
