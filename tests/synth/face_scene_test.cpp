@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <vector>
 
 #include "tk/core/error.hpp"
 #include "tk/geometry/orientation.hpp"
@@ -174,6 +175,37 @@ TEST(FaceSceneTest, TracesLieOnTheirJointPlanes) {
   }
   EXPECT_NEAR(total, scene.trace_length_m, 1e-9);
   EXPECT_GT(total, 5.0);
+}
+
+// The short population's truth holds the grooves and, where pull-outs expose joint planes, the
+// boundary lines of those facets: each on its own set's plane (within the chamfer, 1.5 steps), at
+// least trace_min_m long. Without pull-outs there are none.
+TEST(FaceSceneTest, ShortTracesIncludeThePullOutsJointLines) {
+  FaceSceneOptions o = SmallOptions();
+  o.trace_population = FaceSceneOptions::TracePopulation::kShort;
+  const FaceScene scene = BuildFaceScene(o);
+  double total = 0.0, pullout = 0.0;
+  std::vector<int> per_set(scene.sets.size(), 0);
+  for (const TracePolyline& line : scene.traces) {
+    total += line.length_m;
+    ASSERT_TRUE(line.kind == "groove" || line.kind == "pullout") << line.kind;
+    if (line.kind != "pullout") continue;
+    ASSERT_GE(line.set_id, 1);
+    ASSERT_LE(line.set_id, static_cast<int>(scene.sets.size()));
+    const JointSetTruth& set = scene.sets[line.set_id - 1];
+    const double level = set.offset_m + line.plane_index * set.spec.spacing_m;
+    for (const Eigen::Vector3d& p : line.points) {
+      ASSERT_NEAR(set.normal.dot(p), level, 1.5 * o.mesh_step_m);
+    }
+    EXPECT_GE(line.length_m, o.trace_min_m);
+    pullout += line.length_m;
+    ++per_set[line.set_id - 1];
+  }
+  EXPECT_NEAR(total, scene.trace_length_m, 1e-9);
+  EXPECT_GT(pullout, 1.0);
+  for (std::size_t k = 0; k < per_set.size(); ++k) EXPECT_GT(per_set[k], 0) << "set " << k + 1;
+  o.pullout_probability = 0.0;
+  for (const TracePolyline& line : BuildFaceScene(o).traces) EXPECT_EQ(line.kind, "groove");
 }
 
 TEST(FaceSceneTest, PullOutsHaveSteepAndSubHorizontalFacets) {

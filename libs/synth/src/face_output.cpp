@@ -191,6 +191,7 @@ FaceRunSummary RunFace(const FaceRunOptions& options, const std::filesystem::pat
     json points = json::array();
     for (const Eigen::Vector3d& p : line.points) points.push_back(Vec(p));
     lines.push_back({{"set_id", line.set_id},
+                     {"kind", line.kind},
                      {"plane_index", line.plane_index},
                      {"length_m", line.length_m},
                      {"points", points}});

@@ -208,6 +208,7 @@ void ShortTraceTruth(FaceScene& scene, const FaceModel& model, const Contour& co
     };
     line.set_id = trace.set_index + 1;
     line.plane_index = trace.plane;
+    line.kind = "groove";
     for (const Eigen::Vector2d& q : trace.centre_ah) {
       const double a = q.x(), h = q.y();
       const bool keep = InsideDilated(contour, a, h, 0.0) && model.MarkerClearance(a, h) > clear &&
@@ -219,6 +220,142 @@ void ShortTraceTruth(FaceScene& scene, const FaceModel& model, const Contour& co
       line.points.push_back(scene.frame.World(a, model.Fracture(a, h), h));
     }
     flush();
+  }
+}
+
+// The truth at the pull-outs (kShort): a pull-out exposes joint planes as facets, and each
+// boundary line of an exposed facet is where its plane meets the exposed surface, i.e. a trace of
+// its set: the rim where the facet meets the fracture, the corners where it meets another facet
+// or the pull-out bottom. Two facets of different sets meet across the one-cell chamfer: that
+// line (the two planes' intersection) is written once, for the lower set id. Pieces shorter than
+// trace_min_m are left out, as they are from the short population.
+void PulloutTraceTruth(FaceScene& scene, const FaceModel& model, const std::vector<int>& face_set,
+                       const std::vector<int>& face_region, std::size_t face_faces) {
+  const tk::io::TriangleMesh& mesh = scene.mesh;
+  const auto& positions = mesh.vertices.positions;
+  // Mesh edges of the face region with the faces on either side.
+  struct EdgeFace {
+    std::int64_t key;
+    int face;
+  };
+  const auto nvert = static_cast<std::int64_t>(positions.size());
+  std::vector<EdgeFace> edge_faces;
+  for (std::size_t f = 0; f < face_faces; ++f) {
+    if (face_region[f] != kRegionFace) continue;
+    const Eigen::Vector3i& tri = mesh.faces[f];
+    for (int c = 0; c < 3; ++c) {
+      const std::int64_t a = tri[c], b = tri[(c + 1) % 3];
+      edge_faces.push_back({std::min(a, b) * nvert + std::max(a, b), static_cast<int>(f)});
+    }
+  }
+  std::sort(edge_faces.begin(), edge_faces.end(),
+            [](const EdgeFace& x, const EdgeFace& y) { return x.key < y.key; });
+  // Boundary edges per set (index k - 1).
+  std::vector<std::vector<Eigen::Vector2i>> boundary(scene.sets.size());
+  for (std::size_t i = 0; i + 1 < edge_faces.size(); ++i) {
+    if (edge_faces[i].key != edge_faces[i + 1].key) continue;
+    if (i + 2 < edge_faces.size() && edge_faces[i + 2].key == edge_faces[i].key) continue;
+    const int l0 = face_set[edge_faces[i].face], l1 = face_set[edge_faces[i + 1].face];
+    if (l0 == l1 || std::max(l0, l1) <= 0) continue;
+    const int k = l0 > 0 && l1 > 0 ? std::min(l0, l1) : std::max(l0, l1);
+    const std::int64_t key = edge_faces[i].key;
+    boundary[k - 1].emplace_back(static_cast<int>(key / nvert), static_cast<int>(key % nvert));
+  }
+  // The crease itself lies across the one-cell chamfer marching tetrahedra cut along it: each
+  // boundary vertex moves half-way to the mean of its neighbours off the facet.
+  std::vector<std::vector<int>> vertex_faces(positions.size());
+  for (std::size_t f = 0; f < face_faces; ++f) {
+    if (face_region[f] != kRegionFace) continue;
+    for (int c = 0; c < 3; ++c) vertex_faces[mesh.faces[f][c]].push_back(static_cast<int>(f));
+  }
+  auto crease_point = [&](int v, int k) {
+    auto on_facet = [&](int u) {
+      for (int f : vertex_faces[u]) {
+        if (face_set[f] == k) return true;
+      }
+      return false;
+    };
+    Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+    int n = 0;
+    for (int f : vertex_faces[v]) {
+      if (face_set[f] == k) continue;
+      for (int c = 0; c < 3; ++c) {
+        const int u = mesh.faces[f][c];
+        if (u != v && !on_facet(u)) {
+          sum += positions[u];
+          ++n;
+        }
+      }
+    }
+    return n > 0 ? Eigen::Vector3d(0.5 * (positions[v] + sum / n)) : positions[v];
+  };
+  // A facet's boundary across the chamfer from an earlier set's facet is that set's line.
+  const double near = scene.options.mesh_step_m;
+  std::vector<std::pair<Eigen::Vector3d, Eigen::Vector3d>> kept;
+  auto near_kept = [&](const Eigen::Vector3d& p) {
+    for (const auto& [a, b] : kept) {
+      const Eigen::Vector3d ab = b - a;
+      const double t = std::clamp((p - a).dot(ab) / std::max(ab.squaredNorm(), 1e-18), 0.0, 1.0);
+      if ((a + t * ab - p).squaredNorm() < near * near) return true;
+    }
+    return false;
+  };
+  for (std::size_t k = 0; k < boundary.size(); ++k) {
+    std::vector<Eigen::Vector2i> edges;
+    std::map<int, Eigen::Vector3d> point;  // boundary vertex -> crease point
+    for (const Eigen::Vector2i& e : boundary[k]) {
+      for (int c = 0; c < 2; ++c) {
+        if (!point.count(e[c])) point[e[c]] = crease_point(e[c], static_cast<int>(k) + 1);
+      }
+      if (!near_kept(0.5 * (point[e[0]] + point[e[1]]))) edges.push_back(e);
+    }
+    // Chains: from vertices where the boundary ends or branches, then closed loops.
+    std::map<int, std::vector<int>> at;  // vertex -> edge ids
+    for (std::size_t e = 0; e < edges.size(); ++e) {
+      at[edges[e][0]].push_back(static_cast<int>(e));
+      at[edges[e][1]].push_back(static_cast<int>(e));
+    }
+    std::vector<char> used(edges.size(), 0);
+    auto walk = [&](int start_vertex, int first_edge) {
+      std::vector<int> chain{start_vertex};
+      int v = start_vertex, e = first_edge;
+      while (e >= 0) {
+        used[e] = 1;
+        v = edges[e][0] == v ? edges[e][1] : edges[e][0];
+        chain.push_back(v);
+        e = -1;
+        const std::vector<int>& next = at[v];
+        if (next.size() != 2) break;  // an end or a branch point
+        for (int x : next) {
+          if (!used[x]) e = x;
+        }
+      }
+      TracePolyline line;
+      line.set_id = static_cast<int>(k) + 1;
+      line.kind = "pullout";
+      double coordinate = 0.0;
+      for (int c : chain) {
+        line.points.push_back(point[c]);
+        coordinate += model.PlaneCoordinate(static_cast<int>(k), positions[c]);
+      }
+      line.plane_index = std::llround(coordinate / static_cast<double>(chain.size()));
+      for (std::size_t i = 1; i < line.points.size(); ++i) {
+        line.length_m += (line.points[i] - line.points[i - 1]).norm();
+      }
+      if (line.length_m >= scene.options.trace_min_m) {
+        scene.trace_length_m += line.length_m;
+        scene.traces.push_back(std::move(line));
+      }
+    };
+    for (int pass = 0; pass < 2; ++pass) {
+      for (const auto& [v, ids] : at) {
+        if (pass == 0 && ids.size() == 2) continue;
+        for (int e : ids) {
+          if (!used[e]) walk(v, e);
+        }
+      }
+    }
+    for (const Eigen::Vector2i& e : edges) kept.emplace_back(point[e[0]], point[e[1]]);
   }
 }
 
@@ -627,6 +764,7 @@ FaceScene BuildFaceScene(const FaceSceneOptions& options, tk::core::Progress& pr
   if (options.trace_population == FaceSceneOptions::TracePopulation::kShort) {
     model.UsePulledBlocks(&scene.pulled_blocks);
     ShortTraceTruth(scene, model, contour);
+    PulloutTraceTruth(scene, model, face_set, face_region, face_faces);
     return scene;
   }
   // ---- Traces: iso-lines of each joint set's plane coordinate on the face (region 0), where the
@@ -702,6 +840,7 @@ FaceScene BuildFaceScene(const FaceSceneOptions& options, tk::core::Progress& pr
         TracePolyline line;
         line.set_id = key.first + 1;
         line.plane_index = key.second;
+        line.kind = "plane";
         // Orient the first segment so that we walk away from its free end.
         std::int64_t edge = end0 || pass == 1 ? s0.e1 : s0.e0;
         line.points.push_back(end0 || pass == 1 ? s0.p0 : s0.p1);

@@ -113,6 +113,9 @@ struct JointSetTruth {
 struct TracePolyline {
   int set_id = 0;
   std::int64_t plane_index = 0;
+  // "plane" (kPlanes), "groove" (kShort) or "pullout" (kShort: a boundary line of a joint facet
+  // a pull-out exposes, see FaceScene::traces)
+  std::string kind = "plane";
   std::vector<Eigen::Vector3d> points;
   double length_m = 0.0;
 };
@@ -167,6 +170,11 @@ struct FaceScene {
   // Vertices with normals and the `curvature` field; faces with `set_id` and `region` fields.
   tk::io::TriangleMesh mesh;
   std::vector<float> vertex_open;  // 1 where a trace next to this vertex is open (rendering)
+  // kPlanes: open stretches of the joint planes where the block behind the surface changes.
+  // kShort: the grooves' centre lines on the fracture, and where pull-outs expose joint planes
+  // the boundary lines of those facets (the planes' intersections with the exposed surface: rims,
+  // corners; a line two facets share once, for the lower set id; pieces under trace_min_m left
+  // out).
   std::vector<TracePolyline> traces;
   ShortTraceField short_traces;    // kShort only
   double face_area_m2 = 0.0;       // region 0
