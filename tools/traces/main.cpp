@@ -100,6 +100,10 @@ int main(int argc, char** argv) {
     cli.add_option("--threshold", options.response_threshold,
                    "High-response region: combined response >= this (0..1)")
         ->capture_default_str();
+    cli.add_option("--grow-threshold", options.grow_threshold,
+                   "Hysteresis: vertices with a response >= this joined to a high-response "
+                   "region belong to it (0 = none)")
+        ->capture_default_str();
     cli.add_option("--min-length-m", options.min_length_m, "Shorter paths are removed [m]")
         ->capture_default_str();
     cli.add_option("--min-support", options.min_support,

@@ -300,6 +300,7 @@ bool TraceOptions::Check(std::string* why) const {
     return fail("--duplicate-share must be in (0, 1]");
   }
   if (!(end_trim >= 0 && end_trim <= 1)) return fail("--end-trim must be in [0, 1]");
+  if (!(grow_threshold >= 0 && grow_threshold < 1)) return fail("--grow-threshold must be in [0, 1)");
   if (max_branches < 0 || max_branches > 1000) return fail("--max-branches must be in [0, 1000]");
   if (smooth_half_window < 0 || smooth_half_window > 50) return fail("--smooth must be in [0, 50]");
   if (!(up.norm() > 0) || !up.allFinite()) return fail("--up must be a non-zero vector");
@@ -415,8 +416,26 @@ TraceResult ExtractTraces(const io::TriangleMesh& mesh, const TraceOptions& opti
     const double k = std::min(1.0, a * kn[v]), t = std::min(1.0, b * tmax);
     result.response[v] = 1 - (1 - k) * (1 - t);
     high[v] = result.response[v] >= options.response_threshold;
-    result.high_vertices += high[v];
   }
+  // Hysteresis: a region also holds the vertices above the lower threshold connected to it, so a
+  // crease whose response dips between mesh vertices (a jagged, chamfered edge) stays one region.
+  if (options.grow_threshold > 0 && options.grow_threshold < options.response_threshold) {
+    std::vector<int> queue;
+    for (int v = 0; v < nv; ++v) {
+      if (high[v]) queue.push_back(v);
+    }
+    for (std::size_t q = 0; q < queue.size(); ++q) {
+      const int x = queue[q];
+      for (int i = g.start[x]; i < g.start[x + 1]; ++i) {
+        const int u = g.to[i];
+        if (!high[u] && result.response[u] >= options.grow_threshold) {
+          high[u] = 1;
+          queue.push_back(u);
+        }
+      }
+    }
+  }
+  for (int v = 0; v < nv; ++v) result.high_vertices += high[v];
   std::vector<int> region(nv, -1);
   std::vector<std::vector<int>> regions;
   for (int v = 0; v < nv; ++v) {

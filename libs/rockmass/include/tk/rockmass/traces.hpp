@@ -55,6 +55,9 @@ struct TraceOptions {
   double min_curvature_span = 2.0;  // in the curvature's unit (1/m for mean curvature)
   double min_angle_span_deg = 5.0;
   double response_threshold = 0.6;  // high-response region: r >= this
+  // Hysteresis: vertices with r >= this joined to a high-response region belong to it (0 or >=
+  // the threshold: none)
+  double grow_threshold = 0.55;
   double min_length_m = 0.1;        // shorter paths are removed (Table 3 starts at 0.1 m)
   double min_support = 0.6;         // share of a path's vertices in the high-response region
   double duplicate_share = 0.5;     // a path with more of its length near a longer one is dropped
