@@ -97,6 +97,10 @@ int main(int argc, char** argv) {
     cli.add_option("--min-angle-span-deg", options.min_angle_span_deg,
                    "Least Theta_max - Theta_min of the normalisation [deg]")
         ->capture_default_str();
+    cli.add_option("--max-angle-span-deg", options.max_angle_span_deg,
+                   "Most Theta_max - Theta_min of the normalisation [deg]: a break this large "
+                   "counts in full (0 = no cap)")
+        ->capture_default_str();
     cli.add_option("--threshold", options.response_threshold,
                    "High-response region: combined response >= this (0..1)")
         ->capture_default_str();

@@ -61,8 +61,10 @@ Graph BuildGraph(const io::TriangleMesh& mesh) {
   return g;
 }
 
-// Min-max (eq. 6) or quantile-clipped normalisation to [0, 1].
-std::vector<double> Normalise(const std::vector<double>& x, const TraceOptions& o, double floor) {
+// Min-max (eq. 6) or quantile-clipped normalisation to [0, 1], its span at least `floor` and, when
+// `cap` > 0, at most `cap` (values above lo + cap clip to 1).
+std::vector<double> Normalise(const std::vector<double>& x, const TraceOptions& o, double floor,
+                              double cap = 0) {
   std::vector<double> out(x.size(), 0.0);
   if (x.empty()) return out;
   double lo = *std::min_element(x.begin(), x.end());
@@ -74,7 +76,9 @@ std::vector<double> Normalise(const std::vector<double>& x, const TraceOptions& 
     std::nth_element(sorted.begin(), sorted.begin() + k, sorted.end());
     hi = sorted[k];
   }
-  const double span = std::max(hi - lo, floor) + o.delta;
+  double span = std::max(hi - lo, floor);
+  if (cap > 0) span = std::min(span, std::max(cap, floor));
+  span += o.delta;
   for (std::size_t i = 0; i < x.size(); ++i) out[i] = std::clamp((x[i] - lo) / span, 0.0, 1.0);
   return out;
 }
@@ -290,6 +294,9 @@ bool TraceOptions::Check(std::string* why) const {
   if (!(min_curvature_span >= 0) || !(min_angle_span_deg >= 0 && min_angle_span_deg <= 180)) {
     return fail("--min-curvature-span must be >= 0 and --min-angle-span-deg in [0, 180]");
   }
+  if (!(max_angle_span_deg >= 0 && max_angle_span_deg <= 180)) {
+    return fail("--max-angle-span-deg must be in [0, 180] (0 = no cap)");
+  }
   if (!(response_threshold > 0 && response_threshold < 1)) {
     return fail("--threshold must be in (0, 1)");
   }
@@ -393,7 +400,8 @@ TraceResult ExtractTraces(const io::TriangleMesh& mesh, const TraceOptions& opti
   }
   const std::vector<double> kn = Normalise(curvature, options, options.min_curvature_span);
   const std::vector<double> tn =
-      Normalise(theta, options, options.min_angle_span_deg * M_PI / 180.0);
+      Normalise(theta, options, options.min_angle_span_deg * M_PI / 180.0,
+                options.max_angle_span_deg * M_PI / 180.0);
   const double a = options.weight_curvature, b = options.weight_normal;
   std::vector<double> cost(g.edges.size());
   double edge_sum = 0;

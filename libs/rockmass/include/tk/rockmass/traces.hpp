@@ -54,6 +54,10 @@ struct TraceOptions {
   // whose largest values are small, keeps small responses instead of being stretched to [0, 1].
   double min_curvature_span = 2.0;  // in the curvature's unit (1/m for mean curvature)
   double min_angle_span_deg = 5.0;
+  // Most span of the angle normalisation (0 = none): a break of this many degrees counts in full,
+  // so the 90 deg steps of a pull-out do not push the 20-30 deg creases of other joints below the
+  // threshold.
+  double max_angle_span_deg = 30.0;
   double response_threshold = 0.6;  // high-response region: r >= this
   // Hysteresis: vertices with r >= this joined to a high-response region belong to it (0 or >=
   // the threshold: none)
