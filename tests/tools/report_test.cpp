@@ -124,8 +124,9 @@ TEST(ReportTool, FacePageShowsTracesRecallAndPrecisionFromTheRunReport) {
     tk::io::WritePlyMesh(dir / "grid.ply", GroovedGrid());
     tk::testing::WriteBytes(dir / "truth.json",
                             R"({"traces": [{"points": [[0.5, 2, -0.03], [3.5, 2, -0.03]]}]})");
-    auto r = RunTool("traces", {(dir / "grid.ply").string(), "--truth", (dir / "truth.json").string(),
-                                "-o", (dir / "steps" / data_name).string(), "--report",
+    auto r = RunTool("traces", {(dir / "grid.ply").string(), "--truth",
+                                (dir / "truth.json").string(), "-o",
+                                (dir / "steps" / data_name).string(), "--report",
                                 (dir / "steps" / "traces_report.json").string(), "-q"});
     ASSERT_EQ(r.exit_code, 0) << r.err;
     const auto truth = ReadJson(dir / "steps" / "traces_report.json")["results"]["truth"];

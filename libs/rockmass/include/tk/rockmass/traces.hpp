@@ -5,18 +5,21 @@
 // curvature K (the mesh's `curvature` vertex field when it has one, else computed by
 // tk/rockmass/curvature.hpp) and per edge the normal angle Theta = angle(n_i, n_j) are normalised
 // to [0, 1] over the mesh (eq. 6, 7: min-max, or clipped at a quantile so one spike does not
-// flatten the rest). Edge cost (eq. 5; its exact form is lost in the paper's text, so a family):
+// flatten the rest; the angle's span capped so a strong break counts in full). Edge cost (eq. 5;
+// its exact form is lost in the paper's text, so a family):
 //   kProduct   w = d * (eps + (1 - a K^) (1 - b Theta^))
 //   kInverse   w = d / (eps + a K^ + b Theta^)
 // with d the edge length and K^ the mean of the two vertices' normalised curvature: paths through
 // high curvature and across orientation breaks are cheap.
 // Candidate endpoints: the combined response per vertex r = 1 - (1 - a K^)(1 - b Theta^max)
-// (Theta^max the largest normalised angle of its edges) is thresholded; each connected
-// high-response region is thinned greedily to its skeleton's terminal points (the two ends of
-// its longest geodesic, then the farthest remaining point from the skeleton, branch by branch).
+// (Theta^max the largest normalised angle of its edges) is thresholded with hysteresis; each
+// connected high-response region is thinned greedily to its skeleton's terminal points (the two
+// ends of its longest geodesic, then the farthest remaining point from the skeleton, branch by
+// branch).
 // Dijkstra's algorithm joins each endpoint pair (a branch end to the nearest skeleton vertex).
 // Paths shorter than the minimum length, paths mostly outside the high-response region, and paths
-// mostly within one edge of a longer path (duplicates) are removed.
+// mostly within one edge of a longer path (duplicates) are removed; path ends whose response
+// falls off (a groove's end cap) are trimmed.
 // Per trace: ordered vertices, length (eq. 8), best-fit line and its trend / plunge. Overall:
 // count, total length, length statistics and histogram, density = total length projected on the
 // plane perpendicular to the mean normal / area projected there (eq. 9).
