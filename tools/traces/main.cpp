@@ -97,8 +97,16 @@ int main(int argc, char** argv) {
     cli.add_option("--min-angle-span-deg", options.min_angle_span_deg,
                    "Least Theta_max - Theta_min of the normalisation [deg]")
         ->capture_default_str();
+    cli.add_option("--max-angle-span-deg", options.max_angle_span_deg,
+                   "Most Theta_max - Theta_min of the normalisation [deg]: a break this large "
+                   "counts in full (0 = no cap)")
+        ->capture_default_str();
     cli.add_option("--threshold", options.response_threshold,
                    "High-response region: combined response >= this (0..1)")
+        ->capture_default_str();
+    cli.add_option("--grow-threshold", options.grow_threshold,
+                   "Hysteresis: vertices with a response >= this joined to a high-response "
+                   "region belong to it (0 = none)")
         ->capture_default_str();
     cli.add_option("--min-length-m", options.min_length_m, "Shorter paths are removed [m]")
         ->capture_default_str();
@@ -108,6 +116,10 @@ int main(int argc, char** argv) {
     cli.add_option("--duplicate-share", options.duplicate_share,
                    "A path with more than this share of vertices next to a longer one is a "
                    "duplicate")
+        ->capture_default_str();
+    cli.add_option("--end-trim", options.end_trim,
+                   "Trim a path's end vertices whose response is below this share of the path's "
+                   "median (the rim of a groove's end cap; 0 = none)")
         ->capture_default_str();
     cli.add_option("--min-branch-m", options.min_branch_m,
                    "A skeleton branch must reach at least this far from the rest of it [m]")

@@ -61,8 +61,10 @@ Graph BuildGraph(const io::TriangleMesh& mesh) {
   return g;
 }
 
-// Min-max (eq. 6) or quantile-clipped normalisation to [0, 1].
-std::vector<double> Normalise(const std::vector<double>& x, const TraceOptions& o, double floor) {
+// Min-max (eq. 6) or quantile-clipped normalisation to [0, 1], its span at least `floor` and, when
+// `cap` > 0, at most `cap` (values above lo + cap clip to 1).
+std::vector<double> Normalise(const std::vector<double>& x, const TraceOptions& o, double floor,
+                              double cap = 0) {
   std::vector<double> out(x.size(), 0.0);
   if (x.empty()) return out;
   double lo = *std::min_element(x.begin(), x.end());
@@ -74,7 +76,9 @@ std::vector<double> Normalise(const std::vector<double>& x, const TraceOptions& 
     std::nth_element(sorted.begin(), sorted.begin() + k, sorted.end());
     hi = sorted[k];
   }
-  const double span = std::max(hi - lo, floor) + o.delta;
+  double span = std::max(hi - lo, floor);
+  if (cap > 0) span = std::min(span, std::max(cap, floor));
+  span += o.delta;
   for (std::size_t i = 0; i < x.size(); ++i) out[i] = std::clamp((x[i] - lo) / span, 0.0, 1.0);
   return out;
 }
@@ -290,6 +294,9 @@ bool TraceOptions::Check(std::string* why) const {
   if (!(min_curvature_span >= 0) || !(min_angle_span_deg >= 0 && min_angle_span_deg <= 180)) {
     return fail("--min-curvature-span must be >= 0 and --min-angle-span-deg in [0, 180]");
   }
+  if (!(max_angle_span_deg >= 0 && max_angle_span_deg <= 180)) {
+    return fail("--max-angle-span-deg must be in [0, 180] (0 = no cap)");
+  }
   if (!(response_threshold > 0 && response_threshold < 1)) {
     return fail("--threshold must be in (0, 1)");
   }
@@ -299,6 +306,8 @@ bool TraceOptions::Check(std::string* why) const {
   if (!(duplicate_share > 0 && duplicate_share <= 1)) {
     return fail("--duplicate-share must be in (0, 1]");
   }
+  if (!(end_trim >= 0 && end_trim <= 1)) return fail("--end-trim must be in [0, 1]");
+  if (!(grow_threshold >= 0 && grow_threshold < 1)) return fail("--grow-threshold must be in [0, 1)");
   if (max_branches < 0 || max_branches > 1000) return fail("--max-branches must be in [0, 1000]");
   if (smooth_half_window < 0 || smooth_half_window > 50) return fail("--smooth must be in [0, 50]");
   if (!(up.norm() > 0) || !up.allFinite()) return fail("--up must be a non-zero vector");
@@ -391,7 +400,8 @@ TraceResult ExtractTraces(const io::TriangleMesh& mesh, const TraceOptions& opti
   }
   const std::vector<double> kn = Normalise(curvature, options, options.min_curvature_span);
   const std::vector<double> tn =
-      Normalise(theta, options, options.min_angle_span_deg * M_PI / 180.0);
+      Normalise(theta, options, options.min_angle_span_deg * M_PI / 180.0,
+                options.max_angle_span_deg * M_PI / 180.0);
   const double a = options.weight_curvature, b = options.weight_normal;
   std::vector<double> cost(g.edges.size());
   double edge_sum = 0;
@@ -414,8 +424,26 @@ TraceResult ExtractTraces(const io::TriangleMesh& mesh, const TraceOptions& opti
     const double k = std::min(1.0, a * kn[v]), t = std::min(1.0, b * tmax);
     result.response[v] = 1 - (1 - k) * (1 - t);
     high[v] = result.response[v] >= options.response_threshold;
-    result.high_vertices += high[v];
   }
+  // Hysteresis: a region also holds the vertices above the lower threshold connected to it, so a
+  // crease whose response dips between mesh vertices (a jagged, chamfered edge) stays one region.
+  if (options.grow_threshold > 0 && options.grow_threshold < options.response_threshold) {
+    std::vector<int> queue;
+    for (int v = 0; v < nv; ++v) {
+      if (high[v]) queue.push_back(v);
+    }
+    for (std::size_t q = 0; q < queue.size(); ++q) {
+      const int x = queue[q];
+      for (int i = g.start[x]; i < g.start[x + 1]; ++i) {
+        const int u = g.to[i];
+        if (!high[u] && result.response[u] >= options.grow_threshold) {
+          high[u] = 1;
+          queue.push_back(u);
+        }
+      }
+    }
+  }
+  for (int v = 0; v < nv; ++v) result.high_vertices += high[v];
   std::vector<int> region(nv, -1);
   std::vector<std::vector<int>> regions;
   for (int v = 0; v < nv; ++v) {
@@ -501,8 +529,19 @@ TraceResult ExtractTraces(const io::TriangleMesh& mesh, const TraceOptions& opti
       ++result.removed_duplicate;
       continue;
     }
-    // Trim the parts that run along an accepted trace (a branch's junction end).
     std::size_t first = 0, last = p.size();
+    // Trim the ends where the response falls off: a region's extremities lie on the rim of the
+    // crease's end cap, up to a groove half-width beyond where the crease itself ends.
+    if (options.end_trim > 0) {
+      std::vector<double> r;
+      r.reserve(p.size());
+      for (int v : p) r.push_back(result.response[v]);
+      std::nth_element(r.begin(), r.begin() + r.size() / 2, r.end());
+      const double floor = options.end_trim * r[r.size() / 2];
+      while (first + 1 < last && result.response[p[first]] < floor) ++first;
+      while (last - 1 > first + 1 && result.response[p[last - 1]] < floor) --last;
+    }
+    // Trim the parts that run along an accepted trace (a branch's junction end).
     while (first + 1 < last && covered[p[first]] && covered[p[first + 1]]) ++first;
     while (last - 1 > first + 1 && covered[p[last - 1]] && covered[p[last - 2]]) --last;
     Trace t;

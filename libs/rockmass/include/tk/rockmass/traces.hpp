@@ -5,18 +5,21 @@
 // curvature K (the mesh's `curvature` vertex field when it has one, else computed by
 // tk/rockmass/curvature.hpp) and per edge the normal angle Theta = angle(n_i, n_j) are normalised
 // to [0, 1] over the mesh (eq. 6, 7: min-max, or clipped at a quantile so one spike does not
-// flatten the rest). Edge cost (eq. 5; its exact form is lost in the paper's text, so a family):
+// flatten the rest; the angle's span capped so a strong break counts in full). Edge cost (eq. 5;
+// its exact form is lost in the paper's text, so a family):
 //   kProduct   w = d * (eps + (1 - a K^) (1 - b Theta^))
 //   kInverse   w = d / (eps + a K^ + b Theta^)
 // with d the edge length and K^ the mean of the two vertices' normalised curvature: paths through
 // high curvature and across orientation breaks are cheap.
 // Candidate endpoints: the combined response per vertex r = 1 - (1 - a K^)(1 - b Theta^max)
-// (Theta^max the largest normalised angle of its edges) is thresholded; each connected
-// high-response region is thinned greedily to its skeleton's terminal points (the two ends of
-// its longest geodesic, then the farthest remaining point from the skeleton, branch by branch).
+// (Theta^max the largest normalised angle of its edges) is thresholded with hysteresis; each
+// connected high-response region is thinned greedily to its skeleton's terminal points (the two
+// ends of its longest geodesic, then the farthest remaining point from the skeleton, branch by
+// branch).
 // Dijkstra's algorithm joins each endpoint pair (a branch end to the nearest skeleton vertex).
 // Paths shorter than the minimum length, paths mostly outside the high-response region, and paths
-// mostly within one edge of a longer path (duplicates) are removed.
+// mostly within one edge of a longer path (duplicates) are removed; path ends whose response
+// falls off (a groove's end cap) are trimmed.
 // Per trace: ordered vertices, length (eq. 8), best-fit line and its trend / plunge. Overall:
 // count, total length, length statistics and histogram, density = total length projected on the
 // plane perpendicular to the mean normal / area projected there (eq. 9).
@@ -54,10 +57,20 @@ struct TraceOptions {
   // whose largest values are small, keeps small responses instead of being stretched to [0, 1].
   double min_curvature_span = 2.0;  // in the curvature's unit (1/m for mean curvature)
   double min_angle_span_deg = 5.0;
+  // Most span of the angle normalisation (0 = none): a break of this many degrees counts in full,
+  // so the 90 deg steps of a pull-out do not push the 20-30 deg creases of other joints below the
+  // threshold.
+  double max_angle_span_deg = 30.0;
   double response_threshold = 0.6;  // high-response region: r >= this
+  // Hysteresis: vertices with r >= this joined to a high-response region belong to it (0 or >=
+  // the threshold: none)
+  double grow_threshold = 0.55;
   double min_length_m = 0.1;        // shorter paths are removed (Table 3 starts at 0.1 m)
   double min_support = 0.6;         // share of a path's vertices in the high-response region
   double duplicate_share = 0.5;     // a path with more of its length near a longer one is dropped
+  // A path's end vertices with a response below this share of the path's median response are
+  // trimmed (the end cap of a groove: its rim is high-response but lies beyond the crease's end).
+  double end_trim = 0.9;            // 0 = no trimming
   int max_branches = 12;            // skeleton branches per region
   double min_branch_m = 0.2;        // a skeleton branch reaches at least this far from the rest
   // Half-window of the moving average along a path before its length is measured: a path on
