@@ -15,6 +15,7 @@
 
 #include "tk/core/error.hpp"
 #include "tk/core/parallel.hpp"
+#include "tk/core/timing.hpp"
 #include "tk/io/colmap_model.hpp"
 
 namespace tk::mvs {
@@ -127,10 +128,9 @@ DensifyRun RunDensify(const DensifyOptions& options, tk::core::Progress& progres
   const auto t0 = std::chrono::steady_clock::now();
   const double cpu0 = CpuSeconds();
   auto lap = [&, last = t0](const std::string& stage) mutable {
-    const auto now = std::chrono::steady_clock::now();
-    run.stage_seconds[stage] = std::chrono::duration<double>(now - last).count();
+    run.stage_seconds[stage] = core::Seconds(last);
     run.stage_peak_rss_mb[stage] = PeakRssMb();
-    last = now;
+    last = std::chrono::steady_clock::now();
   };
 
   const io::ColmapModel model = io::ReadColmapModel(options.model);

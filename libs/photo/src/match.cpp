@@ -25,6 +25,7 @@
 #include "tk/core/error.hpp"
 #include "tk/core/parallel.hpp"
 #include "tk/core/random.hpp"
+#include "tk/core/timing.hpp"
 #include "tk/io/colmap_database.hpp"
 #include "tk/geometry/estimators.hpp"
 
@@ -895,9 +896,8 @@ MatchRun RunMatch(const MatchRunOptions& options, const std::vector<ImageInput>&
     progress.Advance();
   });
   progress.Finish();
-  const auto t2 = std::chrono::steady_clock::now();
   run.seconds_features = std::chrono::duration<double>(t1 - t0).count();
-  run.seconds_matching = std::chrono::duration<double>(t2 - t1).count();
+  run.seconds_matching = core::Seconds(t1);
   std::vector<double> all_t, all_i;
   for (std::size_t p = 0; p < pairs.size(); ++p) {
     for (std::size_t k = 0; k < tentative[p].size(); ++k) {

@@ -11,6 +11,7 @@
 #include "tk/core/error.hpp"
 #include "tk/core/parallel.hpp"
 #include "tk/core/random.hpp"
+#include "tk/core/timing.hpp"
 #include "tk/segmentation/network.hpp"
 #include "tk/segmentation/sampling.hpp"
 
@@ -339,7 +340,7 @@ void Network::Train(const std::vector<TrainBlock>& blocks, const TrainOptions& o
     log.loss = loss_sum / steps;
     log.lr = lr;
     log.accuracy = correct / total;
-    log.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    log.seconds = core::Seconds(t0);
     if (!std::isfinite(log.loss)) throw Error("training diverged (loss is not finite at epoch " + std::to_string(epoch) + ")");
     on_epoch(log);
   }

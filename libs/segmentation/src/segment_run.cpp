@@ -12,6 +12,7 @@
 #include "tk/core/parallel.hpp"
 #include "tk/core/random.hpp"
 #include "tk/core/statistics.hpp"
+#include "tk/core/timing.hpp"
 #include "tk/geometry/point_index.hpp"
 #include "tk/io/point_cloud_io.hpp"
 #include "tk/segmentation/metrics.hpp"
@@ -288,7 +289,7 @@ void RunSegmentTrain(const SegmentTrainOptions& o, core::Progress& progress, nlo
   progress.Start("train", static_cast<std::uint64_t>(std::max(0, epochs_to_run)));
   net.Train(blocks, o.train, first_epoch, [&](const EpochLog& log) {
     ++done;
-    const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    const double elapsed = core::Seconds(t0);
     const double eta = elapsed / done * (epochs_to_run - done);
     core::LogInfo("epoch " + std::to_string(log.epoch) + "/" + std::to_string(o.train.epochs) + " loss " +
                   Fmt("%.4f", log.loss) + " acc " + Fmt("%.3f", log.accuracy) + " lr " + Fmt("%.2e", log.lr) + " " +
@@ -306,7 +307,7 @@ void RunSegmentTrain(const SegmentTrainOptions& o, core::Progress& progress, nlo
     progress.Advance();
   });
   progress.Finish();
-  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  const double seconds = core::Seconds(t0);
 
   json model;
   model["format"] = kFormat;
@@ -468,7 +469,7 @@ void RunSegmentPredict(const SegmentPredictOptions& o, core::Progress& progress,
       conf[i] = sum > 0 ? a[best] / sum : 0.0f;
     }
   }
-  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  const double seconds = core::Seconds(t0);
   // Output: the input cloud plus class, label, confidence.
   io::ScalarField& fc = cloud.AddField("class", io::ScalarType::kUInt8);
   for (std::size_t i = 0; i < n; ++i) fc.values[i] = cls[i];

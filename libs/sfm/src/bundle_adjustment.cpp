@@ -12,6 +12,7 @@
 #include <set>
 
 #include "tk/core/error.hpp"
+#include "tk/core/timing.hpp"
 
 namespace tk::sfm {
 namespace {
@@ -404,7 +405,7 @@ BundleAdjustmentSummary BundleAdjust(const BundleAdjustmentConfig& config,
   summary.usable = ceres_summary.IsSolutionUsable();
   summary.message = ceres_summary.message;
   summary.seconds =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+      core::Seconds(start);
   return summary;
 }
 
