@@ -220,6 +220,27 @@ Integrals Integrate(const Basis1D& bf, int i, const Basis1D& bg, int j, bool who
 // Restriction/prolongation weights of a parent I to its children 2I-1+k, k = 0..3.
 constexpr double kChildW[4] = {0.25, 0.75, 0.75, 0.25};
 
+// Per-axis 1D integral tables of one depth: [i - lo][offset] (see Level::same and cross).
+using AxisTable = std::vector<std::array<Integrals, 5>>;
+// The three 1D integrals of the node (x, y, z) with the node at table offsets (ox, oy, oz).
+struct Tables3 {
+  const Integrals& x;
+  const Integrals& y;
+  const Integrals& z;
+};
+inline Tables3 TablesAt(const AxisTable& t, int lo, int x, int y, int z, int ox, int oy, int oz) {
+  return {t[static_cast<std::size_t>(x - lo)][static_cast<std::size_t>(ox)],
+          t[static_cast<std::size_t>(y - lo)][static_cast<std::size_t>(oy)],
+          t[static_cast<std::size_t>(z - lo)][static_cast<std::size_t>(oz)]};
+}
+// <grad B_a, grad B_q> and <grad B_a, v B_q> of the two tensor-product functions.
+inline double Stiffness(const Tables3& t) {
+  return t.x.dd * t.y.mm * t.z.mm + t.x.mm * t.y.dd * t.z.mm + t.x.mm * t.y.mm * t.z.dd;
+}
+inline double DivergenceOf(const Tables3& t, const Eigen::Vector3d& v) {
+  return v[0] * t.x.dm * t.y.mm * t.z.mm + v[1] * t.x.mm * t.y.dm * t.z.mm + v[2] * t.x.mm * t.y.mm * t.z.dm;
+}
+
 struct Sample {
   Eigen::Vector3d u;  // in the unit cube
   Eigen::Vector3d n;
@@ -267,7 +288,7 @@ struct Level {
   KeyMap row_index;
   // 1D tables, indexed [i - lo][delta + 2] for same-depth pairs (j = i + delta) and
   // [i - lo][I - (FloorHalf(i) - 2)] for the parent depth.
-  std::vector<std::array<Integrals, 5>> same, cross;
+  AxisTable same, cross;
   std::vector<Rep> reps;
   std::vector<std::int32_t> node_rep_begin, node_reps;  // reps touching each node (CSR)
   double alpha = 0;
@@ -465,10 +486,7 @@ class Solver {
   void Extract(PoissonResult* result);
 
   double Kernel3(const Level& L, int x, int y, int z, int dx, int dy, int dz) const {
-    const auto& tx = L.same[static_cast<std::size_t>(x - L.basis.lo)][static_cast<std::size_t>(dx + 2)];
-    const auto& ty = L.same[static_cast<std::size_t>(y - L.basis.lo)][static_cast<std::size_t>(dy + 2)];
-    const auto& tz = L.same[static_cast<std::size_t>(z - L.basis.lo)][static_cast<std::size_t>(dz + 2)];
-    return tx.dd * ty.mm * tz.mm + tx.mm * ty.dd * tz.mm + tx.mm * ty.mm * tz.dd;
+    return Stiffness(TablesAt(L.same, L.basis.lo, x, y, z, dx + 2, dy + 2, dz + 2));
   }
 
   PoissonOptions opt_;
@@ -572,16 +590,12 @@ void Solver::BuildTables(Level* L, const Level* parent) {
 }
 
 void FillInterior(Level* L) {
-  const int mid = (L->basis.lo + L->basis.hi) / 2 - L->basis.lo;
+  const int mid = (L->basis.lo + L->basis.hi) / 2;
   for (int dx = -2; dx <= 2; ++dx)
     for (int dy = -2; dy <= 2; ++dy)
-      for (int dz = -2; dz <= 2; ++dz) {
-        const auto& tx = L->same[static_cast<std::size_t>(mid)][static_cast<std::size_t>(dx + 2)];
-        const auto& ty = L->same[static_cast<std::size_t>(mid)][static_cast<std::size_t>(dy + 2)];
-        const auto& tz = L->same[static_cast<std::size_t>(mid)][static_cast<std::size_t>(dz + 2)];
+      for (int dz = -2; dz <= 2; ++dz)
         L->interior[static_cast<std::size_t>((dx + 2) * 25 + (dy + 2) * 5 + dz + 2)] =
-            tx.dd * ty.mm * tz.mm + tx.mm * ty.dd * tz.mm + tx.mm * ty.mm * tz.dd;
-      }
+            Stiffness(TablesAt(L->same, L->basis.lo, mid, mid, mid, dx + 2, dy + 2, dz + 2));
 }
 
 void Solver::BuildLevels() {
@@ -855,12 +869,8 @@ void Solver::Divergence() {
       ring.keys = cells;
       BuildRows(&ring);
       SweepStencil(ring, L, [&](int a, int q, int dx, int dy, int dz, int x, int y, int z) {
-        const auto& v = L.V[static_cast<std::size_t>(q)];
-        const auto& tx = L.same[static_cast<std::size_t>(x - L.basis.lo)][static_cast<std::size_t>(dx + 2)];
-        const auto& ty = L.same[static_cast<std::size_t>(y - L.basis.lo)][static_cast<std::size_t>(dy + 2)];
-        const auto& tz = L.same[static_cast<std::size_t>(z - L.basis.lo)][static_cast<std::size_t>(dz + 2)];
-        E[static_cast<std::size_t>(a)] += v[0] * tx.dm * ty.mm * tz.mm + v[1] * tx.mm * ty.dm * tz.mm +
-                                          v[2] * tx.mm * ty.mm * tz.dm;
+        E[static_cast<std::size_t>(a)] += DivergenceOf(
+            TablesAt(L.same, L.basis.lo, x, y, z, dx + 2, dy + 2, dz + 2), L.V[static_cast<std::size_t>(q)]);
       });
     }
     core::ParallelFor(0, static_cast<std::int64_t>(cells.size()), [&](std::int64_t t) {
@@ -931,12 +941,8 @@ void Solver::Divergence() {
     }
     L.U.assign(L.size(), Eigen::Vector3d::Zero());
     SweepStencil<true>(L, C, [&](int a, int q, int dx, int dy, int dz, int x, int y, int z) {
-      const auto& rx = L.cross[static_cast<std::size_t>(x - L.basis.lo)][static_cast<std::size_t>(dx + 2)];
-      const auto& ry = L.cross[static_cast<std::size_t>(y - L.basis.lo)][static_cast<std::size_t>(dy + 2)];
-      const auto& rz = L.cross[static_cast<std::size_t>(z - L.basis.lo)][static_cast<std::size_t>(dz + 2)];
-      const auto& w = W[static_cast<std::size_t>(q)];
-      L.b[static_cast<std::size_t>(a)] += w[0] * rx.dm * ry.mm * rz.mm + w[1] * rx.mm * ry.dm * rz.mm +
-                                          w[2] * rx.mm * ry.mm * rz.dm;
+      L.b[static_cast<std::size_t>(a)] += DivergenceOf(
+          TablesAt(L.cross, L.basis.lo, x, y, z, dx + 2, dy + 2, dz + 2), W[static_cast<std::size_t>(q)]);
     });
     Prolongate(C, W, &L, &L.U, Eigen::Vector3d(Eigen::Vector3d::Zero()));
     if (li > 1) {
@@ -949,6 +955,22 @@ void Solver::Divergence() {
   }
 }
 
+
+// out[t] += scale * sum of B_t(p_r) phi[r] over the merged points r whose functions include node
+// t (the transpose of evaluating at the merged points; gathered per node, so deterministic).
+void GatherScreening(const Level& L, const std::vector<double>& phi, double scale,
+                     std::vector<double>* out) {
+  core::ParallelFor(0, static_cast<std::int64_t>(L.size()), [&](std::int64_t t) {
+    int x, y, z;
+    UnpackKey(L.keys[static_cast<std::size_t>(t)], &x, &y, &z);
+    double s = 0;
+    for (int k = L.node_rep_begin[static_cast<std::size_t>(t)]; k < L.node_rep_begin[static_cast<std::size_t>(t) + 1]; ++k) {
+      const int r = L.node_reps[static_cast<std::size_t>(k)];
+      s += NodeWeight(L.reps[static_cast<std::size_t>(r)].pb, x, y, z) * phi[static_cast<std::size_t>(r)];
+    }
+    (*out)[static_cast<std::size_t>(t)] += scale * s;
+  });
+}
 
 void Solver::ApplyOperator(const Level& L, const std::vector<double>& u,
                            std::vector<double>* out) const {
@@ -974,16 +996,7 @@ void Solver::ApplyOperator(const Level& L, const std::vector<double>& u,
         }
     phi[static_cast<std::size_t>(r)] = v * rep.weight;
   });
-  core::ParallelFor(0, static_cast<std::int64_t>(L.size()), [&](std::int64_t t) {
-    int x, y, z;
-    UnpackKey(L.keys[static_cast<std::size_t>(t)], &x, &y, &z);
-    double s = 0;
-    for (int k = L.node_rep_begin[static_cast<std::size_t>(t)]; k < L.node_rep_begin[static_cast<std::size_t>(t) + 1]; ++k) {
-      const int r = L.node_reps[static_cast<std::size_t>(k)];
-      s += NodeWeight(L.reps[static_cast<std::size_t>(r)].pb, x, y, z) * phi[static_cast<std::size_t>(r)];
-    }
-    (*out)[static_cast<std::size_t>(t)] += L.alpha * s;
-  });
+  GatherScreening(L, phi, L.alpha, out);
 }
 
 void Solver::SolveLevel(int li, PoissonLevelStats* stats) {
@@ -998,11 +1011,8 @@ void Solver::SolveLevel(int li, PoissonLevelStats* stats) {
     // Coupling to the coarser solution: stiffness through the parent-depth tables, screening
     // through chi_{<d} at this depth's sample positions.
     SweepStencil<true>(L, C, [&](int a, int q, int dx, int dy, int dz, int x, int y, int z) {
-      const auto& rx = L.cross[static_cast<std::size_t>(x - L.basis.lo)][static_cast<std::size_t>(dx + 2)];
-      const auto& ry = L.cross[static_cast<std::size_t>(y - L.basis.lo)][static_cast<std::size_t>(dy + 2)];
-      const auto& rz = L.cross[static_cast<std::size_t>(z - L.basis.lo)][static_cast<std::size_t>(dz + 2)];
-      const double k = rx.dd * ry.mm * rz.mm + rx.mm * ry.dd * rz.mm + rx.mm * ry.mm * rz.dd;
-      rhs[static_cast<std::size_t>(a)] -= k * C.T[static_cast<std::size_t>(q)];
+      rhs[static_cast<std::size_t>(a)] -=
+          Stiffness(TablesAt(L.cross, L.basis.lo, x, y, z, dx + 2, dy + 2, dz + 2)) * C.T[static_cast<std::size_t>(q)];
     });
     if (L.alpha > 0) {
       std::vector<double> phi(L.reps.size());
@@ -1019,16 +1029,7 @@ void Solver::SolveLevel(int li, PoissonLevelStats* stats) {
             }
         phi[static_cast<std::size_t>(r)] = v * rep.weight;
       });
-      core::ParallelFor(0, static_cast<std::int64_t>(L.size()), [&](std::int64_t t) {
-        int x, y, z;
-        UnpackKey(L.keys[static_cast<std::size_t>(t)], &x, &y, &z);
-        double s = 0;
-        for (int k = L.node_rep_begin[static_cast<std::size_t>(t)]; k < L.node_rep_begin[static_cast<std::size_t>(t) + 1]; ++k) {
-          const int r = L.node_reps[static_cast<std::size_t>(k)];
-          s += NodeWeight(L.reps[static_cast<std::size_t>(r)].pb, x, y, z) * phi[static_cast<std::size_t>(r)];
-        }
-        rhs[static_cast<std::size_t>(t)] -= L.alpha * s;
-      });
+      GatherScreening(L, phi, -L.alpha, &rhs);
     }
   }
   const std::int64_t n = static_cast<std::int64_t>(L.size());
@@ -1174,6 +1175,28 @@ void CubeLoops(int cx, int cy, int cz, const double v[8], double iso, std::vecto
   }
 }
 
+// Where chi crosses iso on a finest-depth edge, as a share of the edge from its first corner.
+// Every function of every depth is a quadratic polynomial between two neighbouring corners of
+// the finest grid (the B-splines' knots are cell boundaries), so chi on the edge is the quadratic
+// through its values at the two corners and the midpoint, and its root is exact; linear
+// interpolation between the corners instead errs by up to a quarter of the quadratic term.
+double EdgeRoot(double va, double vm, double vb, double iso) {
+  const double c = va - iso;
+  const double b = -3 * va + 4 * vm - vb;
+  const double a = 2 * va - 4 * vm + 2 * vb;
+  const double linear = vb != va ? (iso - va) / (vb - va) : 0.5;
+  if (std::abs(a) <= 1e-12 * (std::abs(b) + std::abs(c))) return std::clamp(linear, 0.0, 1.0);
+  const double disc = b * b - 4 * a * c;
+  if (disc < 0) return std::clamp(linear, 0.0, 1.0);
+  // The numerically stable pair of roots; the one in [0, 1] (the corners differ in sign, so
+  // exactly one is, up to rounding).
+  const double sq = std::sqrt(disc);
+  const double qq = -0.5 * (b + (b >= 0 ? sq : -sq));
+  const double r1 = qq / a, r2 = qq != 0 ? c / qq : r1;
+  auto dist = [](double t) { return t < 0 ? -t : (t > 1 ? t - 1 : 0.0); };
+  return std::clamp(dist(r1) <= dist(r2) ? r1 : r2, 0.0, 1.0);
+}
+
 void Solver::Extract(PoissonResult* result) {
   const int n = 1 << depth_;
   const double inv_n = 1.0 / n;
@@ -1292,10 +1315,11 @@ void Solver::Extract(PoissonResult* result) {
     g1[axis] += 1;
     const double va = values[static_cast<std::size_t>(corner_index.Find(corner_key(gx, gy, gz)))];
     const double vb = values[static_cast<std::size_t>(corner_index.Find(corner_key(g1[0], g1[1], g1[2])))];
-    double a = vb != va ? (iso - va) / (vb - va) : 0.5;
-    a = std::clamp(a, 0.0, 1.0);
     Eigen::Vector3d u(gx, gy, gz);
-    u[axis] += a;
+    Eigen::Vector3d mid = u;
+    mid[axis] += 0.5;
+    const double vm = EvaluateAt(mid * inv_n);
+    u[axis] += EdgeRoot(va, vm, vb, iso);
     u *= inv_n;
     mesh.vertices.positions[static_cast<std::size_t>(t)] = cube_min_ + cube_side_ * u;
     density.values[static_cast<std::size_t>(t)] = DensityAt(u) * density_scale_;
@@ -1382,6 +1406,31 @@ PoissonResult ReconstructPoisson(const std::vector<Eigen::Vector3d>& points,
   return solver.Run();
 }
 
+namespace {
+// The component root of every vertex, over the faces with keep[f] (every face when keep is
+// empty) joined where they share a vertex (union-find); unused vertices are their own roots.
+std::vector<std::int32_t> FaceComponents(const io::TriangleMesh& mesh, const std::vector<char>& keep) {
+  std::vector<std::int32_t> parent(mesh.vertices.size());
+  std::iota(parent.begin(), parent.end(), 0);
+  auto find = [&](std::int32_t a) {
+    while (parent[static_cast<std::size_t>(a)] != a) {
+      parent[static_cast<std::size_t>(a)] = parent[static_cast<std::size_t>(parent[static_cast<std::size_t>(a)])];
+      a = parent[static_cast<std::size_t>(a)];
+    }
+    return a;
+  };
+  for (std::size_t f = 0; f < mesh.faces.size(); ++f) {
+    if (!keep.empty() && !keep[f]) continue;
+    const auto& t = mesh.faces[f];
+    const auto a = find(t[0]);
+    parent[static_cast<std::size_t>(find(t[1]))] = a;
+    parent[static_cast<std::size_t>(find(t[2]))] = a;
+  }
+  for (std::size_t v = 0; v < parent.size(); ++v) parent[v] = find(static_cast<std::int32_t>(v));
+  return parent;
+}
+}  // namespace
+
 MeshCheck CheckMesh(const io::TriangleMesh& mesh) {
   MeshCheck check;
   struct HalfEdge {
@@ -1442,25 +1491,13 @@ MeshCheck CheckMesh(const io::TriangleMesh& mesh) {
   check.euler_characteristic = static_cast<std::int64_t>(mesh.vertices.size()) -
                                static_cast<std::int64_t>(edges) +
                                static_cast<std::int64_t>(mesh.faces.size());
-  // Components: union-find over faces sharing a vertex.
-  std::vector<std::int32_t> parent(mesh.vertices.size());
-  std::iota(parent.begin(), parent.end(), 0);
-  auto find = [&](std::int32_t a) {
-    while (parent[static_cast<std::size_t>(a)] != a) {
-      parent[static_cast<std::size_t>(a)] = parent[static_cast<std::size_t>(parent[static_cast<std::size_t>(a)])];
-      a = parent[static_cast<std::size_t>(a)];
-    }
-    return a;
-  };
+  // Components: faces sharing a vertex.
+  const std::vector<std::int32_t> root = FaceComponents(mesh, {});
   std::vector<char> used(mesh.vertices.size(), 0);
-  for (const auto& f : mesh.faces) {
+  for (const auto& f : mesh.faces)
     for (int k = 0; k < 3; ++k) used[static_cast<std::size_t>(f[k])] = 1;
-    const auto a = find(f[0]);
-    parent[static_cast<std::size_t>(find(f[1]))] = a;
-    parent[static_cast<std::size_t>(find(f[2]))] = a;
-  }
-  for (std::size_t v = 0; v < parent.size(); ++v)
-    if (used[v] && find(static_cast<std::int32_t>(v)) == static_cast<std::int32_t>(v)) ++check.components;
+  for (std::size_t v = 0; v < root.size(); ++v)
+    if (used[v] && root[v] == static_cast<std::int32_t>(v)) ++check.components;
   return check;
 }
 
@@ -1478,22 +1515,8 @@ TrimStats TrimMesh(const TrimOptions& options, io::TriangleMesh* mesh) {
   }
   // Components of the kept faces (sharing an edge or a vertex) and their areas.
   const auto& P = mesh->vertices.positions;
-  std::vector<std::int32_t> parent(P.size());
-  std::iota(parent.begin(), parent.end(), 0);
-  auto find = [&](std::int32_t a) {
-    while (parent[static_cast<std::size_t>(a)] != a) {
-      parent[static_cast<std::size_t>(a)] = parent[static_cast<std::size_t>(parent[static_cast<std::size_t>(a)])];
-      a = parent[static_cast<std::size_t>(a)];
-    }
-    return a;
-  };
-  for (std::size_t f = 0; f < mesh->faces.size(); ++f) {
-    if (!keep[f]) continue;
-    const auto& t = mesh->faces[f];
-    const auto a = find(t[0]);
-    parent[static_cast<std::size_t>(find(t[1]))] = a;
-    parent[static_cast<std::size_t>(find(t[2]))] = a;
-  }
+  const std::vector<std::int32_t> root = FaceComponents(*mesh, keep);
+  auto find = [&](std::int32_t a) { return root[static_cast<std::size_t>(a)]; };
   std::vector<double> area(P.size(), 0.0);
   for (std::size_t f = 0; f < mesh->faces.size(); ++f) {
     if (!keep[f]) continue;
