@@ -138,6 +138,51 @@ TEST(PoissonTool, CropBoxOutlierFilterAndRelativeTrim) {
   }
 }
 
+// A plane that six images agree on, and a sheet of 40 points 0.2 above it that only two agree on
+// (a photogrammetric ghost surface): --min-images 3 drops the sheet, and with it the surface it
+// carried; without the field --min-images is an error naming the file.
+TEST(PoissonTool, MinImagesDropsThePointsFewImagesAgreeOn) {
+  TempDir dir;
+  testing::Cloud c;
+  for (int i = 0; i < 40; ++i)
+    for (int j = 0; j < 40; ++j) {
+      c.points.emplace_back(i / 39.0, j / 39.0, 0.0);
+      c.normals.emplace_back(0, 0, 1);
+    }
+  for (int k = 0; k < 40; ++k) {
+    c.points.emplace_back(0.3 + 0.01 * (k % 8), 0.3 + 0.01 * (k / 8), 0.2);
+    c.normals.emplace_back(0, 0, 1);
+  }
+  io::PointCloud cloud = ToCloud(c, true);
+  auto& images = cloud.AddField("num_images", io::ScalarType::kUInt16, 6.0);
+  for (std::size_t k = 1600; k < cloud.size(); ++k) images.values[k] = 2;
+  io::WritePly(dir / "plane.ply", cloud);
+  const auto r = RunTool("poisson", {(dir / "plane.ply").string(), "-o", (dir / "m.ply").string(),
+                                     "--depth", "5", "--min-images", "3", "--trim-relative", "0.5",
+                                     "--report", (dir / "r.json").string()});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto res = ReadJson(dir / "r.json")["results"];
+  EXPECT_EQ(res["min_images"]["removed"].get<int>(), 40);
+  const io::TriangleMesh mesh = io::ReadPlyMesh(dir / "m.ply");
+  ASSERT_GT(mesh.faces.size(), 100u);
+  // Every vertex on the plane (within a tenth of a cell of the 1.1-wide cube at depth 5).
+  for (const auto& v : mesh.vertices.positions) ASSERT_LT(std::abs(v.z()), 0.1 * 1.1 / 32) << v.transpose();
+  // Without it the ghost sheet makes surface of its own.
+  const auto all = RunTool("poisson", {(dir / "plane.ply").string(), "-o", (dir / "all.ply").string(),
+                                       "--depth", "5", "--trim-relative", "0.5"});
+  ASSERT_EQ(all.exit_code, 0) << all.err;
+  double highest = 0;
+  for (const auto& v : io::ReadPlyMesh(dir / "all.ply").vertices.positions) highest = std::max(highest, v.z());
+  EXPECT_GT(highest, 0.1);
+  io::WritePly(dir / "bare.ply", ToCloud(c, true));
+  const auto bare = RunTool("poisson", {(dir / "bare.ply").string(), "-o", (dir / "b.ply").string(),
+                                        "--depth", "5", "--min-images", "3"});
+  EXPECT_EQ(bare.exit_code, 1) << bare.err;
+  EXPECT_NE(bare.err.find("bare.ply"), std::string::npos) << bare.err;
+  EXPECT_NE(bare.err.find("num_images"), std::string::npos) << bare.err;
+  EXPECT_FALSE(std::filesystem::exists(dir / "b.ply"));
+}
+
 TEST(PoissonTool, BadInputsExitOneNamingTheFileWithoutOutput) {
   TempDir dir;
   testing::Cloud three;

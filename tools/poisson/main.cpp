@@ -89,6 +89,10 @@ int main(int argc, char** argv) {
                    "the tunnel frame)")
         ->delimiter(',')
         ->expected(6);
+    cli.add_option("--min-images", options.min_images,
+                   "Use only the points whose `num_images` field (densify: the images that agree "
+                   "on the point) is at least this; 0 = every point")
+        ->capture_default_str();
     cli.add_option("--outlier-neighbours", options.outlier_neighbours,
                    "Drop isolated points first: a point whose mean distance to this many "
                    "nearest points is more than --outlier-sigma standard deviations above the "

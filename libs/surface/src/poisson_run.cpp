@@ -44,6 +44,10 @@ bool PoissonRunOptions::Check(std::string* why) const {
     if (why) *why = "give --trim or --trim-relative, not both";
     return false;
   }
+  if (min_images < 0) {
+    if (why) *why = "--min-images must be >= 0";
+    return false;
+  }
   if (normal_neighbours < 3) {
     if (why) *why = "--normal-neighbours must be >= 3";
     return false;
@@ -65,6 +69,26 @@ PoissonRun RunPoisson(const io::PointCloud& cloud, const PoissonRunOptions& opti
   auto t0 = Clock::now();
   std::vector<Eigen::Vector3d> positions = cloud.positions;
   std::vector<Eigen::Vector3f> normals = cloud.normals;
+  if (options.min_images > 0) {
+    const io::ScalarField* images = cloud.FindField("num_images");
+    if (!images) {
+      throw Error(source + ": --min-images needs a per-point `num_images` field (densify writes one)");
+    }
+    std::size_t kept = 0;
+    for (std::size_t i = 0; i < positions.size(); ++i) {
+      if (!(images->values[i] >= options.min_images)) continue;
+      positions[kept] = positions[i];
+      if (!normals.empty()) normals[kept] = normals[i];
+      ++kept;
+    }
+    run.few_images = positions.size() - kept;
+    positions.resize(kept);
+    if (!normals.empty()) normals.resize(kept);
+    if (kept < 4) {
+      throw Error(source + ": " + std::to_string(kept) + " points are seen in at least " +
+                  std::to_string(options.min_images) + " images (--min-images); a surface needs at least 4");
+    }
+  }
   if (!options.crop_box.empty()) {
     const auto& b = options.crop_box;
     std::size_t kept = 0;
@@ -199,6 +223,7 @@ nlohmann::json PoissonResultsJson(const PoissonRun& run, const PoissonRunOptions
   j["before_trim"] = CheckJson(run.before_trim);
   j["after_trim"] = CheckJson(run.after_trim);
   j["crop"] = {{"box", options.crop_box}, {"removed", run.cropped}};
+  j["min_images"] = {{"min", options.min_images}, {"removed", run.few_images}};
   j["outliers"] = {{"neighbours", options.outlier_neighbours},
                    {"sigma", options.outlier_sigma},
                    {"removed", run.outliers_removed}};

@@ -23,6 +23,11 @@ struct PoissonRunOptions {
   // Only the points inside this axis-aligned box (global coordinates: the cloud's origin added)
   // are used, when crop_box has 6 values: min x, y, z, max x, y, z. Empty = all points.
   std::vector<double> crop_box;
+  // Only the points whose `num_images` field (densify's count of images that agree on the
+  // point) is at least this are used (0 = all; the cloud must have the field otherwise). Points
+  // that few images agree on are the least accurate of a photogrammetric cloud; without them
+  // the surface they alone carried has no support and density trimming removes it.
+  int min_images = 0;
   int outlier_neighbours = 0;
   double outlier_sigma = 3.0;
   // Trimming relative to the median sampling density at the samples (0 = off); when > 0 it sets
@@ -41,6 +46,7 @@ struct PoissonRun {
   MeshCheck after_trim;
   TrimStats trim;
   std::size_t cropped = 0;  // points outside crop_box
+  std::size_t few_images = 0;  // points below min_images
   std::size_t outliers_removed = 0;
   double trim_density = 0;  // the density the mesh was trimmed at (0 = not trimmed)
   bool normals_estimated = false;
