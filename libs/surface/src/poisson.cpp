@@ -251,7 +251,6 @@ struct Sample {
 struct PointBasis {
   int c[3];          // cell
   double v[3][3];    // v[axis][o] = value of node c-1+o
-  double dv[3][3];   // derivatives
 };
 inline void EvalPointBasis(const Basis1D& b, const Eigen::Vector3d& u, PointBasis* pb) {
   for (int a = 0; a < 3; ++a) {
@@ -260,13 +259,7 @@ inline void EvalPointBasis(const Basis1D& b, const Eigen::Vector3d& u, PointBasi
     pb->c[a] = c;
     for (int o = 0; o < 3; ++o) {
       const int i = c - 1 + o;
-      if (i < b.lo || i > b.hi) {
-        pb->v[a][o] = 0;
-        pb->dv[a][o] = 0;
-      } else {
-        pb->v[a][o] = b.Value(i, u[a]);
-        pb->dv[a][o] = b.Deriv(i, u[a]);
-      }
+      pb->v[a][o] = i < b.lo || i > b.hi ? 0.0 : b.Value(i, u[a]);
     }
   }
 }
