@@ -3,6 +3,8 @@
 
 #include <gtest/gtest.h>
 
+#include <cstdio>
+
 #include <Eigen/Geometry>
 
 #include <algorithm>
@@ -146,6 +148,48 @@ TEST(Poisson, TrimmingRemovesTheSurfaceFarFromAnOpenCloud) {
   const auto& P = r.mesh.vertices.positions;
   for (const auto& f : r.mesh.faces) area += 0.5 * (P[f[1]] - P[f[0]]).cross(P[f[2]] - P[f[0]]).norm();
   EXPECT_GT(area, 0.95 * 2 * M_PI);
+}
+
+// The face workflow trims at half the median sample density: on a uniformly sampled open sheet
+// the density estimate falls to about half its inside value at the edge of the data, so the cut
+// runs along the edge: it keeps the sampled surface but for a rim narrower than half a kernel
+// cell (2 h) and leaves next to nothing beyond the data (at most 1 % of the sampled area),
+// where a tenth of the median leaves a band of more than 2 %.
+TEST(Poisson, HalfTheMedianDensityCutsAtTheEdgeOfTheData) {
+  core::SetThreadCount(2);
+  const Cloud c = testing::HeightField(120, 2);
+  PoissonOptions o;
+  o.depth = 6;
+  const PoissonResult r = ReconstructPoisson(c.points, c.normals, o, nullptr);
+  // Area of the faces whose centroid lies over the sampled square, and of the others.
+  auto areas = [](const io::TriangleMesh& m) {
+    const auto& P = m.vertices.positions;
+    std::pair<double, double> a{0, 0};
+    for (const auto& f : m.faces) {
+      const Eigen::Vector3d g = (P[f[0]] + P[f[1]] + P[f[2]]) / 3;
+      const double t = 0.5 * (P[f[1]] - P[f[0]]).cross(P[f[2]] - P[f[0]]).norm();
+      (g.x() >= 0 && g.x() <= 1 && g.y() >= 0 && g.y() <= 1 ? a.first : a.second) += t;
+    }
+    return a;
+  };
+  const auto [inside, outside] = areas(r.mesh);
+  ASSERT_GT(outside, 0.05 * inside);  // untrimmed, the sheet runs on to the cube
+  auto trimmed = [&](double share) {
+    io::TriangleMesh m = r.mesh;
+    TrimOptions t;
+    t.min_density = share * r.sample_density_median;
+    t.min_island_ratio = 0.001;
+    TrimMesh(t, &m);
+    return areas(m);
+  };
+  const auto half = trimmed(0.5);
+  const double rim = 2 * r.finest_cell;
+  EXPECT_GT(half.first, (1 - 2 * rim) * (1 - 2 * rim) * inside);
+  EXPECT_LT(half.second, 0.01 * inside);
+  const auto tenth = trimmed(0.1);
+  EXPECT_GT(tenth.second, 0.02 * inside);
+  std::printf("sampled area %.4f; trimmed at 0.5: kept %.4f, beyond the data %.4f; at 0.1: %.4f, %.4f\n",
+              inside, half.first, half.second, tenth.first, tenth.second);
 }
 
 TEST(Poisson, SameResultAtOneAndTwoThreads) {
