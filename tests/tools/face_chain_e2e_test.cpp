@@ -193,8 +193,8 @@ void RunChain(Chain* c) {
   r = RunTool("poisson", {(d / "dense.ply").string(), "-o", (d / "mesh.ply").string(), "--model",
                           (d / "sparse").string(), "--depth", "9", "--crop-box",
                           "-2.4,-0.7,-0.3,2.4,0.9,3.4", "--outlier-neighbours", "12",
-                          "--trim-relative", "0.1", "--report", (d / "poisson.json").string(),
-                          "--threads", "2", "-q"});
+                          "--min-images", "3", "--trim-relative", "0.5", "--report",
+                          (d / "poisson.json").string(), "--threads", "2", "-q"});
   ASSERT_EQ(r.exit_code, 0) << r.err;
   std::printf("poisson: %.1f s wall\n", Lap());
   c->manifold = ReadJson(d / "poisson.json")["results"]["after_trim"]["manifold"].get<bool>();
@@ -289,21 +289,19 @@ void RunChain(Chain* c) {
   }
 }
 
-// Every bar (see the constants). DISABLED, measured once (one run, loaded machine): densify
-// 250,345 points, completeness 0.575 at 1 cm; poisson vertex distance to the true face mean
-// 5.95 mm (bar 5), 95th percentile 30.2 mm (bar 10); sets 60/180 0.19 deg, share 7.2 % (true
-// 10.2 %), 70/030 0.44 deg, 6.2 % (11.4 %), 80/340 not found (nearest 20 deg off); flatness
-// flat 83.0 % vs 55.7 % on the true mesh, sharp feature 0.2 % vs 31.6 %; traces recall 6.9 %,
-// 98.1 % false (on the true mesh with pull-outs 3.8 %, 98.5 %). Enable when they hold: the
-// mesh is interpolated over the 43 % of the face without a dense point within 1 cm, and the
-// pull-out steps come out as slopes.
+// Every bar but the mesh's (see the constants; the mesh's vertex distances are asserted in the
+// enabled test below). DISABLED, measured once (one run, loaded machine): densify 249,517
+// points, completeness 0.575 at 1 cm; sets 60/180 0.30 deg, share 6.9 % (true 10.2 %), 70/030
+// 0.25 deg, 7.0 % (11.4 %), 80/340 not found (nearest 20 deg off); flatness flat 94.2 % vs
+// 55.7 % on the true mesh, sharp feature 0.0 % vs 31.6 %; traces recall 9.1 %, 96.8 % false
+// (on the true mesh with pull-outs 3.8 %, 98.5 %). Enable when they hold: densify sees 57 % of
+// the face within 1 cm, the mesh is trimmed where it has no support, and the pull-out steps
+// come out as slopes.
 TEST(FaceChain, DISABLED_PhotosToIndicesMeetTheBars) {
   Chain c;
   RunChain(&c);
   if (HasFatalFailure()) return;
   EXPECT_TRUE(c.manifold);
-  EXPECT_LT(c.mean_error, kMaxMeanVertexError);
-  EXPECT_LT(c.p95_error, kMaxP95VertexError);
   for (const auto& m : c.recon.sets) {
     EXPECT_LT(m.angle_deg, kSetAngleDeg) << "set " << m.true_dip << "/" << m.true_dir;
     EXPECT_NEAR(m.share, m.true_share, kSetShare) << "set " << m.true_dip << "/" << m.true_dir;
@@ -320,12 +318,15 @@ TEST(FaceChain, DISABLED_PhotosToIndicesMeetTheBars) {
 }
 
 // What holds today, with the same bars: the chain runs through every binary, the mesh is an
-// oriented manifold, and the sets 60/180 and 70/030 are found within 3 deg (0.19 and 0.44 deg).
+// oriented manifold whose face vertices lie within the mesh bars of the true face (mean < 5 mm,
+// 95th percentile < 10 mm), and the sets 60/180 and 70/030 are found within 3 deg.
 TEST(FaceChain, PhotosToIndicesWhatHolds) {
   Chain c;
   RunChain(&c);
   if (HasFatalFailure()) return;
   EXPECT_TRUE(c.manifold);
+  EXPECT_LT(c.mean_error, kMaxMeanVertexError);
+  EXPECT_LT(c.p95_error, kMaxP95VertexError);
   ASSERT_EQ(c.recon.sets.size(), 3u);
   for (const auto& m : c.recon.sets) {
     if (m.true_dip == 80) continue;  // 80/340: not found (DISABLED test above)

@@ -73,8 +73,9 @@ int main(int argc, char** argv) {
                    "this; 0 = no trimming")
         ->capture_default_str();
     cli.add_option("--trim-relative", options.trim_relative,
-                   "Trim at this share of the median sampling density at the samples (e.g. 0.1), "
-                   "instead of an absolute --trim; 0 = off")
+                   "Trim at this share of the median sampling density at the samples, instead "
+                   "of an absolute --trim (0.5 cuts a uniformly sampled sheet at the edge of its "
+                   "data); 0 = off")
         ->capture_default_str();
     options.trim.min_island_ratio = 0.001;
     cli.add_option("--min-island-ratio", options.trim.min_island_ratio,

@@ -69,62 +69,48 @@ PoissonRun RunPoisson(const io::PointCloud& cloud, const PoissonRunOptions& opti
   auto t0 = Clock::now();
   std::vector<Eigen::Vector3d> positions = cloud.positions;
   std::vector<Eigen::Vector3f> normals = cloud.normals;
+  // Keeps the points i (indices into the current arrays) with keep(i), in order; returns how
+  // many were dropped and throws when fewer than 4 are left (`what` says which filter).
+  auto filter = [&](auto keep, const std::string& what) {
+    std::size_t kept = 0;
+    for (std::size_t i = 0; i < positions.size(); ++i) {
+      if (!keep(i)) continue;
+      positions[kept] = positions[i];
+      if (!normals.empty()) normals[kept] = normals[i];
+      ++kept;
+    }
+    const std::size_t dropped = positions.size() - kept;
+    positions.resize(kept);
+    if (!normals.empty()) normals.resize(kept);
+    if (kept < 4) {
+      throw Error(source + ": " + std::to_string(kept) + " points " + what +
+                  "; a surface needs at least 4");
+    }
+    return dropped;
+  };
   if (options.min_images > 0) {
     const io::ScalarField* images = cloud.FindField("num_images");
     if (!images) {
       throw Error(source + ": --min-images needs a per-point `num_images` field (densify writes one)");
     }
-    std::size_t kept = 0;
-    for (std::size_t i = 0; i < positions.size(); ++i) {
-      if (!(images->values[i] >= options.min_images)) continue;
-      positions[kept] = positions[i];
-      if (!normals.empty()) normals[kept] = normals[i];
-      ++kept;
-    }
-    run.few_images = positions.size() - kept;
-    positions.resize(kept);
-    if (!normals.empty()) normals.resize(kept);
-    if (kept < 4) {
-      throw Error(source + ": " + std::to_string(kept) + " points are seen in at least " +
-                  std::to_string(options.min_images) + " images (--min-images); a surface needs at least 4");
-    }
+    run.few_images = filter([&](std::size_t i) { return images->values[i] >= options.min_images; },
+                            "are seen in at least " + std::to_string(options.min_images) +
+                                " images (--min-images)");
   }
   if (!options.crop_box.empty()) {
     const auto& b = options.crop_box;
-    std::size_t kept = 0;
-    for (std::size_t i = 0; i < positions.size(); ++i) {
-      const Eigen::Vector3d g = positions[i] + cloud.origin;
-      if (g.x() < b[0] || g.y() < b[1] || g.z() < b[2] || g.x() > b[3] || g.y() > b[4] || g.z() > b[5])
-        continue;
-      positions[kept] = positions[i];
-      if (!normals.empty()) normals[kept] = normals[i];
-      ++kept;
-    }
-    run.cropped = positions.size() - kept;
-    positions.resize(kept);
-    if (!normals.empty()) normals.resize(kept);
-    if (kept < 4) {
-      throw Error(source + ": " + std::to_string(kept) +
-                  " points inside --crop-box; a surface needs at least 4");
-    }
+    run.cropped = filter(
+        [&](std::size_t i) {
+          const Eigen::Vector3d g = positions[i] + cloud.origin;
+          return !(g.x() < b[0] || g.y() < b[1] || g.z() < b[2] || g.x() > b[3] || g.y() > b[4] ||
+                   g.z() > b[5]);
+        },
+        "inside --crop-box");
   }
   if (options.outlier_neighbours > 0) {
     const std::vector<char> outlier =
         StatisticalOutliers(positions, options.outlier_neighbours, options.outlier_sigma);
-    std::size_t kept = 0;
-    for (std::size_t i = 0; i < outlier.size(); ++i) {
-      if (outlier[i]) continue;
-      positions[kept] = positions[i];
-      if (!normals.empty()) normals[kept] = normals[i];
-      ++kept;
-    }
-    run.outliers_removed = positions.size() - kept;
-    positions.resize(kept);
-    if (!normals.empty()) normals.resize(kept);
-    if (kept < 4) {
-      throw Error(source + ": the outlier filter leaves " + std::to_string(kept) +
-                  " points; a surface needs at least 4");
-    }
+    run.outliers_removed = filter([&](std::size_t i) { return !outlier[i]; }, "are left by the outlier filter");
   }
   if (normals.empty()) {
     run.normals_estimated = true;
