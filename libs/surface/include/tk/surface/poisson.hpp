@@ -13,8 +13,8 @@
 // at each depth a conjugate-gradient solve for the correction given all coarser depths.
 // The surface is the level set chi = mean of chi over the samples, extracted by marching cubes on
 // the cells of the finest depth that the surface crosses (followed from the samples' cells, so
-// the surface away from the data is extracted at the finest depth too), with vertices shared by
-// global edge ids: the mesh is closed and an oriented 2-manifold unless it meets the bounding
+// the surface away from the data is extracted at the finest depth too), each vertex at the exact
+// crossing on its edge (chi is one quadratic there), with vertices shared by global edge ids: the mesh is closed and an oriented 2-manifold unless it meets the bounding
 // cube. Each vertex carries `density`, the sampling-density estimate there in samples per unit
 // area of the input (e.g. points per m^2): the samples splatted with quadratic B-splines at the
 // kernel depth (depth - 2) and evaluated at the vertex, so it is independent of the depth and
