@@ -87,10 +87,7 @@ tk::testing::TempDir* RoadwayTwin::dir_ = nullptr;
 bool RoadwayTwin::ok_ = false;
 std::string RoadwayTwin::log_;
 
-// DISABLED: the translation requirement (1 cm) is not met yet. Measured on this scene (4 views,
-// 4.9-7.4 k LiDAR board points each, corner RMS 0.19-0.21 px): rotation 0.108 deg (meets
-// 0.2 deg), translation 14.1 mm; with 8 views 0.385 deg and 6.7 mm. 3 LM iterations, CONVERGENCE.
-TEST_F(RoadwayTwin, DISABLED_ExtrinsicsMatchTheTruth) {
+TEST_F(RoadwayTwin, ExtrinsicsMatchTheTruth) {
   const auto truth = RigidFromJson(ReadJson(Scene() / "extrinsics.json")["camera_from_lidar"]);
   const auto doc = ReadJson(dir_->path() / "extrinsics.json");
   const auto est = RigidFromJson(doc["camera_from_lidar"]);
@@ -106,9 +103,7 @@ TEST_F(RoadwayTwin, DISABLED_ExtrinsicsMatchTheTruth) {
   EXPECT_GE(doc["views_used"].get<int>(), 3);
 }
 
-// DISABLED with the extrinsics above: measured median 0.30 px, 97.7 % of 47 k points within 1 px,
-// 99th percentile 1.51 px, max 1.98 px (requirement: all within 1 px).
-TEST_F(RoadwayTwin, DISABLED_ProjectedPointsLandWithinAPixelOfTheTruth) {
+TEST_F(RoadwayTwin, ProjectedPointsLandWithinAPixelOfTheTruth) {
   const auto camera = tk::io::CameraFromIntrinsics(tk::io::ReadCameraYaml(Scene() / "camera.yml"));
   const auto truth = RigidFromJson(ReadJson(Scene() / "extrinsics.json")["camera_from_lidar"]);
   const auto cloud = tk::io::ReadPly(dir_->path() / "projected/colored.ply");

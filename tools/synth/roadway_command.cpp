@@ -47,6 +47,8 @@ void AddRoadwayCommand(tk::core::ToolApp& app, SceneRunner* run) {
                   "Noise sigma of the reported position, per axis [m]");
   cmd->add_option("--board-views", o.board_views,
                   "Calibration board poses seen by camera and LiDAR (calib/; 0 = none)");
+  cmd->add_option("--board-scan", o.board_scan_s,
+                  "Seconds the LiDAR integrates each calibration view [s]");
   cmd->add_option("--board-corners", o.board_cols, "Board inner corners along its width");
   cmd->add_option("--board-rows", o.board_rows, "Board inner corners along its height");
   cmd->add_option("--board-square", o.board_square_m, "Board square size [m]");

@@ -7,8 +7,10 @@
 #include <Eigen/Geometry>
 #include <Eigen/SVD>
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <optional>
+#include <unordered_map>
 #include <opencv2/calib3d.hpp>
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
@@ -24,8 +26,10 @@
 namespace tk::fusion {
 namespace {
 
-constexpr double kPlaneSigma_m = 0.02;
-constexpr double kEdgeSigma_m = 0.02;
+// In-plane noise of a board point once it is moved along its ray onto the fitted plane: the
+// range noise is gone, what is left is the angular noise (0.05 deg = 3.5 mm at 4 m) and the
+// spacing of the scan at the outline.
+constexpr double kEdgeSigma_m = 0.01;
 
 struct BoardInCamera {
   Eigen::Vector3d normal, centre, axis_x, axis_y;  // normal towards the camera
@@ -34,6 +38,9 @@ struct BoardInCamera {
   double rms_px = 0.0;
   double max_px = 0.0;
   int corners_over_flag = 0;
+  geometry::Rigid3d camera_from_board;  // PnP
+  std::vector<Eigen::Vector3d> object;  // corner grid in the board frame
+  std::vector<Eigen::Vector2d> normalized;  // detected corners, undistorted (x/z, y/z)
 };
 
 struct BoardInLidar {
@@ -43,26 +50,81 @@ struct BoardInLidar {
   double rms_m = 0.0;
 };
 
-struct PlaneResidual {
-  PlaneResidual(const Eigen::Vector3d& p, const BoardInCamera& b, double a, double h)
-      : p_(p), n_(b.normal), c_(b.centre), ex_(b.axis_x), ey_(b.axis_y), d_(b.offset), a_(a), h_(h) {}
+template <typename T>
+void BoardFromCamera(const T* board_aa, const T* board_t, const T* x, T* out) {
+  // camera_from_board = [R_b | t_b]; board_from_camera x = R_b^T (x - t_b).
+  const T d[3] = {x[0] - board_t[0], x[1] - board_t[1], x[2] - board_t[2]};
+  const T inv[3] = {-board_aa[0], -board_aa[1], -board_aa[2]};
+  ceres::AngleAxisRotatePoint(inv, d, out);
+}
+
+// A chessboard corner of one view: its reprojection in normalised camera coordinates, scaled by
+// the focal lengths to pixels, over the view's corner noise. Parameters: camera_from_board.
+struct CornerResidual {
+  CornerResidual(const Eigen::Vector3d& object, const Eigen::Vector2d& normalized, double fx, double fy, double sigma_px)
+      : object_(object), normalized_(normalized), fx_(fx), fy_(fy), sigma_(sigma_px) {}
   template <typename T>
-  bool operator()(const T* const aa, const T* const t, T* r) const {
-    const T p[3] = {T(p_.x()), T(p_.y()), T(p_.z())};
+  bool operator()(const T* const board_aa, const T* const board_t, T* r) const {
+    const T o[3] = {T(object_.x()), T(object_.y()), T(object_.z())};
     T x[3];
-    ceres::AngleAxisRotatePoint(aa, p, x);
-    for (int i = 0; i < 3; ++i) x[i] += t[i];
-    r[0] = (T(n_.x()) * x[0] + T(n_.y()) * x[1] + T(n_.z()) * x[2] - T(d_)) / T(kPlaneSigma_m);
-    const T u = T(ex_.x()) * (x[0] - T(c_.x())) + T(ex_.y()) * (x[1] - T(c_.y())) + T(ex_.z()) * (x[2] - T(c_.z()));
-    const T v = T(ey_.x()) * (x[0] - T(c_.x())) + T(ey_.y()) * (x[1] - T(c_.y())) + T(ey_.z()) * (x[2] - T(c_.z()));
-    const T au = ceres::abs(u) - T(a_);
-    const T av = ceres::abs(v) - T(h_);
+    ceres::AngleAxisRotatePoint(board_aa, o, x);
+    for (int i = 0; i < 3; ++i) x[i] += board_t[i];
+    r[0] = T(fx_) * (x[0] / x[2] - T(normalized_.x())) / T(sigma_);
+    r[1] = T(fy_) * (x[1] / x[2] - T(normalized_.y())) / T(sigma_);
+    return true;
+  }
+  Eigen::Vector3d object_;
+  Eigen::Vector2d normalized_;
+  double fx_, fy_, sigma_;
+};
+
+// A LiDAR board point of one view, as its ray u and measured range r (the LiDAR's noise is along
+// the ray): the range residual r - rho to the board plane, rho = d_L / (n_L . u) with the plane
+// of the current board pose moved into the LiDAR frame, over the view's range noise; and, where
+// the ray's point on that plane (rho u) falls outside the board outline, its distance to the
+// outline. The orthogonal distance of the raw point would tilt the plane towards the rays
+// (the range noise is not isotropic). Parameters: camera_from_lidar, camera_from_board.
+struct LidarBoardResidual {
+  LidarBoardResidual(const Eigen::Vector3d& p, double a, double h, double sigma_m)
+      : u_(p.normalized()), range_(p.norm()), a_(a), h_(h), sigma_(sigma_m) {}
+  template <typename T>
+  bool operator()(const T* const aa, const T* const t, const T* const board_aa, const T* const board_t, T* r) const {
+    const T z[3] = {T(0), T(0), T(1)};
+    T nc[3];
+    ceres::AngleAxisRotatePoint(board_aa, z, nc);  // board normal in the camera
+    const T dc = nc[0] * board_t[0] + nc[1] * board_t[1] + nc[2] * board_t[2];
+    const T inv[3] = {-aa[0], -aa[1], -aa[2]};
+    T nl[3];
+    ceres::AngleAxisRotatePoint(inv, nc, nl);  // in the LiDAR: n_L = R^T n_c, d_L = d_c - n_c . t
+    const T dl = dc - (nc[0] * t[0] + nc[1] * t[1] + nc[2] * t[2]);
+    const T nu = nl[0] * T(u_.x()) + nl[1] * T(u_.y()) + nl[2] * T(u_.z());
+    const T rho = dl / nu;
+    r[0] = (T(range_) - rho) / T(sigma_);
+    const T q[3] = {rho * T(u_.x()), rho * T(u_.y()), rho * T(u_.z())};
+    T xq[3], bq[3];
+    ceres::AngleAxisRotatePoint(aa, q, xq);
+    for (int i = 0; i < 3; ++i) xq[i] += t[i];
+    BoardFromCamera(board_aa, board_t, xq, bq);
+    const T au = ceres::abs(bq[0]) - T(a_);
+    const T av = ceres::abs(bq[1]) - T(h_);
     r[1] = au > T(0) ? au / T(kEdgeSigma_m) : T(0);
     r[2] = av > T(0) ? av / T(kEdgeSigma_m) : T(0);
     return true;
   }
-  Eigen::Vector3d p_, n_, c_, ex_, ey_;
-  double d_, a_, h_;
+  Eigen::Vector3d u_;
+  double range_, a_, h_, sigma_;
+};
+
+// The range residual of one LiDAR point to the plane m . x = 1 (m = n / d).
+struct RayPlaneResidual {
+  explicit RayPlaneResidual(const Eigen::Vector3d& p) : u_(p.normalized()), range_(p.norm()) {}
+  template <typename T>
+  bool operator()(const T* const m, T* r) const {
+    r[0] = T(range_) - T(1) / (m[0] * T(u_.x()) + m[1] * T(u_.y()) + m[2] * T(u_.z()));
+    return true;
+  }
+  Eigen::Vector3d u_;
+  double range_;
 };
 
 void FitPlane(const std::vector<Eigen::Vector3d>& pts, Eigen::Vector3d* normal, Eigen::Vector3d* centroid) {
@@ -139,12 +201,22 @@ std::optional<BoardInCamera> DetectBoard(const geometry::Camera& camera, const c
   b.normal = r.col(2);
   if (b.normal.dot(b.centre) > 0) b.normal = -b.normal;
   b.offset = b.normal.dot(b.centre);
+  b.camera_from_board = geometry::Rigid3d(Eigen::Quaterniond(r).normalized(), b.centre);
   const double a = 0.5 * (o.corners_x + 1) * o.square_m + o.margin_m;
   const double h = 0.5 * (o.corners_y + 1) * o.square_m + o.margin_m;
   std::vector<cv::Point3d> outline = {{-a, -h, 0}, {a, -h, 0}, {a, h, 0}, {-a, h, 0}};
   std::vector<cv::Point2d> outline_px;
   cv::projectPoints(outline, rvec, tvec, k, dist, outline_px);
   for (const auto& p : outline_px) b.outline_px.emplace_back(p.x, p.y);
+  for (std::size_t i = 0; i < object.size(); ++i) {
+    const auto n = camera.TryCamFromImg(geometry::ColmapFromOpenCVPixel(Eigen::Vector2d(image_points[i].x, image_points[i].y)));
+    if (!n) {
+      *why = "a chessboard corner lies where the distortion cannot be inverted";
+      return std::nullopt;
+    }
+    b.object.emplace_back(object[i].x, object[i].y, object[i].z);
+    b.normalized.push_back(*n);
+  }
   return b;
 }
 
@@ -184,29 +256,47 @@ std::optional<BoardInLidar> ExtractBoard(const io::PointCloud& cloud, const Cali
     *why = "no plane with " + std::to_string(o.min_board_points) + " LiDAR returns";
     return std::nullopt;
   }
-  // Largest connected cluster.
-  const geometry::PointIndex index(inliers);
-  std::vector<int> label(inliers.size(), -1);
+  // Largest connected cluster, linked on one representative point per cell of half the linking
+  // radius (a dense board has thousands of points within the radius of each).
+  const double cell = 0.5 * o.cluster_radius_m;
+  std::unordered_map<std::uint64_t, int> cell_of;
+  std::vector<Eigen::Vector3d> reps;
+  std::vector<int> rep_of(inliers.size());
+  for (std::size_t i = 0; i < inliers.size(); ++i) {
+    const Eigen::Vector3d c = (inliers[i] / cell).array().floor();
+    const std::uint64_t key = (static_cast<std::uint64_t>(static_cast<std::int64_t>(c.x()) & 0x1FFFFF) << 42) |
+                              (static_cast<std::uint64_t>(static_cast<std::int64_t>(c.y()) & 0x1FFFFF) << 21) |
+                              static_cast<std::uint64_t>(static_cast<std::int64_t>(c.z()) & 0x1FFFFF);
+    const auto [it, fresh] = cell_of.emplace(key, static_cast<int>(reps.size()));
+    if (fresh) reps.push_back(inliers[i]);
+    rep_of[i] = it->second;
+  }
+  const geometry::PointIndex index(reps);
+  std::vector<int> rep_label(reps.size(), -1);
   std::vector<int> sizes;
   std::vector<int> queue, nb;
-  for (std::size_t s = 0; s < inliers.size(); ++s) {
-    if (label[s] >= 0) continue;
+  for (std::size_t s = 0; s < reps.size(); ++s) {
+    if (rep_label[s] >= 0) continue;
     const int id = static_cast<int>(sizes.size());
     sizes.push_back(0);
     queue.assign(1, static_cast<int>(s));
-    label[s] = id;
+    rep_label[s] = id;
     while (!queue.empty()) {
       const int q = queue.back();
       queue.pop_back();
-      ++sizes[static_cast<std::size_t>(id)];
-      index.Radius(inliers[static_cast<std::size_t>(q)], o.cluster_radius_m, &nb, geometry::PointIndex::Order::kAny);
+      index.Radius(reps[static_cast<std::size_t>(q)], o.cluster_radius_m, &nb, geometry::PointIndex::Order::kAny);
       for (int j : nb) {
-        if (label[static_cast<std::size_t>(j)] < 0) {
-          label[static_cast<std::size_t>(j)] = id;
+        if (rep_label[static_cast<std::size_t>(j)] < 0) {
+          rep_label[static_cast<std::size_t>(j)] = id;
           queue.push_back(j);
         }
       }
     }
+  }
+  std::vector<int> label(inliers.size());
+  for (std::size_t i = 0; i < inliers.size(); ++i) {
+    label[i] = rep_label[static_cast<std::size_t>(rep_of[i])];
+    ++sizes[static_cast<std::size_t>(label[i])];
   }
   const int biggest = static_cast<int>(std::max_element(sizes.begin(), sizes.end()) - sizes.begin());
   BoardInLidar b;
@@ -218,9 +308,32 @@ std::optional<BoardInLidar> ExtractBoard(const io::PointCloud& cloud, const Cali
   FitPlane(b.points, &b.normal, &b.centroid);
   if (b.normal.dot(b.centroid) > 0) b.normal = -b.normal;
   b.offset = b.normal.dot(b.centroid);
+  // The orthogonal fit (PCA) tilts the plane towards the rays, along which the range noise lies:
+  // refine it on the range residuals (maximum likelihood for range noise).
+  if (std::abs(b.offset) > 1e-6) {
+    Eigen::Vector3d m = b.normal / b.offset;
+    ceres::Problem plane;
+    for (const auto& p : b.points) {
+      plane.AddResidualBlock(new ceres::AutoDiffCostFunction<RayPlaneResidual, 1, 3>(new RayPlaneResidual(p)), nullptr, m.data());
+    }
+    ceres::Solver::Options so;
+    so.linear_solver_type = ceres::DENSE_NORMAL_CHOLESKY;
+    so.logging_type = ceres::SILENT;
+    so.num_threads = 1;
+    ceres::Solver::Summary summary;
+    ceres::Solve(so, &plane, &summary);
+    if (summary.IsSolutionUsable() && m.norm() > 0) {
+      b.normal = m.normalized();
+      b.offset = 1.0 / m.norm();
+      if (b.normal.dot(b.centroid) > 0) {
+        b.normal = -b.normal;
+        b.offset = -b.offset;
+      }
+    }
+  }
   double s2 = 0.0;
-  for (const auto& p : b.points) s2 += std::pow(b.normal.dot(p) - b.offset, 2);
-  b.rms_m = std::sqrt(s2 / static_cast<double>(b.points.size()));
+  for (const auto& p : b.points) s2 += std::pow(p.norm() - b.offset / b.normal.dot(p.normalized()), 2);
+  b.rms_m = std::sqrt(s2 / static_cast<double>(b.points.size()));  // along the rays
   return b;
 }
 
@@ -310,6 +423,8 @@ CalibrationResult CalibrateCameraLidar(const geometry::Camera& camera, const std
       entry["corners_over_flag"] = cam->corners_over_flag;
       entry["lidar_board_points"] = lidar->points.size();
       entry["lidar_plane_rms_m"] = lidar->rms_m;
+      entry["camera_from_board_pnp"] = io::RigidJson(cam->camera_from_board, "board pose from the corners (PnP)");
+      entry["lidar_plane"] = {{"normal", {lidar->normal.x(), lidar->normal.y(), lidar->normal.z()}}, {"offset_m", lidar->offset}};
       used.push_back({ViewName(views[v]), *cam, *lidar});
     }
     report["views"].push_back(entry);
@@ -341,19 +456,37 @@ CalibrationResult CalibrateCameraLidar(const geometry::Camera& camera, const std
   ceres::Problem problem;
   const double half_w = 0.5 * (o.corners_x + 1) * o.square_m + o.margin_m;
   const double half_h = 0.5 * (o.corners_y + 1) * o.square_m + o.margin_m;
-  for (const auto& u : used) {
-    // Each view weighs the same whatever its point count.
-    const double w = std::sqrt(1000.0 / static_cast<double>(u.lidar.points.size()));
-    for (const auto& p : u.lidar.points) {
-      problem.AddResidualBlock(new ceres::AutoDiffCostFunction<PlaneResidual, 3, 3, 3>(
-                                   new PlaneResidual(p, u.cam, half_w, half_h)),
-                               new ceres::ScaledLoss(nullptr, w * w, ceres::TAKE_OWNERSHIP), aa, t);
+  // Joint maximum-likelihood refinement: camera_from_lidar and each view's camera_from_board
+  // (started from PnP) against the chessboard corners in the image and the board points in the
+  // LiDAR. The camera sees the board's position across the image precisely and its tilt poorly
+  // (a small board far away); the LiDAR the reverse (its plane normal from thousands of points),
+  // so neither sensor's board pose is taken as exact.
+  const geometry::OpenCVCalibration cv_cal = camera.ToOpenCV();
+  const double fx = cv_cal.camera_matrix(0, 0), fy = cv_cal.camera_matrix(1, 1);
+  std::vector<std::array<double, 6>> board(used.size());
+  for (std::size_t v = 0; v < used.size(); ++v) {
+    const Used& u = used[v];
+    const Eigen::Matrix3d rb = u.cam.camera_from_board.rotation.toRotationMatrix();
+    ceres::RotationMatrixToAngleAxis(ceres::ColumnMajorAdapter3x3(rb.data()), board[v].data());
+    for (int i = 0; i < 3; ++i) board[v][3 + static_cast<std::size_t>(i)] = u.cam.camera_from_board.translation[i];
+    const double n = static_cast<double>(u.cam.object.size());
+    const double sigma_px = std::max(0.05, u.cam.rms_px * std::sqrt(2.0 * n / (2.0 * n - 6.0)));
+    for (std::size_t i = 0; i < u.cam.object.size(); ++i) {
+      problem.AddResidualBlock(new ceres::AutoDiffCostFunction<CornerResidual, 2, 3, 3>(
+                                   new CornerResidual(u.cam.object[i], u.cam.normalized[i], fx, fy, sigma_px)),
+                               nullptr, board[v].data(), board[v].data() + 3);
+    }
+    const double sigma_m = std::max(1e-3, u.lidar.rms_m);
+    for (std::size_t i = 0; i < u.lidar.points.size(); ++i) {
+      problem.AddResidualBlock(new ceres::AutoDiffCostFunction<LidarBoardResidual, 3, 3, 3, 3, 3>(
+                                   new LidarBoardResidual(u.lidar.points[i], half_w, half_h, sigma_m)),
+                               nullptr, aa, t, board[v].data(), board[v].data() + 3);
     }
   }
   ceres::Solver::Options so;
   so.minimizer_type = ceres::TRUST_REGION;
   so.trust_region_strategy_type = ceres::LEVENBERG_MARQUARDT;
-  so.linear_solver_type = ceres::DENSE_QR;
+  so.linear_solver_type = ceres::DENSE_NORMAL_CHOLESKY;
   so.max_num_iterations = o.max_iterations;
   so.function_tolerance = o.tolerance;
   so.logging_type = ceres::SILENT;
@@ -385,6 +518,13 @@ CalibrationResult CalibrateCameraLidar(const geometry::Camera& camera, const std
       const double out = OutsideDistance(u.cam.outline_px, px);
       worst = std::max(worst, out);
       flagged += out > o.flag_px;
+    }
+    {
+      const auto& bv = board[k - 1];
+      Eigen::Matrix3d rb;
+      ceres::AngleAxisToRotationMatrix(bv.data(), ceres::ColumnMajorAdapter3x3(rb.data()));
+      entry["camera_from_board"] = io::RigidJson(geometry::Rigid3d(Eigen::Quaterniond(rb).normalized(), Eigen::Vector3d(bv[3], bv[4], bv[5])),
+                                                 "board pose refined with the extrinsics");
     }
     entry["plane_residual_rms_m"] = std::sqrt(s2 / static_cast<double>(u.lidar.points.size()));
     entry["points_outside_board_over_flag"] = flagged;

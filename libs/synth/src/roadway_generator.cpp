@@ -207,13 +207,13 @@ bool RoadwayOutputOptions::Check(std::string* why) const {
 }
 
 io::PointCloud ScanRoadwayLidar(const RoadwayScene& scene, std::uint64_t seed,
-                                const RoadwayBoard* board) {
+                                const RoadwayBoard* board, std::int64_t shots) {
   const RoadwayOptions& o = scene.options();
   const geometry::Rigid3d roadway_from_lidar = scene.roadway_from_lidar();
   const geometry::Rigid3d lidar_from_roadway = roadway_from_lidar.Inverse();
   geometry::Rigid3d roadway_from_board;
   if (board) roadway_from_board = scene.roadway_from_camera() * board->camera_from_board;
-  const auto n = static_cast<std::int64_t>(o.lidar_points);
+  const std::int64_t n = shots > 0 ? shots : static_cast<std::int64_t>(o.lidar_points);
   io::PointCloud cloud;
   cloud.positions.resize(static_cast<std::size_t>(n));
   auto& region = cloud.AddField("region", io::ScalarType::kUInt8);
@@ -374,6 +374,7 @@ RoadwaySummary RunSynthRoadway(const RoadwayOptions& options, const RoadwayOutpu
     boards["inner_corners"] = {options.board_cols, options.board_rows};
     boards["square_m"] = options.board_square_m;
     boards["margin_m"] = options.board_margin_m;
+    boards["lidar_scan_s"] = options.board_scan_s;
     boards["frame"] =
         "board: origin at the centre of the inner-corner grid, x along columns, y along rows, z "
         "the normal away from the camera";
@@ -383,13 +384,16 @@ RoadwaySummary RunSynthRoadway(const RoadwayOptions& options, const RoadwayOutpu
       const RoadwayBoard board = RoadwayBoardView(options, v);
       char name[32];
       std::snprintf(name, sizeof name, "view_%02d", v);
-      const cv::Mat view = RenderImage(scene, &board, std::max(2, output.supersample), nullptr);
+      // At least 4 x 4 samples per pixel: with 2 x 2 the aliasing at 10 px squares moves the
+      // detected corners outwards by ~0.03 px on average, a 0.1 % scale (4 mm at 4 m) in PnP.
+      const cv::Mat view = RenderImage(scene, &board, std::max(4, output.supersample), nullptr);
       const std::string png = std::string("calib/") + name + ".png";
       if (!cv::imwrite((dir.path() / png).string(), view)) {
         throw Error("cannot write " + (output_dir / png).string());
       }
       io::WritePly(dir.path() / "calib" / (std::string(name) + ".ply"),
-                   ScanRoadwayLidar(scene, seed + 1000003ULL * static_cast<std::uint64_t>(v + 1), &board));
+                   ScanRoadwayLidar(scene, seed + 1000003ULL * static_cast<std::uint64_t>(v + 1), &board,
+                                    static_cast<std::int64_t>(std::lround(options.board_scan_s * options.lidar_rate_hz))));
       nlohmann::json entry;
       entry["image"] = png;
       entry["lidar"] = std::string("calib/") + name + ".ply";

@@ -93,6 +93,9 @@ bool RoadwayOptions::Check(std::string* why) const {
     return fail("navigation noise: angles in [0, 2) deg, position in [0, 0.5) m");
   }
   if (board_views < 0 || board_views > 16) return fail("board views in [0, 16]");
+  if (!(board_scan_s > 0.0 && board_scan_s * lidar_rate_hz <= 5e6)) {
+    return fail("board scan time must be positive and give at most 5 million shots");
+  }
   if (board_cols < 3 || board_rows < 3 || board_cols > 20 || board_rows > 20) {
     return fail("board inner corners in [3, 20] per side");
   }

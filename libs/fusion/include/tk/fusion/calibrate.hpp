@@ -5,12 +5,16 @@
 //           board plane n_c . x = d_c, its centre and in-plane axes in the camera frame;
 //   LiDAR   the board's points: returns at least `min_intensity` (a white board is the
 //           brightest target in a roadway) within [min_range, max_range], a RANSAC plane, the
-//           largest connected cluster on it, its plane by PCA.
+//           largest connected cluster on it, its plane by PCA refined on the range residuals
+//           (the noise lies along the rays, so the orthogonal fit is tilted towards them).
 // With at least 3 views whose boards are tilted differently, the closed-form start (rotation by
 // aligning the plane normals, translation from the plane offsets) is refined by Levenberg-
-// Marquardt in Ceres (at most 300 iterations, function tolerance 1e-6, as in the paper) over
-// camera_from_lidar: every LiDAR board point contributes its distance to the camera's board
-// plane and, where it falls outside the board outline, its distance to the outline.
+// Marquardt in Ceres (at most 300 iterations, function tolerance 1e-6, as in the paper) jointly
+// over camera_from_lidar and each view's board pose: the chessboard corners' reprojection (over
+// the view's corner RMS), each LiDAR board point's range residual to the board plane (over the
+// view's range RMS) and, where its ray meets the plane outside the board outline, its distance to
+// the outline (sigma 1 cm). Neither sensor's board pose is taken as exact: the camera fixes where
+// the board is across the image, the LiDAR its tilt.
 // The reprojection check projects each view's LiDAR board points into the image with the result
 // and flags those more than 1 px outside the detected board outline.
 #pragma once

@@ -11,8 +11,9 @@
 //   corners.json           inner and outer face corners (roadway, camera, pixel), d, w, h
 //   scene.json             options, region ids, counts
 //   rig.json               nav_from_lidar: the LiDAR mount on the roadheader (measured once)
-//   calib/view_NN.png      camera image of the calibration board in pose NN
-//   calib/view_NN.ply      LiDAR scan of the same pose (board points have region 0, intensity
+//   calib/view_NN.png      camera image of the calibration board in pose NN (at least 4 x 4
+//                          samples per pixel: a 2 x 2 render biases the chessboard corners)
+//   calib/view_NN.ply      LiDAR scan of the same pose, board_scan_s long (board points have region 0, intensity
 //                          from a white board of reflectivity 1)
 //   calib/board.json       board geometry (inner corners, square, margin) and the true
 //                          camera_from_board of each view
@@ -66,9 +67,10 @@ struct RoadwayBoard {
 RoadwayBoard RoadwayBoardView(const RoadwayOptions& options, int view);
 
 // The LiDAR scan in the LiDAR frame with fields region (uchar), intensity (uchar), time (double,
-// seconds). Deterministic in (scene, seed) whatever the thread count.
+// seconds): `shots` shots (0 = the scene's lidar_points). Deterministic in (scene, seed) whatever
+// the thread count.
 io::PointCloud ScanRoadwayLidar(const RoadwayScene& scene, std::uint64_t seed,
-                                const RoadwayBoard* board = nullptr);
+                                const RoadwayBoard* board = nullptr, std::int64_t shots = 0);
 
 // 8-bit region ids per pixel (row-major, width x height), ray through each pixel centre.
 std::vector<std::uint8_t> RenderRoadwayRegions(const RoadwayScene& scene);

@@ -78,6 +78,9 @@ struct RoadwayOptions {
   int board_rows = 5;
   double board_square_m = 0.12;
   double board_margin_m = 0.08;
+  // The LiDAR integrates each calibration view this long (the board stands still; the
+  // non-repetitive scan fills the board as time goes on): board_scan_s * lidar_rate_hz shots.
+  double board_scan_s = 1.0;
 
   // Sensors.
   int image_width = 1920;
