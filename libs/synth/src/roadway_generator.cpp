@@ -131,9 +131,23 @@ double BoardAlbedo(const RoadwayBoard& board, const Eigen::Vector3d& in_board) {
   return ((i + j) % 2 == 0) ? 0.04 : 0.9;
 }
 
+// `board_ss` samples per pixel axis inside the board's bounding box in the image (3 px margin),
+// `ss` elsewhere.
 cv::Mat RenderImage(const RoadwayScene& scene, const RoadwayBoard* board, int ss,
-                    core::Progress* progress) {
+                    core::Progress* progress, int board_ss = 0) {
   const geometry::Camera& camera = scene.camera();
+  Eigen::AlignedBox2d board_box;
+  if (board && board_ss > 0) {
+    for (const double sx : {-1.0, 1.0}) {
+      for (const double sy : {-1.0, 1.0}) {
+        const Eigen::Vector3d c = board->camera_from_board *
+                                  Eigen::Vector3d(sx * board->half_width(), sy * board->half_height(), 0.0);
+        if (c.z() > 0) board_box.extend(camera.ImgFromCam(c.hnormalized()));
+      }
+    }
+    board_box.min() -= Eigen::Vector2d::Constant(3.0);
+    board_box.max() += Eigen::Vector2d::Constant(3.0);
+  }
   const geometry::Rigid3d roadway_from_camera = scene.roadway_from_camera();
   geometry::Rigid3d roadway_from_board;
   if (board) roadway_from_board = roadway_from_camera * board->camera_from_board;
@@ -142,9 +156,12 @@ cv::Mat RenderImage(const RoadwayScene& scene, const RoadwayBoard* board, int ss
   core::ParallelFor(0, camera.height, [&](std::int64_t y) {
     for (int x = 0; x < camera.width; ++x) {
       Eigen::Vector3d sum = Eigen::Vector3d::Zero();
-      for (int j = 0; j < ss; ++j) {
-        for (int i = 0; i < ss; ++i) {
-          const Eigen::Vector2d pixel(x + (i + 0.5) / ss, static_cast<double>(y) + (j + 0.5) / ss);
+      const int n = !board_box.isEmpty() && board_box.contains(Eigen::Vector2d(x + 0.5, static_cast<double>(y) + 0.5))
+                        ? board_ss
+                        : ss;
+      for (int j = 0; j < n; ++j) {
+        for (int i = 0; i < n; ++i) {
+          const Eigen::Vector2d pixel(x + (i + 0.5) / n, static_cast<double>(y) + (j + 0.5) / n);
           const auto normalized = camera.TryCamFromImg(pixel);
           if (!normalized) continue;
           const Eigen::Vector3d ray =
@@ -160,7 +177,7 @@ cv::Mat RenderImage(const RoadwayScene& scene, const RoadwayBoard* board, int ss
           }
         }
       }
-      sum /= ss * ss;
+      sum /= n * n;
       image.at<cv::Vec3b>(static_cast<int>(y), x) =
           cv::Vec3b(ToSrgb(sum.z()), ToSrgb(sum.y()), ToSrgb(sum.x()));
     }
@@ -384,9 +401,11 @@ RoadwaySummary RunSynthRoadway(const RoadwayOptions& options, const RoadwayOutpu
       const RoadwayBoard board = RoadwayBoardView(options, v);
       char name[32];
       std::snprintf(name, sizeof name, "view_%02d", v);
-      // At least 4 x 4 samples per pixel: with 2 x 2 the aliasing at 10 px squares moves the
-      // detected corners outwards by ~0.03 px on average, a 0.1 % scale (4 mm at 4 m) in PnP.
-      const cv::Mat view = RenderImage(scene, &board, std::max(4, output.supersample), nullptr);
+      // At least 4 x 4 samples per pixel on the board: with 2 x 2 the aliasing at 10 px squares
+      // moves the detected corners outwards by ~0.03 px on average, a 0.1 % scale (4 mm at 4 m)
+      // in PnP. The rest of the view at 2 x 2.
+      const int ss = std::max(2, output.supersample);
+      const cv::Mat view = RenderImage(scene, &board, ss, nullptr, std::max(4, ss));
       const std::string png = std::string("calib/") + name + ".png";
       if (!cv::imwrite((dir.path() / png).string(), view)) {
         throw Error("cannot write " + (output_dir / png).string());
