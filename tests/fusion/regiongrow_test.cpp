@@ -29,10 +29,9 @@ std::vector<Eigen::Vector3d> PlaneAndPipe(std::size_t* plane_points) {
   return pts;
 }
 
-// DISABLED: the entropy threshold (0.90 deg here) is below the pipe's neighbour angles, so the
-// pipe breaks into regions under 50 points and no point is a feature (measured: 0 of 2,400 pipe
-// points; the plane part of the test passes). Same shortfall as RoadwayTwin.DuctsAreTheFeatureObjects.
-TEST(RegionGrow, DISABLED_PlaneIsFlatAndThePipeIsAFeature) {
+// Growing at the entropy threshold alone breaks the pipe into strips of nearly one normal (none a
+// feature); the plane merging then groups what is off the plane into one object.
+TEST(RegionGrow, PlaneIsFlatAndThePipeIsAFeature) {
   std::size_t n_plane = 0;
   const auto pts = PlaneAndPipe(&n_plane);
   RegionGrowOptions o;
@@ -48,7 +47,7 @@ TEST(RegionGrow, DISABLED_PlaneIsFlatAndThePipeIsAFeature) {
   ASSERT_FALSE(curve.h_total.empty());
   EXPECT_GT(curve.best_deg, o.min_angle_deg);
   EXPECT_LT(curve.best_deg, o.max_angle_deg);
-  const Regions r = GrowRegions(f, curve.best_deg, o);
+  const Regions r = MergeIntoPlanes(pts, f, GrowRegions(f, curve.best_deg, o), o);
   // Most plane points in one region of entropy < 0.3; most pipe points in feature regions.
   std::size_t plane_feature = 0, pipe_feature = 0;
   for (std::size_t i = 0; i < pts.size(); ++i) {

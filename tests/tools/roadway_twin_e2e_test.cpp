@@ -157,26 +157,34 @@ TEST_F(RoadwayTwin, RegionSplitAndDimensionsMatchTheTruth) {
   }
 }
 
-// DISABLED: the requirement (precision and recall of feature points >= 0.9) is not met yet.
-// Measured on this scene (segmented cloud, 47 k points): the entropy search picks 1.25 deg, at
-// which the ducts fragment into regions under 50 points (precision 0, recall 0); a fixed 4 / 8 /
-// 12 deg gives precision 0.07 / 0.07 / 0.09 at recall 0.64 / 0.79 / 0.94 (the noisy far walls
-// reach region entropy 0.3-0.45 or merge with the ducts). See docs/regiongrow.md "Limits".
-TEST_F(RoadwayTwin, DISABLED_DuctsAreTheFeatureObjects) {
+TEST_F(RoadwayTwin, DuctsAreTheFeatureObjects) {
   const auto lidar = tk::io::ReadPly(Scene() / "lidar.ply");
   const auto rg = tk::io::ReadPly(dir_->path() / "regions/regions.ply");
   const auto* truth = lidar.FindField("region");
   const auto* feature = rg.FindField("feature");
   const auto* index = rg.FindField("lidar_index");
   ASSERT_TRUE(truth && feature && index);
+  const auto* region = rg.FindField("region");
+  ASSERT_TRUE(region);
   std::size_t tp = 0, fp = 0, fn = 0;
+  std::map<int, std::pair<std::size_t, std::size_t>> feature_regions;  // points, duct points
   for (std::size_t i = 0; i < rg.size(); ++i) {
     const bool t = truth->values[static_cast<std::size_t>(index->values[i])] == 6;
     const bool f = feature->values[i] > 0;
     tp += t && f;
     fp += !t && f;
     fn += t && !f;
+    if (f) {
+      auto& c = feature_regions[static_cast<int>(region->values[i])];
+      ++c.first;
+      c.second += t;
+    }
   }
+  // No wall region labelled feature: every feature region is mostly duct points.
+  for (const auto& [id, c] : feature_regions) {
+    EXPECT_GT(2 * c.second, c.first) << "feature region " << id << ": " << c.second << " duct points of " << c.first;
+  }
+  EXPECT_GE(feature_regions.size(), 2u);  // the roof duct and the rib duct
   const double precision = tp / std::max(1.0, static_cast<double>(tp + fp));
   const double recall = tp / std::max(1.0, static_cast<double>(tp + fn));
   const auto report = ReadJson(dir_->path() / "regiongrow.json")["results"];

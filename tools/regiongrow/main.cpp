@@ -29,11 +29,17 @@ int main(int argc, char** argv) {
     cli.add_option("--min-region", o.min_region_points, "Smaller regions stay unlabelled")->capture_default_str();
     cli.add_option("--entropy-bin", o.entropy_bin_deg, "Region entropy: angle bin [deg]")->capture_default_str();
     cli.add_option("--feature-entropy", o.feature_entropy, "Regions with entropy >= this are feature objects (paper: 0.3)")->capture_default_str();
+    bool no_merge = false;
+    cli.add_flag("--no-merge", no_merge, "Keep the grown regions as they are (no plane merging)");
+    cli.add_option("--plane-min", o.plane_min_points, "Plane merging: flat regions of at least this many points are planes")->capture_default_str();
+    cli.add_option("--plane-sigmas", o.plane_sigmas, "Plane merging: points within this many robust sigmas of a plane join it")->capture_default_str();
+    cli.add_option("--plane-distance", o.plane_distance_m, "Plane merging: ... or within this distance of it [m]")->capture_default_str();
     cli.add_option("--grid", o.grid_m, "Feature surface grid step [m]")->capture_default_str();
     cli.add_option("--image", in.image, "Photo to draw the feature surfaces on (with --camera, --segment)");
     cli.add_option("--camera", in.intrinsics, "Its intrinsics (OpenCV YAML)");
     cli.add_option("--segment", in.segment, "fuse segment's segment.json (camera pose in the cloud's frame)");
     if (!app.Parse(argc, argv)) return 0;
+    o.merge_planes = !no_merge;
     app.report().AddInput(in.cloud);
     const nlohmann::json results = tk::fusion::RunRegionGrow(in, o, output, app.progress());
     app.report().AddOutput(output);

@@ -62,6 +62,8 @@ bool RegionGrowOptions::Check(std::string* why) const {
   if (!(entropy_bin_deg > 0.0 && entropy_bin_deg <= 90.0)) return fail("entropy bin must be in (0, 90] deg");
   if (!(feature_entropy >= 0.0)) return fail("feature entropy must not be negative");
   if (!(grid_m > 0.0)) return fail("grid step must be positive");
+  if (plane_min_points < 3) return fail("plane size must be at least 3 points");
+  if (!(plane_sigmas > 0.0) || !(plane_distance_m >= 0.0)) return fail("plane distance must be positive");
   return true;
 }
 
@@ -231,6 +233,126 @@ Regions GrowRegions(const NormalField& f, double angle_deg, const RegionGrowOpti
   return r;
 }
 
+namespace {
+
+bool IsFlat(const std::vector<Eigen::Vector3d>& pts, double distance) {
+  Eigen::Vector3d c = Eigen::Vector3d::Zero();
+  for (const auto& p : pts) c += p;
+  c /= static_cast<double>(pts.size());
+  Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
+  for (const auto& p : pts) cov += (p - c) * (p - c).transpose();
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(cov);
+  const Eigen::Vector3d normal = es.eigenvectors().col(0);
+  std::vector<double> d(pts.size());
+  for (std::size_t k = 0; k < pts.size(); ++k) d[k] = std::abs(normal.dot(pts[k] - c));
+  const auto q = static_cast<std::ptrdiff_t>(0.9 * static_cast<double>(d.size() - 1));
+  std::nth_element(d.begin(), d.begin() + q, d.end());
+  return d[static_cast<std::size_t>(q)] <= distance;
+}
+
+}  // namespace
+
+Regions MergeIntoPlanes(const std::vector<Eigen::Vector3d>& points, const NormalField& f, const Regions& grown,
+                        const RegionGrowOptions& o) {
+  const std::size_t n = points.size();
+  Regions r;
+  r.label.assign(n, -1);
+  std::vector<std::vector<int>> members(grown.size.size());
+  for (std::size_t i = 0; i < n; ++i) {
+    if (grown.label[i] >= 0) members[static_cast<std::size_t>(grown.label[i])].push_back(static_cast<int>(i));
+  }
+  struct Plane {
+    Eigen::Vector3d normal, centre;
+    double max_distance;
+  };
+  std::vector<Plane> planes;
+  std::vector<int> queue;
+  for (std::size_t g = 0; g < members.size(); ++g) {
+    const auto& m = members[g];
+    if (static_cast<int>(m.size()) < o.plane_min_points || grown.entropy[g] >= o.feature_entropy) continue;
+    Eigen::Vector3d c = Eigen::Vector3d::Zero();
+    for (int i : m) c += points[static_cast<std::size_t>(i)];
+    c /= static_cast<double>(m.size());
+    Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
+    for (int i : m) {
+      const Eigen::Vector3d q = points[static_cast<std::size_t>(i)] - c;
+      cov += q * q.transpose();
+    }
+    Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(cov);
+    const Eigen::Vector3d normal = es.eigenvectors().col(0);
+    std::vector<double> d(m.size());
+    for (std::size_t k = 0; k < m.size(); ++k) d[k] = std::abs(normal.dot(points[static_cast<std::size_t>(m[k])] - c));
+    std::nth_element(d.begin(), d.begin() + static_cast<std::ptrdiff_t>(d.size() / 2), d.end());
+    const double sigma = 1.4826 * d[d.size() / 2];
+    const int id = static_cast<int>(planes.size());
+    planes.push_back({normal, c, std::max(o.plane_sigmas * sigma, o.plane_distance_m)});
+    for (int i : m) {
+      r.label[static_cast<std::size_t>(i)] = id;
+      queue.push_back(i);
+    }
+    r.size.push_back(static_cast<int>(m.size()));
+    r.entropy.push_back(grown.entropy[g]);
+    r.feature.push_back(0);
+  }
+  // Planes take the points on them, breadth first through the neighbour graph.
+  for (std::size_t head = 0; head < queue.size(); ++head) {
+    const int p = queue[head];
+    const int id = r.label[static_cast<std::size_t>(p)];
+    const Plane& pl = planes[static_cast<std::size_t>(id)];
+    for (int j = 0; j < f.k; ++j) {
+      const int q = f.neighbours[static_cast<std::size_t>(p) * static_cast<std::size_t>(f.k) + static_cast<std::size_t>(j)];
+      if (q < 0 || r.label[static_cast<std::size_t>(q)] >= 0) continue;
+      if (std::abs(pl.normal.dot(points[static_cast<std::size_t>(q)] - pl.centre)) > pl.max_distance) continue;
+      r.label[static_cast<std::size_t>(q)] = id;
+      ++r.size[static_cast<std::size_t>(id)];
+      queue.push_back(q);
+    }
+  }
+  // Objects: connected components of the rest (union-find over the neighbour graph).
+  std::vector<int> parent(n);
+  std::iota(parent.begin(), parent.end(), 0);
+  auto find = [&](int x) {
+    while (parent[static_cast<std::size_t>(x)] != x) {
+      parent[static_cast<std::size_t>(x)] = parent[static_cast<std::size_t>(parent[static_cast<std::size_t>(x)])];
+      x = parent[static_cast<std::size_t>(x)];
+    }
+    return x;
+  };
+  for (std::size_t p = 0; p < n; ++p) {
+    if (r.label[p] >= 0) continue;
+    for (int j = 0; j < f.k; ++j) {
+      const int q = f.neighbours[p * static_cast<std::size_t>(f.k) + static_cast<std::size_t>(j)];
+      if (q < 0 || r.label[static_cast<std::size_t>(q)] >= 0) continue;
+      const int a = find(static_cast<int>(p)), b = find(q);
+      if (a != b) parent[static_cast<std::size_t>(std::max(a, b))] = std::min(a, b);
+    }
+  }
+  std::vector<std::vector<int>> components(n);
+  for (std::size_t p = 0; p < n; ++p) {
+    if (r.label[p] < 0) components[static_cast<std::size_t>(find(static_cast<int>(p)))].push_back(static_cast<int>(p));
+  }
+  for (const auto& c : components) {
+    if (static_cast<int>(c.size()) < o.min_region_points) continue;
+    const int id = static_cast<int>(r.size.size());
+    std::vector<Eigen::Vector3f> normals;
+    normals.reserve(c.size());
+    for (int p : c) {
+      r.label[static_cast<std::size_t>(p)] = id;
+      normals.push_back(f.normals[static_cast<std::size_t>(p)]);
+    }
+    r.size.push_back(static_cast<int>(c.size()));
+    const double e = RegionEntropy(normals, o.entropy_bin_deg);
+    r.entropy.push_back(e);
+    // A flat object (90 % of its points within plane_distance_m of its PCA plane) is a piece of
+    // wall cut off from its plane (by a duct's shadow, say) whose normals are noisy, not a feature.
+    std::vector<Eigen::Vector3d> pts;
+    pts.reserve(c.size());
+    for (int p : c) pts.push_back(points[static_cast<std::size_t>(p)]);
+    r.feature.push_back(e >= o.feature_entropy && !IsFlat(pts, o.plane_distance_m) ? 1 : 0);
+  }
+  return r;
+}
+
 io::TriangleMesh InterpolateSurface(const std::vector<Eigen::Vector3d>& pts, double g) {
   io::TriangleMesh mesh;
   if (pts.size() < 10) return mesh;
@@ -322,7 +444,9 @@ nlohmann::json RunRegionGrow(const RegionGrowInputs& in, const RegionGrowOptions
     angle = curve.best_deg;
   }
   progress.Start("region growing", 1);
-  const Regions regions = GrowRegions(field, angle, o);
+  Regions regions = GrowRegions(field, angle, o);
+  const std::size_t grown_regions = regions.size.size();
+  if (o.merge_planes) regions = MergeIntoPlanes(points, field, regions, o);
   progress.Finish();
 
   cloud.normals = field.normals;
@@ -411,6 +535,8 @@ nlohmann::json RunRegionGrow(const RegionGrowInputs& in, const RegionGrowOptions
   results["angle_from_entropy"] = o.angle_deg <= 0.0;
   if (!curve.h_total.empty()) results["entropy_min_bits"] = curve.best_h;
   results["regions"] = regions.size.size();
+  results["grown_regions"] = grown_regions;
+  results["merge_planes"] = o.merge_planes;
   results["unlabelled_points"] = unlabelled;
   results["feature_points"] = feature_points;
   results["feature_objects"] = objects;

@@ -21,6 +21,14 @@
 // (PCL's RegionGrowing semantics; the paper's growing is the same with no curvature limit).
 // Regions smaller than `min_region_points` are left unlabelled (-1).
 //
+// Plane merging (on by default; not in the paper): at the LiDAR's 2 cm range noise the k = 50
+// normals of a near wall scatter by several degrees, so growing at the entropy threshold breaks
+// it into a large region and many small noisy ones, whose normal spread reaches the feature
+// entropy, and a duct into strips of nearly one normal each, which do not. After growing, every
+// point that lies on a large flat region's plane (within 3 robust sigmas, reached through
+// neighbours) joins it, and what is left is grouped into connected objects; the entropy rule is
+// applied to those objects. MergeIntoPlanes below.
+//
 // Region entropy and feature objects: the entropy (bits) of the histogram of the angles between
 // each point's normal and the region's principal normal direction (bins of `entropy_bin_deg`);
 // a plane's normals all fall in the first bin (H ~ 0), a duct's sweep across (H > 1). Regions
@@ -56,6 +64,13 @@ struct RegionGrowOptions {
   double entropy_bin_deg = 10.0;
   double feature_entropy = 0.3;
   double grid_m = 0.1;
+  // Plane merging (after growing): regions of at least `plane_min_points` points with entropy
+  // below `feature_entropy` are planes; points within `plane_sigmas` robust sigmas of a plane,
+  // reached through neighbours, join it; the rest form objects by connectivity.
+  bool merge_planes = true;
+  int plane_min_points = 500;
+  double plane_sigmas = 3.0;
+  double plane_distance_m = 0.05;  // ... or within this distance (2.5 x a 2 cm range noise)
   bool Check(std::string* why) const;
 };
 
@@ -83,6 +98,17 @@ struct Regions {
   std::vector<std::uint8_t> feature;  // per region
 };
 Regions GrowRegions(const NormalField& field, double angle_deg, const RegionGrowOptions& options);
+// Plane merging: the planes among `grown` (see RegionGrowOptions) keep their points and take every
+// point within max(plane_sigmas x their robust sigma, plane_distance_m) reached from them through
+// the neighbour graph (the robust sigma: 1.4826 x the median distance of their own points to their
+// PCA plane; the distance floor because the noise across a wall grows where the rays meet it
+// steeply, near the scanner, and the median comes from the far, grazing part); the remaining points form
+// objects, the connected components of the neighbour graph among them (at least
+// min_region_points), each with its entropy and the feature rule, except that a flat object (90 %
+// of its points within plane_distance_m of its PCA plane: a piece of wall cut off from its plane
+// by a duct's shadow, whose noisy normals reach the feature entropy) is not a feature. Planes come first in the labels.
+Regions MergeIntoPlanes(const std::vector<Eigen::Vector3d>& points, const NormalField& field,
+                        const Regions& grown, const RegionGrowOptions& options);
 double RegionEntropy(const std::vector<Eigen::Vector3f>& normals, double bin_deg);
 
 // The interpolated surface of one object's points (empty when it has under 10 points).
