@@ -30,6 +30,7 @@ namespace {
 // range noise is gone, what is left is the angular noise (0.05 deg = 3.5 mm at 4 m) and the
 // spacing of the scan at the outline.
 constexpr double kEdgeSigma_m = 0.01;
+constexpr double kEdgeBand_m = 0.1;  // points this close to the outline get the outline term
 
 struct BoardInCamera {
   Eigen::Vector3d normal, centre, axis_x, axis_y;  // normal towards the camera
@@ -79,27 +80,50 @@ struct CornerResidual {
 };
 
 // A LiDAR board point of one view, as its ray u and measured range r (the LiDAR's noise is along
-// the ray): the range residual r - rho to the board plane, rho = d_L / (n_L . u) with the plane
-// of the current board pose moved into the LiDAR frame, over the view's range noise; and, where
-// the ray's point on that plane (rho u) falls outside the board outline, its distance to the
-// outline. The orthogonal distance of the raw point would tilt the plane towards the rays
-// (the range noise is not isotropic). Parameters: camera_from_lidar, camera_from_board.
-struct LidarBoardResidual {
-  LidarBoardResidual(const Eigen::Vector3d& p, double a, double h, double sigma_m)
-      : u_(p.normalized()), range_(p.norm()), a_(a), h_(h), sigma_(sigma_m) {}
+// the ray): LidarPlaneResidual is the range residual r - rho to the board plane, rho = d_L /
+// (n_L . u) with the plane of the current board pose moved into the LiDAR frame, over the view's
+// range noise (the orthogonal distance of the raw point would tilt the plane towards the rays:
+// the range noise is not isotropic); LidarEdgeResidual, for points near the outline, is the
+// distance of the ray's point on that plane (rho u) to the board outline where it falls outside.
+// Parameters: camera_from_lidar, camera_from_board.
+template <typename T>
+struct LidarPlane {
+  T nl[3];
+  T dl;
+};
+// The board plane of the current board pose, in the LiDAR frame: n_L = R^T n_c, d_L = d_c - n_c . t.
+template <typename T>
+LidarPlane<T> BoardPlaneInLidar(const T* aa, const T* t, const T* board_aa, const T* board_t) {
+  const T z[3] = {T(0), T(0), T(1)};
+  T nc[3];
+  ceres::AngleAxisRotatePoint(board_aa, z, nc);
+  const T dc = nc[0] * board_t[0] + nc[1] * board_t[1] + nc[2] * board_t[2];
+  const T inv[3] = {-aa[0], -aa[1], -aa[2]};
+  LidarPlane<T> pl;
+  ceres::AngleAxisRotatePoint(inv, nc, pl.nl);
+  pl.dl = dc - (nc[0] * t[0] + nc[1] * t[1] + nc[2] * t[2]);
+  return pl;
+}
+
+struct LidarPlaneResidual {
+  LidarPlaneResidual(const Eigen::Vector3d& p, double sigma_m) : u_(p.normalized()), range_(p.norm()), sigma_(sigma_m) {}
   template <typename T>
   bool operator()(const T* const aa, const T* const t, const T* const board_aa, const T* const board_t, T* r) const {
-    const T z[3] = {T(0), T(0), T(1)};
-    T nc[3];
-    ceres::AngleAxisRotatePoint(board_aa, z, nc);  // board normal in the camera
-    const T dc = nc[0] * board_t[0] + nc[1] * board_t[1] + nc[2] * board_t[2];
-    const T inv[3] = {-aa[0], -aa[1], -aa[2]};
-    T nl[3];
-    ceres::AngleAxisRotatePoint(inv, nc, nl);  // in the LiDAR: n_L = R^T n_c, d_L = d_c - n_c . t
-    const T dl = dc - (nc[0] * t[0] + nc[1] * t[1] + nc[2] * t[2]);
-    const T nu = nl[0] * T(u_.x()) + nl[1] * T(u_.y()) + nl[2] * T(u_.z());
-    const T rho = dl / nu;
-    r[0] = (T(range_) - rho) / T(sigma_);
+    const LidarPlane<T> pl = BoardPlaneInLidar(aa, t, board_aa, board_t);
+    const T nu = pl.nl[0] * T(u_.x()) + pl.nl[1] * T(u_.y()) + pl.nl[2] * T(u_.z());
+    r[0] = (T(range_) - pl.dl / nu) / T(sigma_);
+    return true;
+  }
+  Eigen::Vector3d u_;
+  double range_, sigma_;
+};
+
+struct LidarEdgeResidual {
+  LidarEdgeResidual(const Eigen::Vector3d& p, double a, double h) : u_(p.normalized()), a_(a), h_(h) {}
+  template <typename T>
+  bool operator()(const T* const aa, const T* const t, const T* const board_aa, const T* const board_t, T* r) const {
+    const LidarPlane<T> pl = BoardPlaneInLidar(aa, t, board_aa, board_t);
+    const T rho = pl.dl / (pl.nl[0] * T(u_.x()) + pl.nl[1] * T(u_.y()) + pl.nl[2] * T(u_.z()));
     const T q[3] = {rho * T(u_.x()), rho * T(u_.y()), rho * T(u_.z())};
     T xq[3], bq[3];
     ceres::AngleAxisRotatePoint(aa, q, xq);
@@ -107,12 +131,12 @@ struct LidarBoardResidual {
     BoardFromCamera(board_aa, board_t, xq, bq);
     const T au = ceres::abs(bq[0]) - T(a_);
     const T av = ceres::abs(bq[1]) - T(h_);
-    r[1] = au > T(0) ? au / T(kEdgeSigma_m) : T(0);
-    r[2] = av > T(0) ? av / T(kEdgeSigma_m) : T(0);
+    r[0] = au > T(0) ? au / T(kEdgeSigma_m) : T(0);
+    r[1] = av > T(0) ? av / T(kEdgeSigma_m) : T(0);
     return true;
   }
   Eigen::Vector3d u_;
-  double range_, a_, h_, sigma_;
+  double a_, h_;
 };
 
 // The range residual of one LiDAR point to the plane m . x = 1 (m = n / d).
@@ -477,9 +501,22 @@ CalibrationResult CalibrateCameraLidar(const geometry::Camera& camera, const std
                                nullptr, board[v].data(), board[v].data() + 3);
     }
     const double sigma_m = std::max(1e-3, u.lidar.rms_m);
-    for (std::size_t i = 0; i < u.lidar.points.size(); ++i) {
-      problem.AddResidualBlock(new ceres::AutoDiffCostFunction<LidarBoardResidual, 3, 3, 3, 3, 3>(
-                                   new LidarBoardResidual(u.lidar.points[i], half_w, half_h, sigma_m)),
+    // The outline term only for points whose ray meets the start's board plane within
+    // kEdgeBand_m of the outline or outside it (elsewhere it stays 0).
+    const geometry::Rigid3d board_from_lidar =
+        u.cam.camera_from_board.Inverse() * geometry::Rigid3d(Eigen::Quaterniond(r0), t0);
+    const geometry::Rigid3d lidar_from_board = board_from_lidar.Inverse();
+    const Eigen::Vector3d n_l = lidar_from_board.rotation * Eigen::Vector3d::UnitZ();
+    const double d_l = n_l.dot(lidar_from_board.translation);
+    for (const auto& p : u.lidar.points) {
+      problem.AddResidualBlock(new ceres::AutoDiffCostFunction<LidarPlaneResidual, 1, 3, 3, 3, 3>(
+                                   new LidarPlaneResidual(p, sigma_m)),
+                               nullptr, aa, t, board[v].data(), board[v].data() + 3);
+      const Eigen::Vector3d ray = p.normalized();
+      const Eigen::Vector3d in_board = board_from_lidar * (ray * (d_l / n_l.dot(ray)));
+      if (std::abs(in_board.x()) < half_w - kEdgeBand_m && std::abs(in_board.y()) < half_h - kEdgeBand_m) continue;
+      problem.AddResidualBlock(new ceres::AutoDiffCostFunction<LidarEdgeResidual, 2, 3, 3, 3, 3>(
+                                   new LidarEdgeResidual(p, half_w, half_h)),
                                nullptr, aa, t, board[v].data(), board[v].data() + 3);
     }
   }
