@@ -131,9 +131,23 @@ double BoardAlbedo(const RoadwayBoard& board, const Eigen::Vector3d& in_board) {
   return ((i + j) % 2 == 0) ? 0.04 : 0.9;
 }
 
+// `board_ss` samples per pixel axis inside the board's bounding box in the image (3 px margin),
+// `ss` elsewhere.
 cv::Mat RenderImage(const RoadwayScene& scene, const RoadwayBoard* board, int ss,
-                    core::Progress* progress) {
+                    core::Progress* progress, int board_ss = 0) {
   const geometry::Camera& camera = scene.camera();
+  Eigen::AlignedBox2d board_box;
+  if (board && board_ss > 0) {
+    for (const double sx : {-1.0, 1.0}) {
+      for (const double sy : {-1.0, 1.0}) {
+        const Eigen::Vector3d c = board->camera_from_board *
+                                  Eigen::Vector3d(sx * board->half_width(), sy * board->half_height(), 0.0);
+        if (c.z() > 0) board_box.extend(camera.ImgFromCam(c.hnormalized()));
+      }
+    }
+    board_box.min() -= Eigen::Vector2d::Constant(3.0);
+    board_box.max() += Eigen::Vector2d::Constant(3.0);
+  }
   const geometry::Rigid3d roadway_from_camera = scene.roadway_from_camera();
   geometry::Rigid3d roadway_from_board;
   if (board) roadway_from_board = roadway_from_camera * board->camera_from_board;
@@ -142,9 +156,12 @@ cv::Mat RenderImage(const RoadwayScene& scene, const RoadwayBoard* board, int ss
   core::ParallelFor(0, camera.height, [&](std::int64_t y) {
     for (int x = 0; x < camera.width; ++x) {
       Eigen::Vector3d sum = Eigen::Vector3d::Zero();
-      for (int j = 0; j < ss; ++j) {
-        for (int i = 0; i < ss; ++i) {
-          const Eigen::Vector2d pixel(x + (i + 0.5) / ss, static_cast<double>(y) + (j + 0.5) / ss);
+      const int n = !board_box.isEmpty() && board_box.contains(Eigen::Vector2d(x + 0.5, static_cast<double>(y) + 0.5))
+                        ? board_ss
+                        : ss;
+      for (int j = 0; j < n; ++j) {
+        for (int i = 0; i < n; ++i) {
+          const Eigen::Vector2d pixel(x + (i + 0.5) / n, static_cast<double>(y) + (j + 0.5) / n);
           const auto normalized = camera.TryCamFromImg(pixel);
           if (!normalized) continue;
           const Eigen::Vector3d ray =
@@ -160,7 +177,7 @@ cv::Mat RenderImage(const RoadwayScene& scene, const RoadwayBoard* board, int ss
           }
         }
       }
-      sum /= ss * ss;
+      sum /= n * n;
       image.at<cv::Vec3b>(static_cast<int>(y), x) =
           cv::Vec3b(ToSrgb(sum.z()), ToSrgb(sum.y()), ToSrgb(sum.x()));
     }
@@ -207,13 +224,13 @@ bool RoadwayOutputOptions::Check(std::string* why) const {
 }
 
 io::PointCloud ScanRoadwayLidar(const RoadwayScene& scene, std::uint64_t seed,
-                                const RoadwayBoard* board) {
+                                const RoadwayBoard* board, std::int64_t shots) {
   const RoadwayOptions& o = scene.options();
   const geometry::Rigid3d roadway_from_lidar = scene.roadway_from_lidar();
   const geometry::Rigid3d lidar_from_roadway = roadway_from_lidar.Inverse();
   geometry::Rigid3d roadway_from_board;
   if (board) roadway_from_board = scene.roadway_from_camera() * board->camera_from_board;
-  const auto n = static_cast<std::int64_t>(o.lidar_points);
+  const std::int64_t n = shots > 0 ? shots : static_cast<std::int64_t>(o.lidar_points);
   io::PointCloud cloud;
   cloud.positions.resize(static_cast<std::size_t>(n));
   auto& region = cloud.AddField("region", io::ScalarType::kUInt8);
@@ -374,6 +391,7 @@ RoadwaySummary RunSynthRoadway(const RoadwayOptions& options, const RoadwayOutpu
     boards["inner_corners"] = {options.board_cols, options.board_rows};
     boards["square_m"] = options.board_square_m;
     boards["margin_m"] = options.board_margin_m;
+    boards["lidar_scan_s"] = options.board_scan_s;
     boards["frame"] =
         "board: origin at the centre of the inner-corner grid, x along columns, y along rows, z "
         "the normal away from the camera";
@@ -383,13 +401,18 @@ RoadwaySummary RunSynthRoadway(const RoadwayOptions& options, const RoadwayOutpu
       const RoadwayBoard board = RoadwayBoardView(options, v);
       char name[32];
       std::snprintf(name, sizeof name, "view_%02d", v);
-      const cv::Mat view = RenderImage(scene, &board, std::max(2, output.supersample), nullptr);
+      // At least 4 x 4 samples per pixel on the board: with 2 x 2 the aliasing at 10 px squares
+      // moves the detected corners outwards by ~0.03 px on average, a 0.1 % scale (4 mm at 4 m)
+      // in PnP. The rest of the view at 2 x 2.
+      const int ss = std::max(2, output.supersample);
+      const cv::Mat view = RenderImage(scene, &board, ss, nullptr, std::max(4, ss));
       const std::string png = std::string("calib/") + name + ".png";
       if (!cv::imwrite((dir.path() / png).string(), view)) {
         throw Error("cannot write " + (output_dir / png).string());
       }
       io::WritePly(dir.path() / "calib" / (std::string(name) + ".ply"),
-                   ScanRoadwayLidar(scene, seed + 1000003ULL * static_cast<std::uint64_t>(v + 1), &board));
+                   ScanRoadwayLidar(scene, seed + 1000003ULL * static_cast<std::uint64_t>(v + 1), &board,
+                                    static_cast<std::int64_t>(std::lround(options.board_scan_s * options.lidar_rate_hz))));
       nlohmann::json entry;
       entry["image"] = png;
       entry["lidar"] = std::string("calib/") + name + ".ply";
