@@ -1,6 +1,7 @@
 // End-to-end tests of `calibrate` on `synth chessboard` views with known intrinsics.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <fstream>
 #include <nlohmann/json.hpp>
@@ -155,6 +156,105 @@ TEST(CalibrateTool, CharucoBoard) {
   for (auto [r, c] : {std::pair{0, 0}, {1, 1}, {0, 2}, {1, 2}}) {
     EXPECT_NEAR(K(r, c), Kt(r, c), kCharucoTolRel * Kt(r, c)) << r << "," << c;
   }
+}
+
+// OpenCV's sample chessboards (9 x 6 inner corners, 640 x 480 px webcam JPEGs, squares 20-45 px
+// with strong foreshortening in some views): the default corner-window rule must do as well as
+// the best fixed window, which a user could only find by trying. Bar: within 10 % of the best of
+// the fixed half-windows 5..9 px (those an expert would try; 3 and 11 px are far worse), both
+// sets. Seen: right 0.181 px (best fixed 0.189 at 7 px), left 0.176 px (0.183 at 7 px).
+TEST(CalibrateTool, RealChessboardsWindowRuleMatchesBestFixedWindow) {
+  const std::filesystem::path data = "/usr/share/doc/opencv-doc/examples/data";
+  constexpr double kRmsBarFactor = 1.10;
+  for (const std::string set : {"right", "left"}) {
+    std::vector<std::string> images;
+    for (const char* n : {"01", "02", "03", "04", "05", "06", "07", "08", "09", "11", "12", "13",
+                          "14"}) {
+      images.push_back((data / (set + n + ".jpg")).string());
+    }
+    for (const auto& im : images) {
+      if (!std::filesystem::exists(im)) {
+        GTEST_SKIP() << "opencv-doc sample chessboards are not installed (" << im
+                     << "): scripts/setup installs opencv-doc";
+      }
+    }
+    TempDir dir;
+    auto rms = [&](const std::vector<std::string>& extra) {
+      auto args = images;
+      for (const char* a : {"-q", "-o"}) args.push_back(a);
+      args.push_back((dir / "camera.yml").string());
+      args.insert(args.end(), extra.begin(), extra.end());
+      const auto res = RunTool("calibrate", args);
+      EXPECT_EQ(res.exit_code, 0) << res.err;
+      return res.exit_code == 0 ? *tk::io::ReadCameraYaml(dir / "camera.yml").avg_reprojection_error
+                                : 1e9;
+    };
+    double best_fixed = 1e9;
+    int best_px = 0;
+    for (int px = 5; px <= 9; ++px) {
+      const double r = rms({"--subpix-window-px", std::to_string(px)});
+      if (r < best_fixed) best_fixed = r, best_px = px;
+    }
+    const double rule = rms({});
+    std::printf("%s: default rule RMS %.4f px, best fixed half-window %d px RMS %.4f px\n",
+                set.c_str(), rule, best_px, best_fixed);
+    EXPECT_LT(rule, kRmsBarFactor * best_fixed) << set;
+  }
+}
+
+// The same rule on synthetic boards, where the truth is known: four scenes (640 x 480 px twice,
+// 1280 x 960 and 1600 x 1200 px, 12 views each), the error of fx, fy, cx, cy against the truth
+// (RMS of the four, in px) averaged over the scenes. One scene alone does not rank the windows
+// (corner noise moves the intrinsics by a few tenths of a pixel either way), four do. Bar: the
+// rule's mean error within 10 % of the best fixed half-window 5..11 px (seen: rule 0.206 px,
+// best fixed 0.209 px at 9 px; 5 px 0.277 px).
+TEST(CalibrateTool, SynthChessboardsWindowRuleMatchesBestFixedWindow) {
+  constexpr double kErrorBarFactor = 1.10;
+  struct Scene {
+    int seed, width, height;
+    double fx, fy, cx, cy;
+  };
+  const Scene scenes[] = {{11, 640, 480, 560, 565, 330.5, 236},
+                          {12, 640, 480, 560, 565, 330.5, 236},
+                          {13, 1280, 960, 1120, 1130, 661, 472},
+                          {14, 1600, 1200, 1400, 1410, 805, 598}};
+  const std::vector<int> fixed_px = {5, 7, 9, 11};
+  std::vector<double> fixed_error(fixed_px.size(), 0.0);
+  double rule_error = 0;
+  for (const Scene& s : scenes) {
+    TempDir dir;
+    const auto num = [](double v) { return std::to_string(v); };
+    auto res = RunTool("synth", {"--seed", std::to_string(s.seed), "-q", "chessboard", "-o",
+                                 (dir / "board").string(), "--views", "12", "--width-px",
+                                 std::to_string(s.width), "--height-px", std::to_string(s.height),
+                                 "--fx-px", num(s.fx), "--fy-px", num(s.fy), "--cx-px", num(s.cx),
+                                 "--cy-px", num(s.cy)});
+    ASSERT_EQ(res.exit_code, 0) << res.err;
+    const auto truth = tk::io::ReadCameraYaml(dir / "board" / "camera.yml").camera_matrix;
+    auto error = [&](const std::vector<std::string>& extra) {
+      std::vector<std::string> args = {(dir / "board" / "images").string(), "-q", "-o",
+                                       (dir / "camera.yml").string()};
+      args.insert(args.end(), extra.begin(), extra.end());
+      const auto run = RunTool("calibrate", args);
+      EXPECT_EQ(run.exit_code, 0) << run.err;
+      if (run.exit_code != 0) return 1e9;
+      const auto K = tk::io::ReadCameraYaml(dir / "camera.yml").camera_matrix;
+      double sum_sq = 0;
+      for (auto [r, c] : {std::pair{0, 0}, {1, 1}, {0, 2}, {1, 2}}) {
+        sum_sq += std::pow(K(r, c) - truth(r, c), 2);
+      }
+      return std::sqrt(sum_sq / 4);
+    };
+    rule_error += error({}) / std::size(scenes);
+    for (std::size_t k = 0; k < fixed_px.size(); ++k) {
+      fixed_error[k] +=
+          error({"--subpix-window-px", std::to_string(fixed_px[k])}) / std::size(scenes);
+    }
+  }
+  const auto best = std::min_element(fixed_error.begin(), fixed_error.end());
+  std::printf("mean intrinsics error: default rule %.3f px, best fixed half-window %d px %.3f px\n",
+              rule_error, fixed_px[best - fixed_error.begin()], *best);
+  EXPECT_LT(rule_error, kErrorBarFactor * *best);
 }
 
 TEST(CalibrateTool, BadInputs) {

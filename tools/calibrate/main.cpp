@@ -13,9 +13,10 @@ int main(int argc, char** argv) {
     tk::core::ToolApp app(
         "calibrate",
         "Zhang camera calibration from views of a chessboard or ChArUco board ([face-blasting] §2.2.1,\n"
-        "Appendix A Figures A1-A2): corners with sub-pixel refinement (window from the square\n"
-        "size in px), views without a board rejected and listed, cv::calibrateCamera, then a\n"
-        "camera file with the keys of OpenCV's calibration sample (OpenCV pixel convention).\n"
+        "Appendix A Figures A1-A2): corners with sub-pixel refinement (window per corner from the\n"
+        "local square size in px), views without a board rejected and listed,\n"
+        "cv::calibrateCamera, then a camera file with the keys of OpenCV's calibration sample\n"
+        "(OpenCV pixel convention).\n"
         "  calibrate boards/ -o camera.yml --cols 9 --rows 6 --square-m 0.03 --report calib.json\n"
         "  calibrate --undistort camera.yml photos/ -o undistorted/");
     tk::photo::CalibrateOptions o;
@@ -41,8 +42,8 @@ int main(int argc, char** argv) {
     cli.add_option("--dictionary", o.dictionary, "ChArUco: cv::aruco dictionary name")
         ->capture_default_str();
     cli.add_option("--subpix-window-fraction", o.subpix_window_fraction,
-                   "cornerSubPix half-window as a fraction of the square side in px (clamped to "
-                   "2..15 px); a fixed window biases small/large squares")
+                   "cornerSubPix half-window as a fraction of the local square side in px (the "
+                   "shortest grid edge at each corner; clamped to 2..15 px)")
         ->capture_default_str();
     cli.add_option("--subpix-window-px", o.subpix_window_px,
                    "Fixed cornerSubPix half-window [px] (0 = from the square size)")

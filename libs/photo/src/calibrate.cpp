@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
+#include <utility>
 #include <nlohmann/json.hpp>
 #include <opencv2/aruco/charuco.hpp>
 #include <opencv2/calib3d.hpp>
@@ -46,6 +48,28 @@ double ChessboardSquarePx(const std::vector<cv::Point2f>& corners, int cols, int
     }
   }
   return Median(d);
+}
+
+// Per corner: the shortest distance to its grid neighbours [px], i.e. the side of the most
+// foreshortened square touching the corner. A window sized from the view's median square
+// reaches past the near squares of a strongly tilted board (their edges and the board's border
+// then pull the corner), so the window follows the local side instead.
+std::vector<double> LocalSquarePx(const std::vector<cv::Point2f>& corners, int cols, int rows) {
+  std::vector<double> side(corners.size(), std::numeric_limits<double>::infinity());
+  for (int j = 0; j < rows; ++j) {
+    for (int i = 0; i < cols; ++i) {
+      const int k = j * cols + i;
+      for (const auto& [di, dj] : {std::pair{1, 0}, std::pair{0, 1}}) {
+        const int ii = i + di, jj = j + dj;
+        if (ii >= cols || jj >= rows) continue;
+        const int m = jj * cols + ii;
+        const double d = cv::norm(corners[m] - corners[k]);
+        side[k] = std::min(side[k], d);
+        side[m] = std::min(side[m], d);
+      }
+    }
+  }
+  return side;
 }
 
 struct Detection {
@@ -136,15 +160,36 @@ CalibrationResult RunCalibrate(const CalibrateOptions& options,
                       std::to_string(options.rows) + " inner corners not found";
       } else {
         view.square_px = ChessboardSquarePx(corners, options.cols, options.rows);
-        const int half = options.subpix_window_px > 0
-                             ? options.subpix_window_px
-                             : std::clamp(static_cast<int>(std::lround(
-                                              options.subpix_window_fraction * view.square_px)),
-                                          kMinHalfWindowPx, kMaxHalfWindowPx);
-        view.subpix_half_window_px = half;
-        cv::cornerSubPix(grey[i], corners, cv::Size(half, half), cv::Size(-1, -1),
-                         cv::TermCriteria(cv::TermCriteria::EPS + cv::TermCriteria::COUNT, 50,
-                                          1e-4));
+        const std::vector<double> local = LocalSquarePx(corners, options.cols, options.rows);
+        // Half-window per corner; corners of one size are refined together (cornerSubPix
+        // refines every corner independently, so grouping changes nothing else).
+        std::vector<int> halves(corners.size());
+        for (std::size_t k = 0; k < corners.size(); ++k) {
+          halves[k] = options.subpix_window_px > 0
+                          ? options.subpix_window_px
+                          : std::clamp(static_cast<int>(std::lround(
+                                           options.subpix_window_fraction * local[k])),
+                                       kMinHalfWindowPx, kMaxHalfWindowPx);
+        }
+        std::vector<int> sorted_halves = halves;
+        std::sort(sorted_halves.begin(), sorted_halves.end());
+        view.subpix_half_window_px = sorted_halves[sorted_halves.size() / 2];
+        view.subpix_half_window_min_px = sorted_halves.front();
+        view.subpix_half_window_max_px = sorted_halves.back();
+        for (int half = sorted_halves.front(); half <= sorted_halves.back(); ++half) {
+          std::vector<cv::Point2f> group;
+          for (std::size_t k = 0; k < corners.size(); ++k) {
+            if (halves[k] == half) group.push_back(corners[k]);
+          }
+          if (group.empty()) continue;
+          cv::cornerSubPix(grey[i], group, cv::Size(half, half), cv::Size(-1, -1),
+                           cv::TermCriteria(cv::TermCriteria::EPS + cv::TermCriteria::COUNT, 50,
+                                            1e-4));
+          std::size_t g = 0;
+          for (std::size_t k = 0; k < corners.size(); ++k) {
+            if (halves[k] == half) corners[k] = group[g++];
+          }
+        }
         for (int j = 0; j < options.rows; ++j) {
           for (int c = 0; c < options.cols; ++c) {
             det.object.emplace_back(static_cast<float>(c * options.square_m),
@@ -305,6 +350,8 @@ std::string CalibrationResultsJsonText(const CalibrationResult& r) {
                      {"corners", v.corners},
                      {"square_px", v.square_px},
                      {"subpix_half_window_px", v.subpix_half_window_px},
+                     {"subpix_half_window_range_px",
+                      {v.subpix_half_window_min_px, v.subpix_half_window_max_px}},
                      {"rms_px", v.rms_px},
                      {"max_px", v.max_px},
                      {"rvec", {v.rvec[0], v.rvec[1], v.rvec[2]}},

@@ -2,9 +2,12 @@
 // Appendix A Figures A1-A2), and undistortion of images with the result.
 //
 // Corner detection: cv::findChessboardCorners, then cv::cornerSubPix with a window chosen per
-// view from the board's square size in pixels (half-window = subpix_window_fraction * square
-// side, clamped to [2, 15] px; a constant window biases corners on small or large squares,
-// measured on OpenCV's sample chessboards: docs/calibrate.md). ChArUco: cv::aruco marker detection + corner interpolation
+// corner from the local square size in pixels (half-window = subpix_window_fraction * the
+// shortest grid edge at that corner, clamped to [2, 15] px). A constant window is too small on
+// large squares or reaches the next corner on small ones; a window from the view's median square
+// reaches past the foreshortened squares of a tilted board (measured on synthetic boards and
+// OpenCV's sample chessboards: docs/calibrate.md). ChArUco: cv::aruco marker detection + corner
+// interpolation
 // (its refinement window follows the marker spacing). Views where the board is not found are
 // rejected and listed; calibration needs at least min_views.
 //
@@ -33,7 +36,7 @@ struct CalibrateOptions {
   double square_m = 0.03;   // square side [m]
   double marker_ratio = 0.7;                 // ChArUco marker side / square side
   std::string dictionary = "DICT_5X5_250";   // ChArUco dictionary (cv::aruco name)
-  double subpix_window_fraction = 0.25;      // cornerSubPix half-window / square side in px
+  double subpix_window_fraction = 0.3;       // cornerSubPix half-window / local square side
   int subpix_window_px = 0;                  // > 0: fixed half-window instead [px]
   int min_corners_charuco = 8;               // fewer interpolated corners: view rejected
   int min_views = 3;                         // fewer accepted views: error
@@ -52,7 +55,9 @@ struct CalibrationView {
   std::string reason;            // why it was rejected (empty when used)
   int corners = 0;
   double square_px = 0;          // median projected square side
-  int subpix_half_window_px = 0;
+  int subpix_half_window_px = 0;      // median over the corners
+  int subpix_half_window_min_px = 0;
+  int subpix_half_window_max_px = 0;
   double rms_px = 0;             // per-view RMS reprojection error (used views)
   double max_px = 0;
   double rvec[3] = {0, 0, 0};    // cam_from_board
