@@ -15,6 +15,7 @@ tk_library(io
     src/lzf.cpp
     src/pcd_reader.cpp
     src/pcd_writer.cpp
+    src/photo_image.cpp
     src/ply_header.cpp
     src/ply_reader.cpp
     src/ply_stream_writer.cpp
@@ -26,4 +27,4 @@ tk_library(io
     src/text_table.cpp
     src/xyz.cpp
   PUBLIC_DEPS tk_core tk_geometry Eigen3::Eigen
-  PRIVATE_DEPS opencv_core opencv_aruco SQLite::SQLite3 nlohmann_json::nlohmann_json)
+  PRIVATE_DEPS opencv_core opencv_imgcodecs opencv_aruco SQLite::SQLite3 nlohmann_json::nlohmann_json)

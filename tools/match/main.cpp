@@ -165,6 +165,10 @@ int main(int argc, char** argv) {
     }
     for (const auto& im : images) app.report().AddInput(im.path);
     const auto run = tk::photo::RunMatch(o, images, output, app.progress());
+    for (const auto& w : run.warnings) {
+      tk::core::LogWarning(w);
+      app.report().AddWarning(w);
+    }
     app.report().AddOutput(output);
     app.report().AddStage("features", run.seconds_features);
     app.report().AddStage("matching", run.seconds_matching);

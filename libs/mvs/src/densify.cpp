@@ -17,6 +17,7 @@
 #include "tk/core/parallel.hpp"
 #include "tk/core/timing.hpp"
 #include "tk/io/colmap_model.hpp"
+#include "tk/io/photo_image.hpp"
 
 namespace tk::mvs {
 
@@ -55,8 +56,8 @@ double CpuSeconds() {
 // then shrunk by 2^level. The view gets the working camera.
 View LoadView(const std::filesystem::path& path, const geometry::Camera& camera,
               const geometry::Rigid3d& cam_from_world, int level) {
-  cv::Mat img = cv::imread(path.string(), cv::IMREAD_COLOR);
-  if (img.empty()) throw Error("cannot read image " + path.string());
+  // Decoded as match decoded it (stored pixel order, 8 bit), so the camera fits the pixels.
+  cv::Mat img = io::ReadPhoto(path, io::PhotoChannels::kBgr);
   if (img.cols != camera.width || img.rows != camera.height) {
     throw Error("image " + path.string() + " is " + std::to_string(img.cols) + " x " +
                 std::to_string(img.rows) + " px but its camera is " + std::to_string(camera.width) +

@@ -7,6 +7,7 @@
 #include <cmath>
 #include <cstdlib>
 #include <fstream>
+#include <iterator>
 #include <limits>
 #include <map>
 #include <mutex>
@@ -27,6 +28,7 @@
 #include "tk/core/random.hpp"
 #include "tk/core/timing.hpp"
 #include "tk/io/colmap_database.hpp"
+#include "tk/io/photo_image.hpp"
 #include "tk/geometry/estimators.hpp"
 
 namespace tk::photo {
@@ -67,8 +69,7 @@ nlohmann::json SummaryJson(const Summary& s) {
 }
 
 ImageFeatures ExtractFeatures(const ImageInput& im, const FeatureOptions& o) {
-  cv::Mat grey = cv::imread(im.path.string(), cv::IMREAD_GRAYSCALE);
-  if (grey.empty()) throw Error("cannot read image '" + im.path.string() + "'");
+  cv::Mat grey = io::ReadPhoto(im.path, io::PhotoChannels::kGrey);
   ImageFeatures f;
   f.width = grey.cols;
   f.height = grey.rows;
@@ -768,13 +769,76 @@ bool MatchRunOptions::Check(std::string* why) const {
   return true;
 }
 
+namespace {
+
+// Images whose bytes are identical, as "'a' and 'b'" (the same photograph twice: no baseline).
+std::vector<std::string> DuplicateImages(const std::vector<ImageInput>& images) {
+  std::map<std::uintmax_t, std::vector<std::size_t>> by_size;
+  for (std::size_t i = 0; i < images.size(); ++i) {
+    std::error_code ec;
+    const auto bytes = std::filesystem::file_size(images[i].path, ec);
+    if (!ec) by_size[bytes].push_back(i);
+  }
+  auto read = [&](std::size_t i) {
+    std::ifstream in(images[i].path, std::ios::binary);
+    return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+  };
+  std::vector<std::string> out;
+  for (const auto& [bytes, group] : by_size) {
+    if (group.size() < 2) continue;
+    std::vector<std::string> content;
+    for (const std::size_t i : group) content.push_back(read(i));
+    for (std::size_t a = 0; a < group.size(); ++a) {
+      for (std::size_t b = a + 1; b < group.size(); ++b) {
+        if (content[a] == content[b]) {
+          out.push_back("'" + images[group[a]].name + "' and '" + images[group[b]].name + "'");
+        }
+      }
+    }
+  }
+  std::sort(out.begin(), out.end());
+  return out;
+}
+
+// Warnings about inputs that are read but deserve a word: identical files and EXIF orientation
+// flags (ignored: stored pixel order, as COLMAP reads them; tk/io/photo_image.hpp).
+std::vector<std::string> InputWarnings(const std::vector<ImageInput>& images) {
+  std::vector<std::string> warnings;
+  for (const auto& d : DuplicateImages(images)) {
+    warnings.push_back("images " + d + " have the same content (the same photograph twice): " +
+                       "their pair has no baseline; sfm registers both at one pose");
+  }
+  std::string rotated;
+  int num_rotated = 0;
+  for (const auto& im : images) {
+    const int orientation = io::JpegExifOrientation(im.path);
+    if (orientation <= 1) continue;
+    if (++num_rotated <= 5) {
+      rotated += (rotated.empty() ? "" : ", ") + im.name + ": " + std::to_string(orientation);
+    }
+  }
+  if (num_rotated > 0) {
+    warnings.push_back(std::to_string(num_rotated) + " image(s) carry an EXIF orientation flag (" +
+                       rotated + (num_rotated > 5 ? ", ..." : "") +
+                       "); it is ignored: keypoints and cameras are in the stored pixel order, as "
+                       "COLMAP reads the files");
+  }
+  return warnings;
+}
+
+}  // namespace
+
 MatchRun RunMatch(const MatchRunOptions& options, const std::vector<ImageInput>& images,
                   const std::filesystem::path& database, core::Progress& progress) {
   std::string why;
   if (!options.Check(&why)) throw UsageError(why);
-  if (images.size() < 2) throw Error("matching needs at least two images");
+  if (images.size() < 2) {
+    throw Error("matching needs at least two images, got one: '" + images.front().path.string() +
+                "'");
+  }
   const auto pairs = SelectPairs(options, images);
   MatchRun run;
+  run.warnings = InputWarnings(images);
 
   const auto t0 = std::chrono::steady_clock::now();
   std::vector<ImageFeatures> features(images.size());
@@ -1049,10 +1113,8 @@ void WriteMatchPairPng(const std::filesystem::path& path, const std::filesystem:
   if (tvg) {
     for (const auto& m : tvg->inlier_matches) inliers.insert({m.point2D_idx1, m.point2D_idx2});
   }
-  cv::Mat a = cv::imread(image1.path.string(), cv::IMREAD_COLOR);
-  cv::Mat b = cv::imread(image2.path.string(), cv::IMREAD_COLOR);
-  if (a.empty()) throw Error("cannot read image '" + image1.path.string() + "'");
-  if (b.empty()) throw Error("cannot read image '" + image2.path.string() + "'");
+  cv::Mat a = io::ReadPhoto(image1.path, io::PhotoChannels::kBgr);
+  cv::Mat b = io::ReadPhoto(image2.path, io::PhotoChannels::kBgr);
   const int h = std::max(a.rows, b.rows);
   cv::Mat canvas(h, a.cols + b.cols, CV_8UC3, cv::Scalar(255, 255, 255));
   a.copyTo(canvas(cv::Rect(0, 0, a.cols, a.rows)));

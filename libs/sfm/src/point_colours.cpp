@@ -5,6 +5,7 @@
 #include <cmath>
 
 #include "tk/core/error.hpp"
+#include "tk/io/photo_image.hpp"
 #include "tk/sfm/reconstruction.hpp"
 
 namespace tk::sfm {
@@ -17,11 +18,12 @@ void ExtractColors(const std::filesystem::path& image_dir, Reconstruction* recon
     const SfmImage& image = rec.images[i];
     if (!image.registered) continue;
     const std::filesystem::path path = image_dir / image.name;
-    const cv::Mat bgr = cv::imread(path.string(), cv::IMREAD_COLOR);
-    if (bgr.empty()) {
+    if (!std::filesystem::exists(path)) {
       throw Error("cannot read image '" + path.string() +
                   "' for the point colours (check --image-path)");
     }
+    // Decoded as match decoded it: keypoints index the stored pixel order.
+    const cv::Mat bgr = io::ReadPhoto(path, io::PhotoChannels::kBgr);
     for (std::size_t k = 0; k < image.keypoints.size(); ++k) {
       const int t = image.track_of_keypoint[k];
       if (t < 0 || !rec.tracks[static_cast<std::size_t>(t)].triangulated) continue;

@@ -123,11 +123,15 @@ struct MatchRun {
   std::vector<PairStats> pairs;
   std::vector<double> distance_hist_tentative, distance_hist_inliers;  // counts, [0, 1] in L2/512
   double seconds_features = 0, seconds_matching = 0;
+  // Identical image files, EXIF orientation flags (ignored): one line each, for the log and report.
+  std::vector<std::string> warnings;
 };
 
 // Extracts, matches, verifies and writes `database` (COLMAP 3.8; replaced atomically: written
-// beside and renamed). Throws tk::Error naming the file: unreadable image, a pair-list line naming
-// an unknown image, an image size unlike --camera's; tk::UsageError for bad options.
+// beside and renamed). Throws tk::Error naming the file: fewer than two images, an unreadable
+// image, a pair-list line naming an unknown image, an image size unlike --camera's;
+// tk::UsageError for bad options. Images of different sizes get one camera each size (as COLMAP);
+// images are decoded by tk::io::ReadPhoto (stored pixel order, 16 bit scaled to 8).
 MatchRun RunMatch(const MatchRunOptions& options, const std::vector<ImageInput>& images,
                   const std::filesystem::path& database,
                   core::Progress& progress = core::NullProgress());
