@@ -97,3 +97,8 @@ tk_test(thread_count_test
   LABELS e2e)
 add_dependencies(thread_count_test convert synth profiles curvature structplanes sfm enhance calibrate traces
   blastrules report fuse regiongrow orthoview twin)
+tk_test(bad_photos_e2e_test
+  SOURCES bad_photos_e2e_test.cpp
+  DEPS tk_io tk_geometry nlohmann_json::nlohmann_json opencv_core opencv_imgcodecs opencv_imgproc
+  LABELS e2e)
+add_dependencies(bad_photos_e2e_test synth match sfm densify)

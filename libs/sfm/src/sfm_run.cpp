@@ -308,6 +308,45 @@ void SplitModels(const MapperOptions& mapper, core::Progress& progress, SfmRun* 
   run->images_in_no_model = remaining_names;
 }
 
+// Pairs whose verified matches sit at the same pixel in both images (median shift below
+// kSameViewShiftPx): the same photograph twice, or a copy. They have no baseline; the initial
+// pair tests refuse them and the copy registers at its twin's pose.
+std::vector<std::string> SameViewPairs(const Reconstruction& rec) {
+  constexpr double kSameViewShiftPx = 0.5;  // real pairs move by many pixels
+  constexpr std::size_t kMinMatches = 30;    // enough matches for the median to mean something
+  std::vector<std::string> out;
+  for (const ImagePair& pair : rec.pairs) {
+    if (pair.matches.size() < kMinMatches) continue;
+    const SfmImage& a = rec.images[static_cast<std::size_t>(pair.image1)];
+    const SfmImage& b = rec.images[static_cast<std::size_t>(pair.image2)];
+    std::vector<double> shift;
+    for (const auto& m : pair.matches) {
+      shift.push_back((a.keypoints[m.point2D_idx1] - b.keypoints[m.point2D_idx2]).norm());
+    }
+    const auto mid = shift.begin() + static_cast<std::ptrdiff_t>(shift.size() / 2);
+    std::nth_element(shift.begin(), mid, shift.end());
+    if (*mid < kSameViewShiftPx) out.push_back("'" + a.name + "' and '" + b.name + "'");
+  }
+  return out;
+}
+
+// The unregistered images without one verified match to a registered image: not a weak link to
+// the model but none (another scene, or another part of the site).
+std::vector<std::string> UnlinkedImages(const Reconstruction& rec) {
+  std::vector<char> linked(rec.images.size(), 0);
+  for (const ImagePair& pair : rec.pairs) {
+    if (pair.matches.empty()) continue;
+    const auto i = static_cast<std::size_t>(pair.image1), j = static_cast<std::size_t>(pair.image2);
+    if (rec.images[i].registered) linked[j] = 1;
+    if (rec.images[j].registered) linked[i] = 1;
+  }
+  std::vector<std::string> out;
+  for (std::size_t i = 0; i < rec.images.size(); ++i) {
+    if (!rec.images[i].registered && !linked[i]) out.push_back(rec.images[i].name);
+  }
+  return out;
+}
+
 std::vector<double> AllErrors(const Reconstruction& rec) {
   std::vector<double> errors;
   for (const Track& track : rec.tracks) {
@@ -403,6 +442,11 @@ SfmRun RunSfm(const SfmOptions& options, core::Progress& progress) {
           "give --camera camera.yml from `calibrate` (or --focal-px) for a reliable model");
     }
   }
+  for (const auto& same : SameViewPairs(run.reconstruction)) {
+    run.warnings.push_back("images " + same +
+                           " show the same view (their matches do not move: the same photograph "
+                           "twice?): no baseline between them, the pair is not used to start");
+  }
   start = Clock::now();
   run.mapper = RunIncrementalMapper(mapper, progress, &run.reconstruction);
   run.stage_seconds.emplace_back("mapper", Seconds(start));
@@ -437,9 +481,20 @@ SfmRun RunSfm(const SfmOptions& options, core::Progress& progress) {
       message += "; " + std::to_string(run.images_in_no_model.size()) + " image(s) are in no model (" +
                  list_of(run.images_in_no_model) + ")";
     }
-    message +=
-        ": they share too few points with the rest; take more overlapping images between them "
-        "and the rest (60-80 % overlap) so that one model holds every image";
+    const auto unlinked = UnlinkedImages(run.reconstruction);
+    if (unlinked.size() == run.mapper.unregistered_images.size()) {
+      message += ": they have no verified match with any image of the first model (another "
+                 "scene, or a gap in the capture); photograph the gap with 60-80 % overlap so "
+                 "that one model holds every image";
+    } else {
+      message +=
+          ": they share too few points with the rest; take more overlapping images between them "
+          "and the rest (60-80 % overlap) so that one model holds every image";
+      if (!unlinked.empty()) {
+        message += "; of them " + list_of(unlinked) +
+                   " have no verified match with any image of the first model";
+      }
+    }
     run.warnings.push_back(message);
   }
 
