@@ -151,6 +151,30 @@ TEST_F(BadPhotos, DifferentSizesGetACameraEach) {
   constexpr std::size_t kMinVerified = 15;  // match's --min-inliers: below it a pair is degenerate
   EXPECT_GE(g->inlier_matches.size(), kMinVerified);
 
+  // sfm from the guessed focal lengths refines each camera on its own: the whole set registers,
+  // and the small camera's focal length comes out 3/4 of the full one's (one lens, the image
+  // shrunk). Refined from four images of a near-planar face, a focal length is good to a few
+  // percent, not better.
+  constexpr double kFocalRatioTol = 0.03;
+  const fs::path report = dir() / "sizes_sfm.json";
+  r = RunTool("sfm", {db_path.string(), "-o", (dir() / "sizes_sparse").string(), "-q", "--report",
+                      report.string()});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto j = ReadJson(report)["results"];
+  EXPECT_EQ(j["images_registered"], 4);
+  double focal_full = 0, focal_small = 0;
+  for (const auto& c : j["cameras"]) {
+    (c["width"] == w ? focal_small : focal_full) = c["params"][0].get<double>();
+  }
+  ASSERT_GT(focal_full, 0);
+  EXPECT_NEAR(focal_small / focal_full, 0.75, kFocalRatioTol);
+  // One calibration for all cameras cannot fit the small one: refused, naming the sizes.
+  r = RunTool("sfm", {db_path.string(), "--camera", Camera(), "-o",
+                      (dir() / "sizes_sparse_cam").string(), "-q"});
+  EXPECT_EQ(r.exit_code, 1) << r.err;
+  EXPECT_NE(r.err.find("360x240"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(dir() / "sizes_sparse_cam"));
+
   // One calibrated camera for every image cannot fit the small one: refused, naming it and both
   // sizes, no database left.
   const fs::path refused = dir() / "sizes_cam.db";
