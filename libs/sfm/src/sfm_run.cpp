@@ -484,8 +484,8 @@ SfmRun RunSfm(const SfmOptions& options, core::Progress& progress) {
     const auto unlinked = UnlinkedImages(run.reconstruction);
     if (unlinked.size() == run.mapper.unregistered_images.size()) {
       message += ": they have no verified match with any image of the first model (another "
-                 "scene, or a gap in the capture); photograph the gap with 60-80 % overlap so "
-                 "that one model holds every image";
+                 "scene, or a gap in the capture); if it is a gap, take more overlapping images "
+                 "across it (60-80 % overlap) so that one model holds every image";
     } else {
       message +=
           ": they share too few points with the rest; take more overlapping images between them "
