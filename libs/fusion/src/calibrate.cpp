@@ -20,6 +20,7 @@
 #include "tk/core/random.hpp"
 #include "tk/fusion/rig.hpp"
 #include "tk/geometry/point_index.hpp"
+#include "tk/io/photo_image.hpp"
 #include "tk/io/point_cloud_io.hpp"
 #include "tk/io/rigid_json.hpp"
 
@@ -429,8 +430,7 @@ CalibrationResult CalibrateCameraLidar(const geometry::Camera& camera, const std
   std::string rejected;
   progress.Start("calibration views", views.size());
   for (std::size_t v = 0; v < views.size(); ++v) {
-    const cv::Mat gray = cv::imread(views[v].image.string(), cv::IMREAD_GRAYSCALE);
-    if (gray.empty()) throw Error("cannot read image '" + views[v].image.string() + "'");
+    const cv::Mat gray = io::ReadPhoto(views[v].image, io::PhotoChannels::kGrey);
     CheckImageSize(camera, gray.cols, gray.rows, views[v].image, "the intrinsics");
     nlohmann::json entry = {{"image", views[v].image.string()}, {"lidar", views[v].cloud.string()}};
     auto cam = DetectBoard(camera, gray, o, &why);

@@ -9,6 +9,7 @@
 #include "tk/core/error.hpp"
 #include "tk/core/parallel.hpp"
 #include "tk/fusion/rig.hpp"
+#include "tk/io/photo_image.hpp"
 
 namespace tk::fusion {
 namespace {
@@ -34,8 +35,7 @@ nlohmann::json RunOrthoview(const OrthoviewInputs& in, const OrthoviewOptions& o
   std::string why;
   if (!options.Check(&why)) throw UsageError(why);
   const geometry::Camera camera = ReadCamera(in.intrinsics);
-  const cv::Mat image = cv::imread(in.image.string(), cv::IMREAD_COLOR);
-  if (image.empty()) throw Error("cannot read image '" + in.image.string() + "'");
+  const cv::Mat image = io::ReadPhoto(in.image, io::PhotoChannels::kBgr);  // as calibrate saw it
   CheckImageSize(camera, image.cols, image.rows, in.image, in.intrinsics);
   const nlohmann::json seg = ReadJsonFile(in.segment);
   std::array<Eigen::Vector2d, 4> p, q;

@@ -11,6 +11,7 @@
 #include "tk/core/error.hpp"
 #include "tk/core/parallel.hpp"
 #include "tk/fusion/rig.hpp"
+#include "tk/io/photo_image.hpp"
 #include "tk/io/ply.hpp"
 #include "tk/io/point_cloud_io.hpp"
 
@@ -103,8 +104,7 @@ nlohmann::json RunFuseProject(const FuseProjectInputs& in, const ProjectOptions&
   if (!options.Check(&why)) throw UsageError(why);
   const geometry::Camera camera = ReadCamera(in.intrinsics);
   const geometry::Rigid3d camera_from_lidar = ReadRigid(in.extrinsics, "camera_from_lidar");
-  const cv::Mat image = cv::imread(in.image.string(), cv::IMREAD_COLOR);
-  if (image.empty()) throw Error("cannot read image '" + in.image.string() + "'");
+  const cv::Mat image = io::ReadPhoto(in.image, io::PhotoChannels::kBgr);  // as calibrate saw it
   CheckImageSize(camera, image.cols, image.rows, in.image, in.intrinsics);
   io::PointCloud cloud = io::ReadPointCloud(in.cloud);
   if (cloud.empty()) throw Error(in.cloud.string() + ": the LiDAR file has no points");

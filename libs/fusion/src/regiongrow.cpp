@@ -14,6 +14,7 @@
 #include "tk/core/parallel.hpp"
 #include "tk/fusion/rig.hpp"
 #include "tk/geometry/point_index.hpp"
+#include "tk/io/photo_image.hpp"
 #include "tk/io/ply.hpp"
 #include "tk/io/point_cloud_io.hpp"
 #include "tk/report/figures.hpp"
@@ -425,8 +426,7 @@ nlohmann::json RunRegionGrow(const RegionGrowInputs& in, const RegionGrowOptions
   cv::Mat photo;
   if (with_photo) {
     camera = ReadCamera(in.intrinsics);
-    photo = cv::imread(in.image.string(), cv::IMREAD_COLOR);
-    if (photo.empty()) throw Error("cannot read image '" + in.image.string() + "'");
+    photo = io::ReadPhoto(in.image, io::PhotoChannels::kBgr);  // as calibrate saw it
     CheckImageSize(camera, photo.cols, photo.rows, in.image, in.intrinsics);
     camera_from_cloud = ReadRigid(in.segment, "roadway_from_camera").Inverse();
   }

@@ -10,6 +10,7 @@
 #include "tk/core/error.hpp"
 #include "tk/core/parallel.hpp"
 #include "tk/fusion/rig.hpp"
+#include "tk/io/photo_image.hpp"
 #include "tk/io/ply.hpp"
 #include "tk/io/point_cloud_io.hpp"
 #include "tk/io/rigid_json.hpp"
@@ -180,8 +181,7 @@ nlohmann::json RunFuseSegment(const SegmentInputs& in, const std::filesystem::pa
   const geometry::Rigid3d nav_from_lidar = ReadRigid(in.rig, "nav_from_lidar");
   const NavigationPose nav = ReadNavigation(in.navigation);
   const auto corners = ReadFaceCorners(in.corners);
-  const cv::Mat image = cv::imread(in.image.string(), cv::IMREAD_COLOR);
-  if (image.empty()) throw Error("cannot read image '" + in.image.string() + "'");
+  const cv::Mat image = io::ReadPhoto(in.image, io::PhotoChannels::kBgr);  // as calibrate saw it
   CheckImageSize(camera, image.cols, image.rows, in.image, in.intrinsics);
   const geometry::Rigid3d roadway_from_lidar = RoadwayFromNav(nav) * nav_from_lidar;
   const geometry::Rigid3d roadway_from_camera = roadway_from_lidar * camera_from_lidar.Inverse();

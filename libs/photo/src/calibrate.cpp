@@ -1,3 +1,4 @@
+#include "tk/io/photo_image.hpp"
 #include "tk/photo/calibrate.hpp"
 
 #include <algorithm>
@@ -112,7 +113,12 @@ CalibrationResult RunCalibrate(const CalibrateOptions& options,
   const std::size_t n = images.size();
   std::vector<cv::Mat> grey(n);
   core::ParallelFor(0, static_cast<std::int64_t>(n), [&](std::int64_t i) {
-    grey[i] = cv::imread(images[i].path.string(), cv::IMREAD_GRAYSCALE);
+    // Decoded as match decodes it (stored pixel order), so the calibration fits its images.
+    try {
+      grey[i] = io::ReadPhoto(images[i].path, io::PhotoChannels::kGrey);
+    } catch (const Error&) {
+      grey[i] = cv::Mat();  // listed below with the other unreadable images
+    }
   });
   std::vector<std::string> unreadable;
   for (std::size_t i = 0; i < n; ++i) {

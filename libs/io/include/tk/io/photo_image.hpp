@@ -1,5 +1,6 @@
-// How the tools that read photographs (match, sfm's point colours, densify) decode them, so that
-// they all see the same pixel array and the cameras in a database fit every image:
+// How the tools that read photographs (calibrate, match, sfm's point colours, densify, and the
+// fusion tools that project into a calibrated photo) decode them, so that they all see the same
+// pixel array and a calibration or a database's cameras fit every image:
 //
 // - stored pixel order: a JPEG's EXIF orientation flag is ignored, as COLMAP does (its cameras'
 //   width and height are those of the stored array). OpenCV's imread would rotate the image, and
