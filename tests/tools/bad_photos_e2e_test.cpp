@@ -41,10 +41,17 @@ class BadPhotos : public ::testing::Test {
                                      "--stations", "2", "--cols", "2", "--rows", "1", "--width-px",
                                      std::to_string(kWidth), "--format", "png", "--markers", "0"});
     // Another face (other joints, other seed), one station: no match with scene a.
-    const auto b = RunTool("synth", {"--seed", "9", "-q", "face", "-o", (dir() / "b").string(),
-                                     "--stations", "1", "--cols", "2", "--rows", "1", "--width-px",
-                                     std::to_string(kWidth), "--format", "png", "--markers", "0",
-                                     "--joint-set", "40/90/0.5", "--joint-set", "75/250/0.4"});
+    const auto b = RunTool("synth", {"--seed",      "9",
+                                     "-q",          "face",
+                                     "-o",          (dir() / "b").string(),
+                                     "--stations",  "1",
+                                     "--cols",      "2",
+                                     "--rows",      "1",
+                                     "--width-px",  std::to_string(kWidth),
+                                     "--format",    "png",
+                                     "--markers",   "0",
+                                     "--joint-set", "40/90/0.5",
+                                     "--joint-set", "75/250/0.4"});
     synth_ok_ = a.exit_code == 0 && b.exit_code == 0;
     synth_err_ = a.err + b.err;
   }
@@ -96,15 +103,24 @@ int KeypointsOf(const nlohmann::json& report, const std::string& name) {
 }
 
 // A JPEG of `bgr` with an EXIF block (APP1) right after the start marker holding one tag,
-// Orientation = `orientation`, in a little-endian TIFF header.
-std::string JpegWithOrientation(const cv::Mat& bgr, int orientation) {
+// Orientation = `orientation`, in a little-endian (II) or big-endian (MM) TIFF header.
+std::string JpegWithOrientation(const cv::Mat& bgr, int orientation, bool big_endian = false) {
   std::vector<unsigned char> jpeg;
   EXPECT_TRUE(cv::imencode(".jpg", bgr, jpeg, {cv::IMWRITE_JPEG_QUALITY, 95}));
-  const std::string tiff = std::string("II*\0", 4) + std::string("\x08\0\0\0", 4)  // IFD0 at 8
-                           + std::string("\x01\0", 2)                                // one entry
-                           + std::string("\x12\x01\x03\0\x01\0\0\0", 8)  // 0x0112, SHORT, 1
-                           + std::string(1, static_cast<char>(orientation)) + std::string(3, '\0') +
-                           std::string(4, '\0');  // no next IFD
+  // Little-endian fields of the given bytes, reversed for MM.
+  auto field = [&](std::string little) {
+    if (big_endian) std::reverse(little.begin(), little.end());
+    return little;
+  };
+  const std::string tiff = (big_endian ? std::string("MM\0*", 4) : std::string("II*\0", 4)) +
+                           field(std::string("\x08\0\0\0", 4)) +  // IFD0 at offset 8
+                           field(std::string("\x01\0", 2)) +      // one entry
+                           field(std::string("\x12\x01", 2)) +    // tag 0x0112
+                           field(std::string("\x03\0", 2)) +      // SHORT
+                           field(std::string("\x01\0\0\0", 4)) +  // one value
+                           field(std::string(1, static_cast<char>(orientation)) + '\0') +
+                           std::string(2, '\0') +  // value padded to 4 bytes
+                           std::string(4, '\0');   // no next IFD
   const std::string payload = std::string("Exif\0\0", 6) + tiff;
   const std::size_t length = payload.size() + 2;
   std::string app1 = "\xFF\xE1";
@@ -212,6 +228,12 @@ TEST_F(BadPhotos, ExifOrientationIsIgnoredByEveryTool) {
   ASSERT_EQ(rotated.rows, kWidth);
   ASSERT_EQ(tk::io::JpegExifOrientation(first), 6);
   EXPECT_EQ(tk::io::JpegExifOrientation(plain / jpg_names[0]), 1);
+  const fs::path motorola = dir() / "exif6_mm.jpg";  // big-endian TIFF header, as many cameras
+  tk::testing::WriteBytes(
+      motorola, JpegWithOrientation(cv::imread(SceneImage("s1_01.png").string()), 6, true));
+  EXPECT_EQ(tk::io::JpegExifOrientation(motorola), 6);
+  EXPECT_EQ(cv::imread(motorola.string(), cv::IMREAD_COLOR).cols, kHeight);  // OpenCV agrees
+  EXPECT_EQ(tk::io::JpegExifOrientation(SceneImage("s1_01.png")), 0);        // not a JPEG
   // What densify and sfm's colours decode: the stored array.
   const cv::Mat stored = tk::io::ReadPhoto(first, tk::io::PhotoChannels::kBgr);
   EXPECT_EQ(stored.cols, kWidth);
@@ -242,8 +264,9 @@ TEST_F(BadPhotos, ExifOrientationIsIgnoredByEveryTool) {
     }
   }
   const fs::path sparse = dir() / "exif6_sparse";
-  r = RunTool("sfm", {db6.string(), "--camera", Camera(), "-o", sparse.string(), "-q",
-                      "--image-path", flagged.string(), "--report", (dir() / "exif6_sfm.json").string()});
+  r = RunTool("sfm",
+              {db6.string(), "--camera", Camera(), "-o", sparse.string(), "-q", "--image-path",
+               flagged.string(), "--report", (dir() / "exif6_sfm.json").string()});
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_EQ(ReadJson(dir() / "exif6_sfm.json")["results"]["images_registered"], 4);
   r = RunTool("densify", {sparse.string(), "--images", flagged.string(), "-o",
@@ -275,8 +298,9 @@ TEST_F(BadPhotos, GreyAnd16BitImagesGiveTheSameFeatures) {
     ASSERT_TRUE(cv::imwrite((d / "s1_01.png").string(), image));
     fs::copy_file(SceneImage("s1_02.png"), d / "s1_02.png");
     const fs::path report = dir() / ("depth_" + label + ".json");
-    const auto r = RunTool("match", {d.string(), "-o", (dir() / ("depth_" + label + ".db")).string(),
-                                     "-q", "--report", report.string(), "--camera", Camera()});
+    const auto r =
+        RunTool("match", {d.string(), "-o", (dir() / ("depth_" + label + ".db")).string(), "-q",
+                          "--report", report.string(), "--camera", Camera()});
     ASSERT_EQ(r.exit_code, 0) << label << ": " << r.err;
     const auto j = ReadJson(report);
     counts.push_back(KeypointsOf(j, "s1_01.png"));

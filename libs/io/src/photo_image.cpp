@@ -11,7 +11,8 @@ namespace tk::io {
 
 cv::Mat ReadPhoto(const std::filesystem::path& path, PhotoChannels channels) {
   const int colour = channels == PhotoChannels::kGrey ? cv::IMREAD_GRAYSCALE : cv::IMREAD_COLOR;
-  cv::Mat img = cv::imread(path.string(), colour | cv::IMREAD_ANYDEPTH | cv::IMREAD_IGNORE_ORIENTATION);
+  cv::Mat img =
+      cv::imread(path.string(), colour | cv::IMREAD_ANYDEPTH | cv::IMREAD_IGNORE_ORIENTATION);
   if (img.empty()) throw Error("cannot read image '" + path.string() + "'");
   if (img.depth() == CV_16U) {
     cv::Mat eight;
@@ -33,7 +34,8 @@ bool ReadUint(const std::string& s, std::size_t at, int bytes, bool little, std:
   if (at + static_cast<std::size_t>(bytes) > s.size()) return false;
   std::uint32_t v = 0;
   for (int i = 0; i < bytes; ++i) {
-    const auto b = static_cast<std::uint8_t>(s[at + static_cast<std::size_t>(little ? bytes - 1 - i : i)]);
+    const auto b =
+        static_cast<std::uint8_t>(s[at + static_cast<std::size_t>(little ? bytes - 1 - i : i)]);
     v = (v << 8) | b;
   }
   *out = v;
@@ -50,7 +52,8 @@ int TiffOrientation(const std::string& tiff) {
   for (std::uint32_t e = 0; e < count; ++e) {
     const std::size_t entry = ifd + 2 + 12 * static_cast<std::size_t>(e);
     std::uint32_t tag = 0, type = 0, value = 0;
-    if (!ReadUint(tiff, entry, 2, little, &tag) || !ReadUint(tiff, entry + 2, 2, little, &type)) return 0;
+    if (!ReadUint(tiff, entry, 2, little, &tag) || !ReadUint(tiff, entry + 2, 2, little, &type))
+      return 0;
     if (tag != 0x0112) continue;
     constexpr std::uint32_t kShort = 3;
     if (type != kShort || !ReadUint(tiff, entry + 8, 2, little, &value)) return 0;
