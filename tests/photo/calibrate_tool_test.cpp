@@ -162,7 +162,7 @@ TEST(CalibrateTool, CharucoBoard) {
 // with strong foreshortening in some views): the default corner-window rule must do as well as
 // the best fixed window, which a user could only find by trying. Bar: within 10 % of the best of
 // the fixed half-windows 5..9 px (those an expert would try; 3 and 11 px are far worse), both
-// sets. Seen: right 0.181 px (best fixed 0.189 at 7 px), left 0.176 px (0.183 at 7 px).
+// sets. Seen: right 0.181 px (best fixed 0.189 at 7 px), left 0.176 px (0.180 at 8 px).
 TEST(CalibrateTool, RealChessboardsWindowRuleMatchesBestFixedWindow) {
   const std::filesystem::path data = "/usr/share/doc/opencv-doc/examples/data";
   constexpr double kRmsBarFactor = 1.10;

@@ -28,9 +28,19 @@ std::vector<std::string> TestScene(const fs::path& out) {
           "--segment", "right:40:15", "--profile", "arched", "--width", "5.0", "--height", "4.5", "--arch-rise", "1.6",
           "--spacing", "0.06", "--station-step", "1", "--angle-step", "1", "--offset", "300000", "5000000", "100"};
 }
+// Training: two profile shapes (horseshoe, rectangular), neither the test's (arched). Trained on
+// the horseshoe alone, the tiny model calls much of the unseen arch an object (seed 5: overall
+// accuracy 0.850 against the all-wall 0.895, object precision 0.39; twice the steps make it worse,
+// 0.738), while on a horseshoe test tunnel it reaches 0.933: one shape does not teach "wall".
+// With both shapes, seeds 5, 6, 7 give 0.940, 0.928, 0.950.
 std::vector<std::string> TrainScene(const fs::path& out) {
   return {"--seed", "901", "--threads", "2", "-q", "tunnel", "-o", out.string(), "--segment", "straight:20",
           "--segment", "left:40:20", "--spacing", "0.07"};
+}
+std::vector<std::string> SecondTrainScene(const fs::path& out) {
+  return {"--seed", "904", "--threads", "2", "-q", "tunnel", "-o", out.string(), "--segment", "straight:20",
+          "--segment", "right:40:20", "--profile", "rectangular", "--width", "4.5", "--height", "4.0",
+          "--spacing", "0.07"};
 }
 constexpr double kHeight_m = 4.5;
 const char* kStations = "4,7,10,13,16,19";
@@ -120,9 +130,11 @@ TEST_F(SegmentOnSynthTunnel, ShortTrainingLowersTheLossAndBeatsChanceOnHeldOutPo
   if (!HaveTorch()) GTEST_SKIP() << "built without libtorch";
   ASSERT_TRUE(test_ok_);
   ASSERT_EQ(RunTool("synth", TrainScene(dir() / "train")).exit_code, 0);
+  ASSERT_EQ(RunTool("synth", SecondTrainScene(dir() / "train2")).exit_code, 0);
   const fs::path model = dir() / "tiny";
   // A tiny model, 3 x 40 steps of 4 blocks of 512 points, on the paper's two classes.
   std::vector<std::string> train = {"--seed", "5", "--threads", "1", "-q", "train", (dir() / "train/cloud.ply").string(),
+                                    (dir() / "train2/cloud.ply").string(),
                                     "-o", model.string(), "--label-field", "label", "--points", "512", "--width", "0.25",
                                     "--neighbours", "16,16,16,16", "--batch", "4", "--steps-per-epoch", "40",
                                     "--epochs", "2", "--lr-step", "1"};
