@@ -38,12 +38,14 @@ demo: build
 # -O1 -g with assertions on: unoptimised, the heavy tests take 10-15 min each. Only the unit-test
 # executables are built (target tk_unit_tests); tests labelled `heavy` are left out (see
 # tk_heavy_tests in cmake/TkTargets.cmake). Any sanitizer report aborts the test, so it fails.
+# Without -Werror even in CI: the main build enforces the warnings; this build checks behaviour,
+# and its objects stay the same with and without CI=true (one compiler cache for both).
 SANITIZE_FLAGS = -DCMAKE_BUILD_TYPE=Debug -DCMAKE_C_FLAGS_DEBUG="-O1 -g" -DCMAKE_CXX_FLAGS_DEBUG="-O1 -g" \
   -DTK_SANITIZE=address,undefined
 export ASAN_OPTIONS ?= abort_on_error=0:detect_leaks=1:strict_string_checks=1:detect_stack_use_after_return=0
 export UBSAN_OPTIONS ?= print_stacktrace=1:halt_on_error=1
 sanitize: setup
-	@cmake -S . -B $(BUILD)-asan -G Ninja $(SANITIZE_FLAGS) $(CMAKE_FLAGS) >/dev/null
+	@cmake -S . -B $(BUILD)-asan -G Ninja $(SANITIZE_FLAGS) $(filter-out -DTK_WERROR=ON,$(CMAKE_FLAGS)) >/dev/null
 	@cmake --build $(BUILD)-asan -j $(JOBS) --target tk_unit_tests
 	@cd $(BUILD)-asan && ctest --output-on-failure -j $(JOBS) -L unit -LE heavy --timeout 900
 

@@ -187,6 +187,26 @@ double RegionEntropy(const std::vector<Eigen::Vector3f>& normals, double bin_deg
   return e;
 }
 
+namespace {
+
+// Labels `members` as the next region of `r` (id = its number of regions so far), records its size
+// and normal entropy, and returns the entropy; the caller decides whether it is a feature.
+double AppendRegion(const std::vector<int>& members, const NormalField& f, double entropy_bin_deg, Regions* r) {
+  const int id = static_cast<int>(r->size.size());
+  std::vector<Eigen::Vector3f> normals;
+  normals.reserve(members.size());
+  for (int m : members) {
+    r->label[static_cast<std::size_t>(m)] = id;
+    normals.push_back(f.normals[static_cast<std::size_t>(m)]);
+  }
+  r->size.push_back(static_cast<int>(members.size()));
+  const double e = RegionEntropy(normals, entropy_bin_deg);
+  r->entropy.push_back(e);
+  return e;
+}
+
+}  // namespace
+
 Regions GrowRegions(const NormalField& f, double angle_deg, const RegionGrowOptions& o) {
   const std::size_t n = f.normals.size();
   Regions r;
@@ -197,7 +217,6 @@ Regions GrowRegions(const NormalField& f, double angle_deg, const RegionGrowOpti
   const float cos_min = static_cast<float>(std::cos(angle_deg / kRadToDeg));
   std::vector<int> queue, members;
   std::vector<std::uint8_t> done(n, 0);
-  int next = 0;
   for (const int s : order) {
     if (done[static_cast<std::size_t>(s)]) continue;
     members.assign(1, s);
@@ -219,17 +238,8 @@ Regions GrowRegions(const NormalField& f, double angle_deg, const RegionGrowOpti
     if (static_cast<int>(members.size()) < o.min_region_points) {
       continue;  // stays unlabelled (done: it is not grown again from another seed)
     }
-    std::vector<Eigen::Vector3f> normals;
-    normals.reserve(members.size());
-    for (int m : members) {
-      r.label[static_cast<std::size_t>(m)] = next;
-      normals.push_back(f.normals[static_cast<std::size_t>(m)]);
-    }
-    r.size.push_back(static_cast<int>(members.size()));
-    const double e = RegionEntropy(normals, o.entropy_bin_deg);
-    r.entropy.push_back(e);
+    const double e = AppendRegion(members, f, o.entropy_bin_deg, &r);
     r.feature.push_back(e >= o.feature_entropy ? 1 : 0);
-    ++next;
   }
   return r;
 }
@@ -334,16 +344,7 @@ Regions MergeIntoPlanes(const std::vector<Eigen::Vector3d>& points, const Normal
   }
   for (const auto& c : components) {
     if (static_cast<int>(c.size()) < o.min_region_points) continue;
-    const int id = static_cast<int>(r.size.size());
-    std::vector<Eigen::Vector3f> normals;
-    normals.reserve(c.size());
-    for (int p : c) {
-      r.label[static_cast<std::size_t>(p)] = id;
-      normals.push_back(f.normals[static_cast<std::size_t>(p)]);
-    }
-    r.size.push_back(static_cast<int>(c.size()));
-    const double e = RegionEntropy(normals, o.entropy_bin_deg);
-    r.entropy.push_back(e);
+    const double e = AppendRegion(c, f, o.entropy_bin_deg, &r);
     // A flat object (90 % of its points within plane_distance_m of its PCA plane) is a piece of
     // wall cut off from its plane (by a duct's shadow, say) whose normals are noisy, not a feature.
     std::vector<Eigen::Vector3d> pts;
