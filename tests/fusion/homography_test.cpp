@@ -1,6 +1,7 @@
 // HomographyDlt against OpenCV's findHomography, and its failure modes.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <opencv2/calib3d.hpp>
 
 #include "tk/core/error.hpp"
@@ -51,7 +52,10 @@ TEST(HomographyDlt, ExactOnFourPointsAndAtLeastAsExactAsOpenCV) {
       theirs_px = std::max(theirs_px, (ApplyHomography(theirs, from[i]) - to[i]).norm());
     }
     EXPECT_LT(ours_px, kExactFitPx) << trial;
-    EXPECT_LE(ours_px, theirs_px) << trial;  // at least as exact as OpenCV on the same points
+    // At least as exact as OpenCV on the same points; below 1e-11 px both are exact and which is
+    // smaller is rounding (at -O1 OpenCV maps one trial with 6e-13 px, ours with 1e-12).
+    constexpr double kRoundingPx = 1e-11;
+    EXPECT_LE(ours_px, std::max(theirs_px, kRoundingPx)) << trial;
   }
 }
 

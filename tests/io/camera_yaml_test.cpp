@@ -252,6 +252,17 @@ TEST(CameraYaml, BadInputsNameTheFileAndKey) {
   WriteBytes(dir / "k_scalar.yaml", "%YAML:1.0\n---\n" + size + "camera_matrix: 5\n" + good_d);
   EXPECT_NE(ErrorOf(dir / "k_scalar.yaml").find("camera_matrix"), std::string::npos);
 
+  // A corrupt shape must not make OpenCV allocate it (rows x cols doubles) before the data
+  // count is checked: 100000 x 100000 would be 80 GB.
+  WriteBytes(dir / "huge.yaml", "%YAML:1.0\n---\n" + size +
+                                    "camera_matrix: !!opencv-matrix\n   rows: 100000\n"
+                                    "   cols: 100000\n   dt: d\n"
+                                    "   data: [ 500., 0., 320., 0., 500., 240., 0., 0., 1. ]\n" +
+                                    good_d);
+  const std::string huge = ErrorOf(dir / "huge.yaml");
+  EXPECT_NE(huge.find("camera_matrix"), std::string::npos) << huge;
+  EXPECT_NE(huge.find("9 values"), std::string::npos) << huge;
+
   WriteBytes(dir / "bad.json", "{ \"image_width\": 640, ");
   EXPECT_NE(ErrorOf(dir / "bad.json").find("bad.json"), std::string::npos);
 }
