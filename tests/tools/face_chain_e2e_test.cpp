@@ -294,7 +294,7 @@ void RunChain(Chain* c) {
 // points, completeness 0.575 at 1 cm; sets 60/180 0.30 deg, share 6.9 % (true 10.2 %), 70/030
 // 0.25 deg, 7.0 % (11.4 %), 80/340 not found (nearest 20 deg off); flatness flat 94.2 % vs
 // 55.7 % on the true mesh, sharp feature 0.0 % vs 31.6 %. Traces (measured later, with the
-// complete truth of pull-out rims and the angle cap): recall 4.9 %, 86.0 % false on the
+// complete truth of pull-out rims and the angle cap): recall 6.6 %, 76.8 % false on the
 // reconstruction, 44.5 %, 33.1 % on the true mesh. Enable when they hold: densify sees 57 % of
 // the face within 1 cm and the pull-out steps come out as slopes.
 TEST(FaceChain, DISABLED_PhotosToIndicesMeetTheBars) {
