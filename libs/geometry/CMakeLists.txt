@@ -9,6 +9,7 @@ tk_library(geometry
     src/estimators_opencv.cpp
     src/orientation.cpp
     src/point_index.cpp
+    src/principal_axes.cpp
     src/relative_pose_refinement.cpp
     src/rigid3.cpp
     src/triangulation.cpp

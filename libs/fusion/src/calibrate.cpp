@@ -3,7 +3,6 @@
 #include <ceres/ceres.h>
 #include <ceres/rotation.h>
 
-#include <Eigen/Eigenvalues>
 #include <Eigen/Geometry>
 #include <Eigen/SVD>
 #include <algorithm>
@@ -20,6 +19,7 @@
 #include "tk/core/random.hpp"
 #include "tk/fusion/rig.hpp"
 #include "tk/geometry/point_index.hpp"
+#include "tk/geometry/principal_axes.hpp"
 #include "tk/io/photo_image.hpp"
 #include "tk/io/point_cloud_io.hpp"
 #include "tk/io/rigid_json.hpp"
@@ -151,17 +151,6 @@ struct RayPlaneResidual {
   Eigen::Vector3d u_;
   double range_;
 };
-
-void FitPlane(const std::vector<Eigen::Vector3d>& pts, Eigen::Vector3d* normal, Eigen::Vector3d* centroid) {
-  Eigen::Vector3d c = Eigen::Vector3d::Zero();
-  for (const auto& p : pts) c += p;
-  c /= static_cast<double>(pts.size());
-  Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
-  for (const auto& p : pts) cov += (p - c) * (p - c).transpose();
-  Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(cov);
-  *normal = es.eigenvectors().col(0);
-  *centroid = c;
-}
 
 std::string ViewName(const CalibrationView& v) { return v.image.filename().string(); }
 
@@ -330,7 +319,9 @@ std::optional<BoardInLidar> ExtractBoard(const io::PointCloud& cloud, const Cali
     *why = "the board cluster has only " + std::to_string(b.points.size()) + " LiDAR points";
     return std::nullopt;
   }
-  FitPlane(b.points, &b.normal, &b.centroid);
+  const geometry::PrincipalAxes pca = geometry::ComputePrincipalAxes(b.points);
+  b.normal = pca.axes.col(0);
+  b.centroid = pca.centroid;
   if (b.normal.dot(b.centroid) > 0) b.normal = -b.normal;
   b.offset = b.normal.dot(b.centroid);
   // The orthogonal fit (PCA) tilts the plane towards the rays, along which the range noise lies:

@@ -14,6 +14,7 @@
 #include "tk/core/parallel.hpp"
 #include "tk/fusion/rig.hpp"
 #include "tk/geometry/point_index.hpp"
+#include "tk/geometry/principal_axes.hpp"
 #include "tk/io/photo_image.hpp"
 #include "tk/io/ply.hpp"
 #include "tk/io/point_cloud_io.hpp"
@@ -247,13 +248,9 @@ Regions GrowRegions(const NormalField& f, double angle_deg, const RegionGrowOpti
 namespace {
 
 bool IsFlat(const std::vector<Eigen::Vector3d>& pts, double distance) {
-  Eigen::Vector3d c = Eigen::Vector3d::Zero();
-  for (const auto& p : pts) c += p;
-  c /= static_cast<double>(pts.size());
-  Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
-  for (const auto& p : pts) cov += (p - c) * (p - c).transpose();
-  Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(cov);
-  const Eigen::Vector3d normal = es.eigenvectors().col(0);
+  const geometry::PrincipalAxes pca = geometry::ComputePrincipalAxes(pts);
+  const Eigen::Vector3d& c = pca.centroid;
+  const Eigen::Vector3d normal = pca.axes.col(0);
   std::vector<double> d(pts.size());
   for (std::size_t k = 0; k < pts.size(); ++k) d[k] = std::abs(normal.dot(pts[k] - c));
   const auto q = static_cast<std::ptrdiff_t>(0.9 * static_cast<double>(d.size() - 1));
@@ -281,16 +278,9 @@ Regions MergeIntoPlanes(const std::vector<Eigen::Vector3d>& points, const Normal
   for (std::size_t g = 0; g < members.size(); ++g) {
     const auto& m = members[g];
     if (static_cast<int>(m.size()) < o.plane_min_points || grown.entropy[g] >= o.feature_entropy) continue;
-    Eigen::Vector3d c = Eigen::Vector3d::Zero();
-    for (int i : m) c += points[static_cast<std::size_t>(i)];
-    c /= static_cast<double>(m.size());
-    Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
-    for (int i : m) {
-      const Eigen::Vector3d q = points[static_cast<std::size_t>(i)] - c;
-      cov += q * q.transpose();
-    }
-    Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(cov);
-    const Eigen::Vector3d normal = es.eigenvectors().col(0);
+    const geometry::PrincipalAxes pca = geometry::ComputePrincipalAxes(points, m);
+    const Eigen::Vector3d& c = pca.centroid;
+    const Eigen::Vector3d normal = pca.axes.col(0);
     std::vector<double> d(m.size());
     for (std::size_t k = 0; k < m.size(); ++k) d[k] = std::abs(normal.dot(points[static_cast<std::size_t>(m[k])] - c));
     std::nth_element(d.begin(), d.begin() + static_cast<std::ptrdiff_t>(d.size() / 2), d.end());
@@ -358,13 +348,9 @@ Regions MergeIntoPlanes(const std::vector<Eigen::Vector3d>& points, const Normal
 io::TriangleMesh InterpolateSurface(const std::vector<Eigen::Vector3d>& pts, double g) {
   io::TriangleMesh mesh;
   if (pts.size() < 10) return mesh;
-  Eigen::Vector3d c = Eigen::Vector3d::Zero();
-  for (const auto& p : pts) c += p;
-  c /= static_cast<double>(pts.size());
-  Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
-  for (const auto& p : pts) cov += (p - c) * (p - c).transpose();
-  Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(cov);
-  const Eigen::Vector3d ea = es.eigenvectors().col(2), eb = es.eigenvectors().col(1), ec = es.eigenvectors().col(0);
+  const geometry::PrincipalAxes pca = geometry::ComputePrincipalAxes(pts);
+  const Eigen::Vector3d& c = pca.centroid;
+  const Eigen::Vector3d ea = pca.axes.col(2), eb = pca.axes.col(1), ec = pca.axes.col(0);
   std::vector<Eigen::Vector3d> flat(pts.size());
   std::vector<double> depth(pts.size());
   Eigen::Vector2d lo(1e300, 1e300), hi(-1e300, -1e300);
