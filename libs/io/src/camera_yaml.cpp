@@ -67,15 +67,13 @@ Eigen::MatrixXd ReadMatrix(const cv::FileNode& node, const std::string& source,
   if (!node.isMap()) Fail(source, key, "is not an OpenCV matrix (rows, cols, dt, data)");
   // OpenCV allocates rows x cols before it counts the data: check the shape against the data
   // first, so a corrupt `rows` is an error and not an allocation of gigabytes.
-  const cv::FileNode rows = node["rows"], cols = node["cols"], data = node["data"];
-  if (!rows.isInt() || !cols.isInt() || !data.isSeq()) {
+  const cv::FileNode rows_node = node["rows"], cols_node = node["cols"], data = node["data"];
+  if (!rows_node.isInt() || !cols_node.isInt() || !data.isSeq()) {
     Fail(source, key, "is not an OpenCV matrix (integer rows and cols, a data list)");
   }
-  const long long elements = static_cast<long long>(static_cast<int>(rows)) * static_cast<int>(cols);
-  if (static_cast<int>(rows) < 0 || static_cast<int>(cols) < 0 ||
-      elements != static_cast<long long>(data.size())) {
-    Fail(source, key, "has rows x cols = " + std::to_string(static_cast<int>(rows)) + " x " +
-                          std::to_string(static_cast<int>(cols)) + " but " +
+  const int rows = static_cast<int>(rows_node), cols = static_cast<int>(cols_node);
+  if (rows < 0 || cols < 0 || static_cast<long long>(rows) * cols != static_cast<long long>(data.size())) {
+    Fail(source, key, "has rows x cols = " + std::to_string(rows) + " x " + std::to_string(cols) + " but " +
                           std::to_string(data.size()) + " values");
   }
   cv::Mat mat;

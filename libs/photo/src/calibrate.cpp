@@ -167,8 +167,8 @@ CalibrationResult RunCalibrate(const CalibrateOptions& options,
       } else {
         view.square_px = ChessboardSquarePx(corners, options.cols, options.rows);
         const std::vector<double> local = LocalSquarePx(corners, options.cols, options.rows);
-        // Half-window per corner; corners of one size are refined together (cornerSubPix
-        // refines every corner independently, so grouping changes nothing else).
+        // Each corner with its own half-window (cornerSubPix refines every corner on its own,
+        // so one call per corner gives what one call per window size would).
         std::vector<int> halves(corners.size());
         for (std::size_t k = 0; k < corners.size(); ++k) {
           halves[k] = options.subpix_window_px > 0
@@ -176,26 +176,16 @@ CalibrationResult RunCalibrate(const CalibrateOptions& options,
                           : std::clamp(static_cast<int>(std::lround(
                                            options.subpix_window_fraction * local[k])),
                                        kMinHalfWindowPx, kMaxHalfWindowPx);
-        }
-        std::vector<int> sorted_halves = halves;
-        std::sort(sorted_halves.begin(), sorted_halves.end());
-        view.subpix_half_window_px = sorted_halves[sorted_halves.size() / 2];
-        view.subpix_half_window_min_px = sorted_halves.front();
-        view.subpix_half_window_max_px = sorted_halves.back();
-        for (int half = sorted_halves.front(); half <= sorted_halves.back(); ++half) {
-          std::vector<cv::Point2f> group;
-          for (std::size_t k = 0; k < corners.size(); ++k) {
-            if (halves[k] == half) group.push_back(corners[k]);
-          }
-          if (group.empty()) continue;
-          cv::cornerSubPix(grey[i], group, cv::Size(half, half), cv::Size(-1, -1),
+          std::vector<cv::Point2f> corner = {corners[k]};
+          cv::cornerSubPix(grey[i], corner, cv::Size(halves[k], halves[k]), cv::Size(-1, -1),
                            cv::TermCriteria(cv::TermCriteria::EPS + cv::TermCriteria::COUNT, 50,
                                             1e-4));
-          std::size_t g = 0;
-          for (std::size_t k = 0; k < corners.size(); ++k) {
-            if (halves[k] == half) corners[k] = group[g++];
-          }
+          corners[k] = corner[0];
         }
+        std::sort(halves.begin(), halves.end());
+        view.subpix_half_window_px = halves[halves.size() / 2];
+        view.subpix_half_window_min_px = halves.front();
+        view.subpix_half_window_max_px = halves.back();
         for (int j = 0; j < options.rows; ++j) {
           for (int c = 0; c < options.cols; ++c) {
             det.object.emplace_back(static_cast<float>(c * options.square_m),
