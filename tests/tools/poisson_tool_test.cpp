@@ -21,6 +21,17 @@ using tk::testing::RunTool;
 using tk::testing::TempDir;
 using tk::testing::WriteBytes;
 
+// n x n points on the unit square in z = 0, normals up.
+testing::Cloud UnitSquare(int n) {
+  testing::Cloud c;
+  for (int i = 0; i < n; ++i)
+    for (int j = 0; j < n; ++j) {
+      c.points.emplace_back(i / (n - 1.0), j / (n - 1.0), 0.0);
+      c.normals.emplace_back(0, 0, 1);
+    }
+  return c;
+}
+
 io::PointCloud ToCloud(const testing::Cloud& c, bool with_normals) {
   io::PointCloud cloud;
   cloud.positions = c.points;
@@ -75,12 +86,7 @@ TEST(PoissonTool, CloudWithoutNormalsIsOrientedWithAWarning) {
 
 TEST(PoissonTool, CoplanarPointsGiveAPlane) {
   TempDir dir;
-  testing::Cloud c;
-  for (int i = 0; i < 60; ++i)
-    for (int j = 0; j < 60; ++j) {
-      c.points.emplace_back(i / 59.0, j / 59.0, 0.0);
-      c.normals.emplace_back(0, 0, 1);
-    }
+  testing::Cloud c = UnitSquare(60);
   io::WritePly(dir / "plane.ply", ToCloud(c, true));
   const auto r = RunTool("poisson", {(dir / "plane.ply").string(), "-o", (dir / "m.ply").string(),
                                      "--depth", "5", "--trim", "360"});
@@ -96,12 +102,7 @@ TEST(PoissonTool, CoplanarPointsGiveAPlane) {
 // the bounding cube unless it is cropped away; isolated strays are dropped by the outlier filter.
 TEST(PoissonTool, CropBoxOutlierFilterAndRelativeTrim) {
   TempDir dir;
-  testing::Cloud c;
-  for (int i = 0; i < 60; ++i)
-    for (int j = 0; j < 60; ++j) {
-      c.points.emplace_back(i / 59.0, j / 59.0, 0.0);
-      c.normals.emplace_back(0, 0, 1);
-    }
+  testing::Cloud c = UnitSquare(60);
   // Ten isolated strays 0.3-0.5 above the plane, and a tight cluster of 20 points 5 units away.
   for (int k = 0; k < 10; ++k) {
     c.points.emplace_back(0.1 + 0.08 * k, 0.5, 0.3 + 0.02 * k);
@@ -143,12 +144,7 @@ TEST(PoissonTool, CropBoxOutlierFilterAndRelativeTrim) {
 // carried; without the field --min-images is an error naming the file.
 TEST(PoissonTool, MinImagesDropsThePointsFewImagesAgreeOn) {
   TempDir dir;
-  testing::Cloud c;
-  for (int i = 0; i < 40; ++i)
-    for (int j = 0; j < 40; ++j) {
-      c.points.emplace_back(i / 39.0, j / 39.0, 0.0);
-      c.normals.emplace_back(0, 0, 1);
-    }
+  testing::Cloud c = UnitSquare(40);
   for (int k = 0; k < 40; ++k) {
     c.points.emplace_back(0.3 + 0.01 * (k % 8), 0.3 + 0.01 * (k / 8), 0.2);
     c.normals.emplace_back(0, 0, 1);
