@@ -93,10 +93,13 @@ tk_test(crash_safe_outputs_test
 add_dependencies(crash_safe_outputs_test convert synth profiles)
 tk_test(thread_count_test
   SOURCES thread_count_test.cpp ../rockmass/test_meshes.cpp
-  DEPS tk_io tk_sfm_testing
+  DEPS tk_io tk_sfm_testing nlohmann_json::nlohmann_json
   LABELS e2e)
 add_dependencies(thread_count_test convert synth profiles curvature structplanes sfm enhance calibrate traces
-  blastrules report fuse regiongrow orthoview twin)
+  blastrules report fuse regiongrow orthoview twin segment)
+if(TK_WITH_TORCH)
+  target_compile_definitions(thread_count_test PRIVATE TK_HAVE_TORCH=1)
+endif()
 tk_test(bad_photos_e2e_test
   SOURCES bad_photos_e2e_test.cpp
   DEPS tk_io tk_geometry nlohmann_json::nlohmann_json opencv_core opencv_imgcodecs opencv_imgproc

@@ -2,10 +2,13 @@
 // threads, and a second time at 2 (a run-to-run difference would show there), and every output
 // file must be byte-identical. Tools with their own such test elsewhere: match, densify, poisson,
 // synth (tunnel, roadway, face). Run reports are left out (they hold timings), so each tool's
-// --report goes to a file named report.json.
+// --report goes to a file named report.json. segment is the exception docs/cli.md states: its
+// network's libtorch kernels sum in a thread-dependent order, so its test checks the stated bound.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <map>
 #include <string>
@@ -14,6 +17,7 @@
 #include "../rockmass/test_meshes.hpp"
 #include "../sfm/synthetic_scene.hpp"
 #include "tk/io/ply.hpp"
+#include "tk/testing/json.hpp"
 #include "tk/testing/run_tool.hpp"
 #include "tk/testing/temp_dir.hpp"
 
@@ -214,6 +218,63 @@ TEST(SameBytesAtAnyThreadCount, RoadwayTools) {
     return std::vector<std::string>{"--orthoview", ortho.string(), "--features", (regions / "features.ply").string(),
                                     "-o", (out / "twin").string()};
   });
+}
+
+// The per-point field `name` of a PLY cloud.
+std::vector<double> Field(const fs::path& ply, const std::string& name) {
+  const tk::io::PointCloud cloud = tk::io::ReadPly(ply);
+  const tk::io::ScalarField* f = cloud.FindField(name);
+  EXPECT_NE(f, nullptr) << ply << " has no field " << name;
+  return f ? f->values : std::vector<double>{};
+}
+
+// segment: the geometric method keeps the bytes; the network (libtorch) keeps the labels and
+// classes, and its confidence stays within the bound docs/cli.md states (1e-5); training repeats
+// its weights at --threads 1 and its loss at --threads 2 agrees to 1e-6 relative.
+TEST(SameBytesAtAnyThreadCount, SegmentWithinTheStatedBound) {
+  TempDir dir;
+  const fs::path cloud = TunnelScene(dir) / "cloud.ply";
+  ExpectSameBytesAtAnyThreadCount("segment", dir.path() / "geometric", [&](const fs::path& out) {
+    return std::vector<std::string>{"predict", cloud.string(), "-o", (out / "labelled.ply").string(),
+                                    "--method", "geometric", "--report", (out / "report.json").string()};
+  });
+#ifdef TK_HAVE_TORCH
+  const std::string model = (SourceDir() / "datasets/models/segment-default").string();
+  std::vector<fs::path> outputs;
+  for (const char* threads : {"1", "2", "1"}) {
+    outputs.push_back(dir / ("network" + std::to_string(outputs.size()) + ".ply"));
+    const auto r = RunTool("segment", {"--threads", threads, "-q", "predict", cloud.string(), "-o",
+                                       outputs.back().string(), "--model", model});
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+  }
+  EXPECT_EQ(ReadBytes(outputs[0]), ReadBytes(outputs[2])) << "two runs at --threads 1 differ";
+  for (const char* name : {"label", "class"}) {
+    EXPECT_EQ(Field(outputs[0], name), Field(outputs[1], name)) << name << " differs at --threads 2";
+  }
+  const std::vector<double> c1 = Field(outputs[0], "confidence"), c2 = Field(outputs[1], "confidence");
+  ASSERT_EQ(c1.size(), c2.size());
+  double worst = 0;
+  for (std::size_t i = 0; i < c1.size(); ++i) worst = std::max(worst, std::abs(c1[i] - c2[i]));
+  std::printf("segment predict: confidence at --threads 2 within %.2g of --threads 1\n", worst);
+  EXPECT_LE(worst, 1e-5);
+
+  // A tiny training run: 4 steps of 2 blocks of 256 points.
+  std::vector<fs::path> models;
+  for (const char* threads : {"1", "1", "2"}) {
+    models.push_back(dir / ("model" + std::to_string(models.size())));
+    const auto r = RunTool("segment", {"--seed", "5", "--threads", threads, "-q", "train", cloud.string(), "-o",
+                                       models.back().string(), "--label-field", "label", "--points", "256",
+                                       "--width", "0.25", "--neighbours", "16,16,16,16", "--batch", "2",
+                                       "--steps-per-epoch", "4", "--epochs", "1"});
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+  }
+  EXPECT_EQ(ReadBytes(models[0] / "weights.bin"), ReadBytes(models[1] / "weights.bin"))
+      << "two trainings at --threads 1 differ";
+  const double loss1 = tk::testing::ReadJson(models[0] / "model.json")["training"]["final_loss"].get<double>();
+  const double loss2 = tk::testing::ReadJson(models[2] / "model.json")["training"]["final_loss"].get<double>();
+  std::printf("segment train: final loss %.12g at --threads 1, %.12g at --threads 2\n", loss1, loss2);
+  EXPECT_LE(std::abs(loss1 - loss2), 1e-6 * std::abs(loss1));
+#endif
 }
 
 }  // namespace

@@ -18,7 +18,11 @@ int main(int argc, char** argv) {
         "  segment train a.ply b.ply -o model/ --epochs 100\n"
         "  segment predict scan.ply -o labelled.ply --model model/\n"
         "  segment predict scan.ply -o labelled.ply --method geometric\n"
-        "  segment eval labelled.ply --truth scan.ply --report eval.json");
+        "  segment eval labelled.ply --truth scan.ply --report eval.json\n"
+        "--threads and the bytes: the geometric method gives the same bytes at any thread count; the\n"
+        "network's labels and classes too, but its confidence moves by up to 1e-5 and a training's\n"
+        "weights in the last digits (libtorch sums in a thread-dependent order): use --threads 1 where\n"
+        "the bytes must repeat.");
     auto& cli = app.cli();
     bool default_malloc = false;
     cli.add_flag("--default-malloc", default_malloc,
