@@ -6,6 +6,7 @@ tk_test(io_test
     ply_test.cpp
     ply_writer_test.cpp
     xyz_test.cpp
+    cloud_chunks_test.cpp
     gltf_test.cpp
     text_table_test.cpp
   DEPS tk_io nlohmann_json::nlohmann_json

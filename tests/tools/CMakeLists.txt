@@ -33,7 +33,7 @@ tk_test(profiles_e2e_test
   SOURCES profiles_e2e_test.cpp
   DEPS tk_io tk_tunnel nlohmann_json::nlohmann_json
   LABELS e2e)
-add_dependencies(profiles_e2e_test synth profiles)
+add_dependencies(profiles_e2e_test synth profiles convert)
 tk_test(sfm_face_e2e_test
   SOURCES sfm_face_e2e_test.cpp
   DEPS tk_io nlohmann_json::nlohmann_json

@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cmath>
 #include <fstream>
+#include <iterator>
 #include <map>
 #include <nlohmann/json.hpp>
 #include <sstream>
@@ -43,6 +44,8 @@ const std::vector<double> kStations = {7, 9, 10, 12, 16, 21, 25};
 constexpr double kPathsLength_m = 1e-3;
 constexpr double kPathsRmse_m = 1e-4;
 constexpr double kPathsAreaRel = 1e-4;
+// The cloud in the other formats profiles streams (PLY is the default run's).
+constexpr const char* kOtherFormats[] = {"las", "xyz", "pcd"};
 // The design profiles compares with: narrower and taller than the synth's own 5.5 x 4.8, so both
 // over-break (walls) and under-break (crown) are large against the noise floor of the areas
 // (measured ~0.005 m^2, which is 5-20 % of the few hundredths of a m^2 of under-break a tunnel
@@ -142,6 +145,25 @@ class ProfilesOnSynthTunnel : public ::testing::Test {
     run_memory_ = tk::testing::RunTool(
         "profiles", with(args("out_memory", kDesignWidth_m, kDesignHeight_m), with(compare, {"--in-memory"})));
     run_own_ = tk::testing::RunTool("profiles", args("out_own", kWidth_m, kHeight_m));
+    // The same cloud as LAS (0.1 mm steps), text and binary PCD, each streamed in chunks.
+    for (const char* format : kOtherFormats) {
+      const fs::path cloud = d / (std::string("a/cloud.") + format);
+      std::vector<std::string> convert = {(d / "a/cloud.ply").string(), "-o", cloud.string(), "-q"};
+      if (std::string(format) == "las") convert.insert(convert.end(), {"--scale", "0.0001"});
+      auto r = tk::testing::RunTool("convert", convert);
+      if (r.exit_code == 0) {
+        auto a = args(std::string("out_") + format, kDesignWidth_m, kDesignHeight_m);
+        a[0] = cloud.string();
+        // LAS keeps the label as its classification.
+        if (std::string(format) == "las") a.insert(a.end(), {"--label-field", "classification"});
+        r = tk::testing::RunTool("profiles", with(a, compare));
+        if (r.exit_code == 0 && std::string(format) == "las") {
+          a[2] = (d / "out_las_memory").string();
+          r = tk::testing::RunTool("profiles", with(a, with(compare, {"--in-memory"})));
+        }
+      }
+      run_formats_.push_back(r);
+    }
   }
   static void TearDownTestSuite() {
     delete dir_;
@@ -154,14 +176,18 @@ class ProfilesOnSynthTunnel : public ::testing::Test {
     ASSERT_EQ(run_.exit_code, 0) << run_.err;
     ASSERT_EQ(run_memory_.exit_code, 0) << run_memory_.err;
     ASSERT_EQ(run_own_.exit_code, 0) << run_own_.err;
+    ASSERT_EQ(run_formats_.size(), std::size(kOtherFormats));
+    for (const auto& r : run_formats_) ASSERT_EQ(r.exit_code, 0) << r.err;
   }
 
   static tk::testing::TempDir* dir_;
   static tk::testing::ToolResult synth_a_, synth_b_, run_, run_memory_, run_own_;
+  static std::vector<tk::testing::ToolResult> run_formats_;
 };
 tk::testing::TempDir* ProfilesOnSynthTunnel::dir_ = nullptr;
 tk::testing::ToolResult ProfilesOnSynthTunnel::synth_a_, ProfilesOnSynthTunnel::synth_b_,
     ProfilesOnSynthTunnel::run_, ProfilesOnSynthTunnel::run_memory_, ProfilesOnSynthTunnel::run_own_;
+std::vector<tk::testing::ToolResult> ProfilesOnSynthTunnel::run_formats_;
 
 TEST_F(ProfilesOnSynthTunnel, CentrelineWithinTwoCentimetresOfTheTruth) {
   const auto truth = ReadCsvColumns(dir() / "a/centreline.csv");
@@ -253,9 +279,10 @@ TEST_F(ProfilesOnSynthTunnel, DISABLED_BreakAgainstTheTunnelsOwnDesignMatchesThe
   CheckAgainstTruth(dir(), "out_own", kWidth_m, kHeight_m, 0.01, BreakAt::kAll);
 }
 
-TEST_F(ProfilesOnSynthTunnel, StreamedAndInMemoryRunsAgree) {
-  const auto a = tk::testing::ReadJson(dir() / "out/profiles.json");
-  const auto b = tk::testing::ReadJson(dir() / "out_memory/profiles.json");
+// Two profiles.json agree within the tolerances of the two paths.
+void ExpectSameProfiles(const fs::path& first, const fs::path& second) {
+  const auto a = tk::testing::ReadJson(first);
+  const auto b = tk::testing::ReadJson(second);
   EXPECT_NEAR(a["centreline"]["length_m"].get<double>(), b["centreline"]["length_m"].get<double>(),
               kPathsLength_m);
   ASSERT_EQ(a["sections"].size(), b["sections"].size());
@@ -275,6 +302,19 @@ TEST_F(ProfilesOnSynthTunnel, StreamedAndInMemoryRunsAgree) {
     EXPECT_NEAR(sa["deformation"]["horizontal_convergence_m"].get<double>(),
                 sb["deformation"]["horizontal_convergence_m"].get<double>(), kPathsRmse_m);
   }
+}
+
+TEST_F(ProfilesOnSynthTunnel, StreamedAndInMemoryRunsAgree) {
+  ExpectSameProfiles(dir() / "out/profiles.json", dir() / "out_memory/profiles.json");
+}
+
+// Text and PCD hold the PLY's coordinates exactly: the same profiles. LAS rounds them to its
+// 0.1 mm steps, which moves points across the subsampling cells (the centreline's length then
+// moves by centimetres, docs/profiles.md), so its streamed run is held to the same file read whole.
+TEST_F(ProfilesOnSynthTunnel, LasTextAndPcdStreamToTheSameProfiles) {
+  ExpectSameProfiles(dir() / "out/profiles.json", dir() / "out_xyz/profiles.json");
+  ExpectSameProfiles(dir() / "out/profiles.json", dir() / "out_pcd/profiles.json");
+  ExpectSameProfiles(dir() / "out_las_memory/profiles.json", dir() / "out_las/profiles.json");
 }
 
 TEST_F(ProfilesOnSynthTunnel, PlantedConvergenceIsDetectedWithinHalfACentimetre) {

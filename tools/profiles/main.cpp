@@ -33,7 +33,7 @@ int main(int argc, char** argv) {
     std::vector<double> crop, design_offset, design_origin, plot_chainages;
     int plots = 3;
     auto& cli = app.cli();
-    cli.add_option("input", input, "Tunnel point cloud (PLY, LAS)")->required();
+    cli.add_option("input", input, "Tunnel point cloud (PLY, LAS, PCD, XYZ/CSV; read in chunks, see docs/profiles.md)")->required();
     cli.add_option("-o,--output", output_dir,
                    "Output folder: profiles.json, sections.csv, profiles.csv, profiles.dxf, "
                    "centreline.{ply,csv,dxf}, plan.png, rmse_boxplot.png, profile_*.png");

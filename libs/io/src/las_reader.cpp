@@ -2,6 +2,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -158,94 +159,105 @@ Eigen::Vector3d ChooseOrigin(const LasHeader& h) {
   return (centre / 1000.0).array().round() * 1000.0;
 }
 
-}  // namespace
-
-PointCloud ReadLas(const std::filesystem::path& path) {
-  const InputFile file(path);
-  if (file.size() == 0) file.Fail("empty file (expected a LAS header)");
-  unsigned char bytes[detail::kLasHeaderBytes14] = {};
-  const std::size_t got = file.ReadAt(0, bytes, sizeof(bytes));
-  if (got < 4 || std::memcmp(bytes, "LASF", 4) != 0) {
-    file.Fail("not a LAS file (it does not start with \"LASF\")");
-  }
-  if (got < detail::kLasHeaderBytes12) {
-    file.Fail("truncated LAS header (" + std::to_string(got) + " of at least " +
-              std::to_string(detail::kLasHeaderBytes12) + " bytes)");
-  }
-  if (bytes[24] != 1 || bytes[25] > 4) {
-    file.Fail("unsupported LAS version " + std::to_string(bytes[24]) + "." +
-              std::to_string(bytes[25]) + " (1.0-1.4 are read)");
-  }
-  const LasHeader h = detail::ParseLasHeader(bytes, got);
-  if (h.header_bytes < detail::kLasHeaderBytes12 || h.header_bytes > h.point_data_offset) {
-    file.Fail("bad header size " + std::to_string(h.header_bytes) + " (point data at byte " +
-              std::to_string(h.point_data_offset) + ")");
-  }
-  if (h.version_minor >= 4 && h.header_bytes >= detail::kLasHeaderBytes14 &&
-      got < detail::kLasHeaderBytes14) {
-    file.Fail("truncated LAS 1.4 header (" + std::to_string(got) + " bytes)");
-  }
-  const Vlrs vlrs = ReadVlrs(file, h);
-  if ((h.point_format_byte & 0xC0) != 0 || vlrs.laszip) file.Fail(kLazMessage);
-  LasPointFormat format;
-  if (!detail::LasPointFormatInfo(h.point_format_byte, &format)) {
-    file.Fail("unknown point data record format " + std::to_string(h.point_format_byte));
-  }
-  if (h.record_bytes < format.bytes) {
-    file.Fail("point record length " + std::to_string(h.record_bytes) + " is shorter than format " +
-              std::to_string(format.id) + " needs (" + std::to_string(format.bytes) + ")");
-  }
-  for (int k = 0; k < 3; ++k) {
-    if (!std::isfinite(h.scale[k]) || h.scale[k] == 0 || !std::isfinite(h.offset[k])) {
-      file.Fail("bad scale or offset in the header (axis " + std::to_string(k) + ")");
+// An opened, checked LAS file and how its records map onto a PointCloud. One decoder serves the
+// whole-file read and the chunked one, so both give the same points and fields.
+class LasPoints {
+ public:
+  explicit LasPoints(const std::filesystem::path& path) : file_(path) {
+    if (file_.size() == 0) file_.Fail("empty file (expected a LAS header)");
+    unsigned char bytes[detail::kLasHeaderBytes14] = {};
+    const std::size_t got = file_.ReadAt(0, bytes, sizeof(bytes));
+    if (got < 4 || std::memcmp(bytes, "LASF", 4) != 0) {
+      file_.Fail("not a LAS file (it does not start with \"LASF\")");
     }
-  }
-  const std::uint64_t available =
-      file.size() - std::min<std::uint64_t>(file.size(), h.point_data_offset);
-  if (h.point_count > available / h.record_bytes) {
-    file.Fail("the header declares " + std::to_string(h.point_count) + " points of " +
-              std::to_string(h.record_bytes) + " bytes but only " + std::to_string(available) +
-              " bytes follow byte " + std::to_string(h.point_data_offset) +
-              " (truncated or corrupt file)");
-  }
-
-  PointCloud cloud;
-  const std::size_t n = static_cast<std::size_t>(h.point_count);
-  cloud.coordinate_type = ScalarType::kFloat64;
-  cloud.origin = ChooseOrigin(h);
-  cloud.positions.resize(n);
-  if (format.rgb_offset >= 0) cloud.colors.resize(n);
-  // Standard fields first (fixed order), then the extra bytes.
-  int standard_index[kStandardCount];
-  for (int s = 0; s < kStandardCount; ++s) {
-    standard_index[s] = -1;
-    if (detail::LasFormatHas(format, s)) {
-      cloud.AddField(detail::kLasStandard[s].name, detail::kLasStandard[s].type);
-      standard_index[s] = static_cast<int>(cloud.fields.size() - 1);
+    if (got < detail::kLasHeaderBytes12) {
+      file_.Fail("truncated LAS header (" + std::to_string(got) + " of at least " +
+                 std::to_string(detail::kLasHeaderBytes12) + " bytes)");
     }
+    if (bytes[24] != 1 || bytes[25] > 4) {
+      file_.Fail("unsupported LAS version " + std::to_string(bytes[24]) + "." +
+                 std::to_string(bytes[25]) + " (1.0-1.4 are read)");
+    }
+    h_ = detail::ParseLasHeader(bytes, got);
+    if (h_.header_bytes < detail::kLasHeaderBytes12 || h_.header_bytes > h_.point_data_offset) {
+      file_.Fail("bad header size " + std::to_string(h_.header_bytes) + " (point data at byte " +
+                 std::to_string(h_.point_data_offset) + ")");
+    }
+    if (h_.version_minor >= 4 && h_.header_bytes >= detail::kLasHeaderBytes14 &&
+        got < detail::kLasHeaderBytes14) {
+      file_.Fail("truncated LAS 1.4 header (" + std::to_string(got) + " bytes)");
+    }
+    vlrs_ = ReadVlrs(file_, h_);
+    if ((h_.point_format_byte & 0xC0) != 0 || vlrs_.laszip) file_.Fail(kLazMessage);
+    if (!detail::LasPointFormatInfo(h_.point_format_byte, &format_)) {
+      file_.Fail("unknown point data record format " + std::to_string(h_.point_format_byte));
+    }
+    if (h_.record_bytes < format_.bytes) {
+      file_.Fail("point record length " + std::to_string(h_.record_bytes) +
+                 " is shorter than format " + std::to_string(format_.id) + " needs (" +
+                 std::to_string(format_.bytes) + ")");
+    }
+    for (int k = 0; k < 3; ++k) {
+      if (!std::isfinite(h_.scale[k]) || h_.scale[k] == 0 || !std::isfinite(h_.offset[k])) {
+        file_.Fail("bad scale or offset in the header (axis " + std::to_string(k) + ")");
+      }
+    }
+    const std::uint64_t available =
+        file_.size() - std::min<std::uint64_t>(file_.size(), h_.point_data_offset);
+    if (h_.point_count > available / h_.record_bytes) {
+      file_.Fail("the header declares " + std::to_string(h_.point_count) + " points of " +
+                 std::to_string(h_.record_bytes) + " bytes but only " + std::to_string(available) +
+                 " bytes follow byte " + std::to_string(h_.point_data_offset) +
+                 " (truncated or corrupt file)");
+    }
+    origin_ = ChooseOrigin(h_);
   }
-  const auto extra = BindExtraBytes(file, vlrs.extra, format.bytes, h.record_bytes, &cloud);
-  std::vector<double*> values(kStandardCount, nullptr);
-  for (int s = 0; s < kStandardCount; ++s) {
-    if (standard_index[s] >= 0) values[s] = cloud.fields[standard_index[s]].values.data();
-  }
-  std::vector<std::uint16_t> rgb16(format.rgb_offset >= 0 ? 3 * n : 0);
-  const Eigen::Vector3d shift = h.offset - cloud.origin;
 
-  BlockReader reader(file, h.point_data_offset);
-  const std::size_t stride = h.record_bytes;
-  const std::size_t per_block = std::max<std::size_t>(1, BlockReader::kDefaultBlockBytes / stride);
-  for (std::size_t begin = 0; begin < n; begin += per_block) {
-    const std::size_t k = std::min(per_block, n - begin);
-    const unsigned char* block = reader.Need(k * stride, "point records");
+  std::size_t count() const { return static_cast<std::size_t>(h_.point_count); }
+  bool has_rgb() const { return format_.rgb_offset >= 0; }
+  std::size_t RecordBytes() const { return h_.record_bytes; }
+  BlockReader Records() const { return BlockReader(file_, h_.point_data_offset); }
+  std::size_t RecordsPerBlock() const {
+    return std::max<std::size_t>(1, BlockReader::kDefaultBlockBytes / h_.record_bytes);
+  }
+
+  // A cloud of `n` points with this file's origin and every field the format and the extra bytes
+  // give (standard fields first, in a fixed order); `rgb16` sized for the colours.
+  PointCloud Empty(std::size_t n, std::vector<std::uint16_t>* rgb16) {
+    PointCloud cloud;
+    cloud.coordinate_type = ScalarType::kFloat64;
+    cloud.origin = origin_;
+    cloud.positions.resize(n);
+    if (has_rgb()) cloud.colors.resize(n);
+    for (int s = 0; s < kStandardCount; ++s) {
+      standard_index_[s] = -1;
+      if (detail::LasFormatHas(format_, s)) {
+        cloud.AddField(detail::kLasStandard[s].name, detail::kLasStandard[s].type);
+        standard_index_[s] = static_cast<int>(cloud.fields.size() - 1);
+      }
+    }
+    extra_ = BindExtraBytes(file_, vlrs_.extra, format_.bytes, h_.record_bytes, &cloud);
+    rgb16->assign(has_rgb() ? 3 * n : 0, 0);
+    return cloud;
+  }
+
+  // Decodes `k` records at `block` into points first..first+k-1 of `cloud` (made by Empty).
+  void Decode(const unsigned char* block, std::size_t k, std::size_t first, PointCloud* cloud,
+              std::vector<std::uint16_t>* rgb16) const {
+    double* values[kStandardCount];
+    for (int s = 0; s < kStandardCount; ++s) {
+      values[s] = standard_index_[s] >= 0 ? cloud->fields[standard_index_[s]].values.data() : nullptr;
+    }
+    const Eigen::Vector3d shift = h_.offset - cloud->origin;
+    const std::size_t stride = h_.record_bytes;
     for (std::size_t j = 0; j < k; ++j) {
       const unsigned char* r = block + j * stride;
-      const std::size_t i = begin + j;
+      const std::size_t i = first + j;
       for (int a = 0; a < 3; ++a) {
-        cloud.positions[i][a] = Load<std::int32_t>(r + 4 * a) * h.scale[a] + shift[a];
+        cloud->positions[i][a] = Load<std::int32_t>(r + 4 * a) * h_.scale[a] + shift[a];
       }
       values[kIntensity][i] = Load<std::uint16_t>(r + 12);
-      if (format.extended) {
+      if (format_.extended) {
         values[kReturnNumber][i] = r[14] & 15;
         values[kNumberOfReturns][i] = r[14] >> 4;
         values[kClassificationFlags][i] = r[15] & 15;
@@ -268,45 +280,144 @@ PointCloud ReadLas(const std::filesystem::path& path) {
         values[kUserData][i] = r[17];
         values[kPointSourceId][i] = Load<std::uint16_t>(r + 18);
       }
-      if (format.gps_offset >= 0) values[kGpsTime][i] = Load<double>(r + format.gps_offset);
-      if (format.rgb_offset >= 0) {
+      if (format_.gps_offset >= 0) values[kGpsTime][i] = Load<double>(r + format_.gps_offset);
+      if (format_.rgb_offset >= 0) {
         for (int c = 0; c < 3; ++c)
-          rgb16[3 * i + c] = Load<std::uint16_t>(r + format.rgb_offset + 2 * c);
+          (*rgb16)[3 * i + c] = Load<std::uint16_t>(r + format_.rgb_offset + 2 * c);
       }
-      if (format.nir_offset >= 0) values[kNir][i] = Load<std::uint16_t>(r + format.nir_offset);
-      for (const auto& t : extra) {
+      if (format_.nir_offset >= 0) values[kNir][i] = Load<std::uint16_t>(r + format_.nir_offset);
+      for (const auto& t : extra_) {
         const double v = LoadExtra(r + t.offset, t.data_type) * t.scale + t.shift;
         if (t.normal_axis >= 0) {
-          cloud.normals[i][t.normal_axis] = static_cast<float>(v);
+          cloud->normals[i][t.normal_axis] = static_cast<float>(v);
         } else if (t.field >= 0) {
-          cloud.fields[t.field].values[i] = v;
+          cloud->fields[t.field].values[i] = v;
         }
       }
     }
-    reader.Consume(k * stride);
   }
-  if (!rgb16.empty()) {
-    const bool eight_bit = *std::max_element(rgb16.begin(), rgb16.end()) <= 255;
-    for (std::size_t i = 0; i < n; ++i) {
-      for (int c = 0; c < 3; ++c) {
-        const std::uint16_t v = rgb16[3 * i + c];
-        cloud.colors[i][c] = static_cast<std::uint8_t>(eight_bit ? v : std::lround(v / 257.0));
-      }
-    }
+
+ private:
+  InputFile file_;
+  LasHeader h_;
+  LasPointFormat format_;
+  Vlrs vlrs_;
+  Eigen::Vector3d origin_ = Eigen::Vector3d::Zero();
+  int standard_index_[kStandardCount] = {};
+  std::vector<ExtraTarget> extra_;
+};
+
+// What the whole file decides for every point: whether colours are stored in 8 bits, and which
+// auxiliary standard fields are all zero (left out).
+struct LasFileTraits {
+  bool eight_bit_rgb = true;
+  std::vector<std::string> dropped;
+};
+
+// Updates `nonzero` (one flag per field of `cloud`) and `rgb_max` with the points of `cloud`.
+void ScanTraits(const PointCloud& cloud, const std::vector<std::uint16_t>& rgb16,
+                std::vector<bool>* nonzero, std::uint16_t* rgb_max) {
+  for (std::size_t f = 0; f < cloud.fields.size(); ++f) {
+    if ((*nonzero)[f]) continue;
+    const auto& v = cloud.fields[f].values;
+    (*nonzero)[f] = std::any_of(v.begin(), v.end(), [](double x) { return x != 0; });
   }
-  // Drop the auxiliary standard fields that carry nothing.
-  std::vector<ScalarField> kept;
-  for (auto& f : cloud.fields) {
-    bool drop = false;
+  if (!rgb16.empty()) *rgb_max = std::max(*rgb_max, *std::max_element(rgb16.begin(), rgb16.end()));
+}
+
+LasFileTraits TraitsFrom(const PointCloud& layout, const std::vector<bool>& nonzero,
+                         std::uint16_t rgb_max) {
+  LasFileTraits traits;
+  traits.eight_bit_rgb = rgb_max <= 255;
+  for (std::size_t f = 0; f < layout.fields.size(); ++f) {
     for (const auto& s : detail::kLasStandard) {
-      if (s.drop_if_zero && f.name == s.name) {
-        drop = std::all_of(f.values.begin(), f.values.end(), [](double v) { return v == 0; });
+      if (s.drop_if_zero && layout.fields[f].name == s.name && !nonzero[f]) {
+        traits.dropped.push_back(s.name);
       }
     }
-    if (!drop) kept.push_back(std::move(f));
   }
-  cloud.fields = std::move(kept);
+  return traits;
+}
+
+// Colours from the 16-bit values, and the dropped fields removed.
+void Finish(const LasFileTraits& traits, const std::vector<std::uint16_t>& rgb16, PointCloud* cloud) {
+  for (std::size_t i = 0; i < cloud->colors.size(); ++i) {
+    for (int c = 0; c < 3; ++c) {
+      const std::uint16_t v = rgb16[3 * i + c];
+      cloud->colors[i][c] =
+          static_cast<std::uint8_t>(traits.eight_bit_rgb ? v : std::lround(v / 257.0));
+    }
+  }
+  std::vector<ScalarField> kept;
+  for (auto& f : cloud->fields) {
+    if (std::find(traits.dropped.begin(), traits.dropped.end(), f.name) == traits.dropped.end()) {
+      kept.push_back(std::move(f));
+    }
+  }
+  cloud->fields = std::move(kept);
+}
+
+}  // namespace
+
+PointCloud ReadLas(const std::filesystem::path& path) {
+  LasPoints las(path);
+  const std::size_t n = las.count();
+  std::vector<std::uint16_t> rgb16;
+  PointCloud cloud = las.Empty(n, &rgb16);
+  BlockReader reader = las.Records();
+  const std::size_t per_block = las.RecordsPerBlock();
+  for (std::size_t begin = 0; begin < n; begin += per_block) {
+    const std::size_t k = std::min(per_block, n - begin);
+    las.Decode(reader.Need(las.RecordBytes() * k, "point records"), k, begin, &cloud, &rgb16);
+    reader.Consume(las.RecordBytes() * k);
+  }
+  std::vector<bool> nonzero(cloud.fields.size(), false);
+  std::uint16_t rgb_max = 0;
+  ScanTraits(cloud, rgb16, &nonzero, &rgb_max);
+  Finish(TraitsFrom(cloud, nonzero, rgb_max), rgb16, &cloud);
   return cloud;
+}
+
+std::uint64_t ReadLasChunks(const std::filesystem::path& path, std::size_t chunk_points,
+                            const std::function<void(const PointCloud& chunk)>& on_chunk) {
+  LasPoints las(path);
+  const std::size_t n = las.count();
+  const std::size_t per_chunk = std::max<std::size_t>(1, chunk_points);
+  // Pass over the records for what the whole file decides (8-bit colours, all-zero fields), so
+  // that every chunk has the same fields and colours as ReadLas gives.
+  const auto for_each_chunk = [&](const std::function<void(PointCloud&, std::vector<std::uint16_t>&)>& fn) {
+    BlockReader reader = las.Records();
+    std::vector<std::uint16_t> rgb16;
+    for (std::size_t begin = 0; begin < n; begin += per_chunk) {
+      const std::size_t k = std::min(per_chunk, n - begin);
+      PointCloud chunk = las.Empty(k, &rgb16);
+      for (std::size_t at = 0; at < k; at += las.RecordsPerBlock()) {
+        const std::size_t m = std::min(las.RecordsPerBlock(), k - at);
+        las.Decode(reader.Need(las.RecordBytes() * m, "point records"), m, at, &chunk, &rgb16);
+        reader.Consume(las.RecordBytes() * m);
+      }
+      fn(chunk, rgb16);
+    }
+  };
+  std::vector<std::uint16_t> none;
+  const PointCloud layout = las.Empty(0, &none);
+  std::vector<bool> nonzero(layout.fields.size(), false);
+  std::uint16_t rgb_max = 0;
+  for_each_chunk([&](PointCloud& chunk, std::vector<std::uint16_t>& rgb16) {
+    ScanTraits(chunk, rgb16, &nonzero, &rgb_max);
+  });
+  const LasFileTraits traits = TraitsFrom(layout, nonzero, rgb_max);
+  if (n == 0) {
+    PointCloud empty = las.Empty(0, &none);
+    Finish(traits, none, &empty);
+    on_chunk(empty);
+    return 0;
+  }
+  for_each_chunk([&](PointCloud& chunk, std::vector<std::uint16_t>& rgb16) {
+    Finish(traits, rgb16, &chunk);
+    on_chunk(chunk);
+  });
+  return n;
 }
 
 }  // namespace tk::io

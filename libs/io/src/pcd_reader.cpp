@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <charconv>
 #include <cstring>
+#include <functional>
 #include <limits>
 #include <string>
 #include <string_view>
@@ -199,7 +200,9 @@ struct Component {
   bool rgb = false;
 };
 
-std::vector<Component> Bind(const PcdHeader& h, PointCloud* cloud, const InputFile& file) {
+// Binds the header's fields to a cloud of `n` points.
+std::vector<Component> Bind(const PcdHeader& h, std::size_t n, PointCloud* cloud,
+                            const InputFile& file) {
   std::vector<Component> comps;
   auto find = [&](const char* name) -> const PcdField* {
     for (const auto& f : h.fields) {
@@ -214,7 +217,6 @@ std::vector<Component> Bind(const PcdHeader& h, PointCloud* cloud, const InputFi
   const PcdField* rgb = find("rgb");
   if (!rgb) rgb = find("rgba");
   if (rgb && rgb->size != 4) rgb = nullptr;
-  const std::size_t n = static_cast<std::size_t>(h.points);
   cloud->positions.resize(n);
   cloud->coordinate_type =
       xyz[0]->type == ScalarType::kFloat64 ? ScalarType::kFloat64 : ScalarType::kFloat32;
@@ -273,14 +275,16 @@ void DecodeColumns(const std::vector<Component>& comps, std::size_t stride, std:
   }
 }
 
+// The next cloud->size() points of the text body; `first` is the index of the first of them in
+// the file and `line_no` the last line read (for the messages).
 void ReadAscii(BlockReader& reader, const PcdHeader& h, const std::vector<Component>& comps,
-               PointCloud* cloud, const InputFile& file) {
-  int line_no = h.lines;
+               std::size_t first, int* line_no_io, PointCloud* cloud, const InputFile& file) {
+  int& line_no = *line_no_io;
   std::string_view line, token;
   for (std::size_t i = 0; i < cloud->size(); ++i) {
     do {
       if (!reader.NextLine(&line)) {
-        file.Fail("truncated: " + std::to_string(i) + " of " + std::to_string(h.points) +
+        file.Fail("truncated: " + std::to_string(first + i) + " of " + std::to_string(h.points) +
                   " points (line " + std::to_string(line_no) + ")");
       }
       ++line_no;
@@ -330,15 +334,13 @@ void ReadAscii(BlockReader& reader, const PcdHeader& h, const std::vector<Compon
     if (detail::NextToken(&line, &token))
       fail("unexpected extra value '" + std::string(token) + "'");
     if (!cloud->positions[i].allFinite()) {
-      fail("point " + std::to_string(i) + " has a NaN or infinite coordinate");
+      fail("point " + std::to_string(first + i) + " has a NaN or infinite coordinate");
     }
   }
 }
 
-}  // namespace
-
-PointCloud ReadPcd(const std::filesystem::path& path) {
-  const InputFile file(path);
+// The header, with its point count checked against the bytes that follow.
+PcdHeader ReadCheckedHeader(const InputFile& file) {
   const PcdHeader h = ReadHeader(file);
   const std::uint64_t remaining = file.size() - std::min(file.size(), h.body_offset);
   const std::uint64_t min_record = h.data == PcdData::kAscii ? 2 * h.fields.size() : h.record_bytes;
@@ -348,6 +350,38 @@ PointCloud ReadPcd(const std::filesystem::path& path) {
               std::to_string(min_record) + " bytes each) but only " + std::to_string(remaining) +
               " bytes follow the header (truncated or corrupt file)");
   }
+  return h;
+}
+
+// Decodes the next cloud->size() binary records (`first`: the index of the first in the file).
+void ReadBinary(BlockReader& reader, const PcdHeader& h, const std::vector<Component>& comps,
+                std::size_t first, PointCloud* cloud, const InputFile& file) {
+  const std::size_t n = cloud->size();
+  const std::size_t stride = h.record_bytes;
+  const std::size_t per_block = std::max<std::size_t>(1, BlockReader::kDefaultBlockBytes / stride);
+  for (std::size_t begin = 0; begin < n; begin += per_block) {
+    const std::size_t k = std::min(per_block, n - begin);
+    const unsigned char* block = reader.Need(k * stride, "point data");
+    detail::ForEachSlice(block, stride, k, begin,
+                         [&](const unsigned char* records, std::size_t m, std::size_t at) {
+                           DecodeColumns(
+                               comps, stride, m, at,
+                               [&](const Component& c) {
+                                 return records + c.field->offset + c.index * c.field->size;
+                               },
+                               cloud);
+                           detail::CheckFinite(*cloud, at, m, file, "point", first);
+                         });
+    reader.Consume(k * stride);
+  }
+}
+
+}  // namespace
+
+PointCloud ReadPcd(const std::filesystem::path& path) {
+  const InputFile file(path);
+  const PcdHeader h = ReadCheckedHeader(file);
+  const std::uint64_t remaining = file.size() - std::min(file.size(), h.body_offset);
   std::vector<unsigned char> unpacked;
   if (h.data == PcdData::kCompressed) {
     unsigned char sizes[8];
@@ -375,31 +409,15 @@ PointCloud ReadPcd(const std::filesystem::path& path) {
     if (!why.empty()) file.Fail("bad compressed data: " + why);
   }
   PointCloud cloud;
-  const auto comps = Bind(h, &cloud, file);
-  const std::size_t n = cloud.size();
+  const std::size_t n = static_cast<std::size_t>(h.points);
+  const auto comps = Bind(h, n, &cloud, file);
   if (h.data == PcdData::kAscii) {
     BlockReader reader(file, h.body_offset);
-    ReadAscii(reader, h, comps, &cloud, file);
+    int line_no = h.lines;
+    ReadAscii(reader, h, comps, 0, &line_no, &cloud, file);
   } else if (h.data == PcdData::kBinary) {
     BlockReader reader(file, h.body_offset);
-    const std::size_t stride = h.record_bytes;
-    const std::size_t per_block =
-        std::max<std::size_t>(1, BlockReader::kDefaultBlockBytes / stride);
-    for (std::size_t begin = 0; begin < n; begin += per_block) {
-      const std::size_t k = std::min(per_block, n - begin);
-      const unsigned char* block = reader.Need(k * stride, "point data");
-      detail::ForEachSlice(block, stride, k, begin,
-                           [&](const unsigned char* records, std::size_t m, std::size_t first) {
-                             DecodeColumns(
-                                 comps, stride, m, first,
-                                 [&](const Component& c) {
-                                   return records + c.field->offset + c.index * c.field->size;
-                                 },
-                                 &cloud);
-                             detail::CheckFinite(cloud, first, m, file, "point");
-                           });
-      reader.Consume(k * stride);
-    }
+    ReadBinary(reader, h, comps, 0, &cloud, file);
   } else {
     // Column-major: all points' values of field 0, then of field 1, ...
     for (const auto& c : comps) {
@@ -415,6 +433,41 @@ PointCloud ReadPcd(const std::filesystem::path& path) {
   }
   detail::ShiftOriginToFirstPoint(&cloud);
   return cloud;
+}
+
+std::uint64_t ReadPcdChunks(const std::filesystem::path& path, std::size_t chunk_points,
+                            const std::function<void(const PointCloud& chunk)>& on_chunk) {
+  const InputFile file(path);
+  const PcdHeader h = ReadCheckedHeader(file);
+  if (h.data == PcdData::kCompressed) {  // one LZF block: read whole
+    const PointCloud all = ReadPcd(path);
+    on_chunk(all);
+    return all.size();
+  }
+  const std::size_t n = static_cast<std::size_t>(h.points);
+  const std::size_t step = std::max<std::size_t>(1, chunk_points);
+  BlockReader reader(file, h.body_offset);
+  int line_no = h.lines;
+  Eigen::Vector3d origin = Eigen::Vector3d::Zero();
+  for (std::size_t begin = 0; begin < n || begin == 0; begin += step) {
+    PointCloud chunk;
+    const auto comps = Bind(h, std::min(step, n - begin), &chunk, file);
+    if (h.data == PcdData::kAscii) {
+      ReadAscii(reader, h, comps, begin, &line_no, &chunk, file);
+    } else {
+      ReadBinary(reader, h, comps, begin, &chunk, file);
+    }
+    if (begin == 0) {
+      detail::ShiftOriginToFirstPoint(&chunk);
+      origin = chunk.origin;
+    } else if (origin != Eigen::Vector3d::Zero()) {
+      for (auto& p : chunk.positions) p -= origin;
+      chunk.origin = origin;
+    }
+    on_chunk(chunk);
+    if (n == 0) break;
+  }
+  return n;
 }
 
 }  // namespace tk::io

@@ -58,6 +58,24 @@ PointCloud ReadPointCloud(const std::filesystem::path& path, const PointCloudRea
   return {};
 }
 
+std::uint64_t ReadPointCloudChunks(const std::filesystem::path& path, std::size_t chunk_points,
+                                   const std::function<void(const PointCloud& chunk)>& on_chunk,
+                                   const PointCloudReadOptions& options) {
+  std::string why;
+  if (!options.Check(&why)) throw UsageError(path.string() + ": " + why);
+  switch (CloudFormatFromPath(path)) {
+    case CloudFormat::kPly:
+      return ReadPlyChunks(path, chunk_points, on_chunk);
+    case CloudFormat::kLas:
+      return ReadLasChunks(path, chunk_points, on_chunk);
+    case CloudFormat::kPcd:
+      return ReadPcdChunks(path, chunk_points, on_chunk);
+    case CloudFormat::kXyz:
+      return ReadXyzChunks(path, chunk_points, on_chunk, options.xyz);
+  }
+  return 0;
+}
+
 void WritePointCloud(const std::filesystem::path& path, const PointCloud& cloud,
                      const PointCloudWriteOptions& options, std::vector<std::string>* notes) {
   std::string why;

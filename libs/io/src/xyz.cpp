@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cctype>
 #include <cmath>
+#include <functional>
 #include <limits>
 #include <string_view>
 
@@ -143,7 +144,13 @@ bool XyzWriteOptions::Check(std::string* why) const {
   return true;
 }
 
-PointCloud ReadXyz(const std::filesystem::path& path, const XyzReadOptions& options) {
+namespace {
+
+// Reads the lines; every `chunk_points` points (0: all of them) go to `on_chunk` with the origin
+// of the first chunk; `final_types` types each field by its values (whole reads only).
+std::uint64_t ReadXyzImpl(const std::filesystem::path& path, const XyzReadOptions& options,
+                          std::size_t chunk_points, bool final_types,
+                          const std::function<void(PointCloud&)>& on_chunk) {
   std::string why;
   if (!options.Check(&why)) throw UsageError(path.string() + ": " + why);
   const detail::InputFile file(path);
@@ -159,6 +166,26 @@ PointCloud ReadXyz(const std::filesystem::path& path, const XyzReadOptions& opti
   int line_no = 0;
   auto fail = [&](const std::string& m) {
     file.Fail("line " + std::to_string(line_no) + ": " + m);
+  };
+  std::uint64_t total = 0;
+  bool first_chunk = true;
+  Eigen::Vector3d origin = Eigen::Vector3d::Zero();
+  const auto flush = [&] {
+    cloud.coordinate_type = ScalarType::kFloat64;
+    if (first_chunk) {
+      detail::ShiftOriginToFirstPoint(&cloud);
+      origin = cloud.origin;
+      first_chunk = false;
+    } else if (origin != Eigen::Vector3d::Zero()) {
+      for (auto& p : cloud.positions) p -= origin;
+      cloud.origin = origin;
+    }
+    total += cloud.size();
+    on_chunk(cloud);
+    cloud.positions.clear();
+    cloud.normals.clear();
+    cloud.colors.clear();
+    for (auto& f : cloud.fields) f.values.clear();
   };
   while (reader.NextLine(&line)) {
     ++line_no;
@@ -230,13 +257,30 @@ PointCloud ReadXyz(const std::filesystem::path& path, const XyzReadOptions& opti
       }
     }
     if (!cloud.positions[i].allFinite())
-      fail("point " + std::to_string(i) + " has a NaN or infinite coordinate");
+      fail("point " + std::to_string(total + i) + " has a NaN or infinite coordinate");
+    if (chunk_points > 0 && cloud.size() == chunk_points) flush();
   }
   if (!started) file.Fail("no data lines");
-  for (auto& f : cloud.fields) f.type = NarrowestType(f.values);
-  cloud.coordinate_type = ScalarType::kFloat64;
-  detail::ShiftOriginToFirstPoint(&cloud);
-  return cloud;
+  if (final_types) {
+    for (auto& f : cloud.fields) f.type = NarrowestType(f.values);
+  }
+  if (cloud.size() > 0 || total == 0) flush();
+  return total;
+}
+
+}  // namespace
+
+PointCloud ReadXyz(const std::filesystem::path& path, const XyzReadOptions& options) {
+  PointCloud out;
+  ReadXyzImpl(path, options, 0, true, [&](PointCloud& cloud) { out = std::move(cloud); });
+  return out;
+}
+
+std::uint64_t ReadXyzChunks(const std::filesystem::path& path, std::size_t chunk_points,
+                            const std::function<void(const PointCloud& chunk)>& on_chunk,
+                            const XyzReadOptions& options) {
+  return ReadXyzImpl(path, options, std::max<std::size_t>(1, chunk_points), false,
+                     [&](PointCloud& chunk) { on_chunk(chunk); });
 }
 
 void WriteXyz(const std::filesystem::path& path, const PointCloud& cloud,

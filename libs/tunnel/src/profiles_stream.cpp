@@ -2,7 +2,6 @@
 // run streams the file; the in-memory run passes the whole cloud as one chunk, so both give the
 // same results.
 #include <algorithm>
-#include <cctype>
 #include <cmath>
 #include <cstdint>
 #include <functional>
@@ -33,16 +32,10 @@ constexpr double kSlabCellDivisions = 2.0;
 // the slab points sees their neighbours beyond the slab faces.
 constexpr double kSlabMargin_m = 0.1;
 
-// Calls `fn` with every chunk of the cloud: PLY streamed, other formats read whole.
+// Calls `fn` with every chunk of the cloud (PLY, LAS, uncompressed PCD and text stream; a
+// compressed PCD or an ascii PLY comes whole).
 void ForEachFileChunk(const std::filesystem::path& path, const std::function<void(const io::PointCloud&)>& fn) {
-  std::string ext = path.extension().string();
-  for (char& c : ext) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
-  if (ext == ".ply") {
-    io::ReadPlyChunks(path, kChunkPoints, fn);
-    return;
-  }
-  const io::PointCloud cloud = io::ReadPointCloud(path);
-  fn(cloud);
+  io::ReadPointCloudChunks(path, kChunkPoints, fn);
 }
 
 std::uint64_t CellKey(const Eigen::Vector3d& p, double cell) {

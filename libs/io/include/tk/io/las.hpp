@@ -28,7 +28,9 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <cstdint>
 #include <filesystem>
+#include <functional>
 #include <optional>
 #include <string>
 #include <vector>
@@ -47,6 +49,13 @@ struct LasWriteOptions {
 };
 
 PointCloud ReadLas(const std::filesystem::path& path);
+
+// Reads the points in chunks of at most `chunk_points`, calling `on_chunk` with each, for clouds
+// too big for memory: O(chunk) memory, the same points, origin and fields as ReadLas (a first pass
+// over the records settles what the whole file decides: 8-bit colours and the fields left out as
+// all zero). Returns the point count; an empty file gives one empty chunk. Errors as ReadLas.
+std::uint64_t ReadLasChunks(const std::filesystem::path& path, std::size_t chunk_points,
+                            const std::function<void(const PointCloud& chunk)>& on_chunk);
 
 // `notes` (optional) receives what was renamed or dropped.
 void WriteLas(const std::filesystem::path& path, const PointCloud& cloud,

@@ -13,7 +13,9 @@
 // every field with its type. WIDTH = POINTS, HEIGHT 1. Atomic.
 #pragma once
 
+#include <cstdint>
 #include <filesystem>
+#include <functional>
 #include <string>
 
 #include "tk/io/ply.hpp"
@@ -27,6 +29,12 @@ struct PcdWriteOptions {
 };
 
 PointCloud ReadPcd(const std::filesystem::path& path);
+// Reads the points in chunks of at most `chunk_points`, calling `on_chunk` with each, for clouds
+// too big for memory: ascii and binary bodies stream in O(chunk) memory with the same points,
+// fields and origin (the first point's, rounded) as ReadPcd; binary_compressed (one LZF block)
+// is read whole and given as one chunk. Returns the point count. Errors as ReadPcd.
+std::uint64_t ReadPcdChunks(const std::filesystem::path& path, std::size_t chunk_points,
+                            const std::function<void(const PointCloud& chunk)>& on_chunk);
 void WritePcd(const std::filesystem::path& path, const PointCloud& cloud,
               const PcdWriteOptions& options = {});
 

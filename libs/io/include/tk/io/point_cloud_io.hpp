@@ -8,7 +8,9 @@
 // Unknown extensions are a tk::Error that lists the known ones.
 #pragma once
 
+#include <cstdint>
 #include <filesystem>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -44,6 +46,12 @@ struct PointCloudReadOptions {
 
 PointCloud ReadPointCloud(const std::filesystem::path& path,
                           const PointCloudReadOptions& options = {});
+// Reads the cloud in chunks of at most `chunk_points` (by extension: ReadPlyChunks,
+// ReadLasChunks, ReadPcdChunks, ReadXyzChunks), for clouds too big for memory; every chunk has
+// the same origin and fields. What streams and what is read whole: each function's comment.
+std::uint64_t ReadPointCloudChunks(const std::filesystem::path& path, std::size_t chunk_points,
+                                   const std::function<void(const PointCloud& chunk)>& on_chunk,
+                                   const PointCloudReadOptions& options = {});
 // `notes` (optional) receives what the format renamed or could not hold (dropped).
 void WritePointCloud(const std::filesystem::path& path, const PointCloud& cloud,
                      const PointCloudWriteOptions& options = {},

@@ -15,7 +15,9 @@
 // (default: comma for .csv, space otherwise).
 #pragma once
 
+#include <cstdint>
 #include <filesystem>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -38,6 +40,13 @@ struct XyzWriteOptions {
 };
 
 PointCloud ReadXyz(const std::filesystem::path& path, const XyzReadOptions& options = {});
+// Reads the points in chunks of at most `chunk_points`, calling `on_chunk` with each, for clouds
+// too big for memory: the same points and origin (the first point's, rounded) as ReadXyz, in
+// O(chunk) memory. Fields are typed double in every chunk (ReadXyz types a field by all of its
+// values, which a stream cannot know up front). Returns the point count. Errors as ReadXyz.
+std::uint64_t ReadXyzChunks(const std::filesystem::path& path, std::size_t chunk_points,
+                            const std::function<void(const PointCloud& chunk)>& on_chunk,
+                            const XyzReadOptions& options = {});
 void WriteXyz(const std::filesystem::path& path, const PointCloud& cloud,
               const XyzWriteOptions& options = {});
 
