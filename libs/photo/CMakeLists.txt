@@ -6,6 +6,7 @@ tk_library(photo
     src/enhance.cpp
     src/image_list.cpp
     src/match.cpp
+    src/marker_detect.cpp
     src/match_truth.cpp
   PUBLIC_DEPS tk_core tk_io tk_geometry
   PRIVATE_DEPS tk_report nlohmann_json::nlohmann_json opencv_core opencv_imgproc opencv_imgcodecs

@@ -1,6 +1,7 @@
 tk_library(synth
   SOURCES
     src/chessboard.cpp
+    src/face_aruco.cpp
     src/face_markers.cpp
     src/face_model.cpp
     src/face_output.cpp

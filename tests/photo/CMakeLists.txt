@@ -12,3 +12,9 @@ tk_test(photo_two_view_test
   SOURCES two_view_test.cpp
   DEPS tk_photo
   LABELS unit)
+
+# Unit tests of the printed-target detector (ArUco markers rendered under known poses).
+tk_test(photo_marker_detect_test
+  SOURCES marker_detect_test.cpp
+  DEPS tk_photo opencv_core opencv_aruco
+  LABELS unit)

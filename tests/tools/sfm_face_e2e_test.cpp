@@ -3,11 +3,14 @@
 // issue's bars (#5): every image registered; after a similarity alignment to the true cameras,
 // camera centres within 0.5 % of the scene extent and rotations within 0.2 deg; mean reprojection
 // error below 1 px; the scale bar gives the scale within 0.5 %; control points give the tunnel
-// frame within the same bars without any alignment.
+// frame within the same bars without any alignment. SfmOnPrintedTargets: the same bars with the
+// markers detected from the pixels (printed ArUco targets, `sfm --detect-markers`), with the
+// calibrated camera and with intrinsics refined from a guess.
 #include <gtest/gtest.h>
 
 #include <Eigen/Geometry>
 #include <Eigen/SVD>
+#include <algorithm>
 #include <cmath>
 #include <fstream>
 #include <map>
@@ -332,6 +335,135 @@ TEST(SfmOnSynthFace, SixtyImageCapture) {
       100 * e.max_center_error_m / chain.extent_m, e.max_rotation_deg, 100 * (e.scale - 1.0),
       100 * f.max_center_error_m / chain.extent_m, f.max_rotation_deg,
       res["control_points_rms_m"].get<double>(), 100 * bar_error);
+}
+
+// ---- Printed ArUco targets, detected from the pixels by `sfm --detect-markers`.
+
+// The detector's bar (tests/photo/marker_detect_test.cpp): median centre error 0.2 px.
+constexpr double kMaxMedianDetectionErrorPx = 0.2;
+
+// One synth face with printed DICT_4X4_50 targets (default capture), matched twice: with the
+// calibrated camera, and without it (match's focal-length guess, as a user without a calibration
+// has).
+class SfmOnPrintedTargets : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    chain_ = new Chain;
+    SynthAndMatch({"--marker-style", "aruco", "--marker-dictionary", "DICT_4X4_50"}, {}, chain_);
+    const auto r = RunTool("match", {(chain_->face / "images").string(), "-o",
+                                     (chain_->dir / "guess.db").string(), "-q"});
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+  }
+  static void TearDownTestSuite() {
+    delete chain_;
+    chain_ = nullptr;
+  }
+  void SetUp() override {
+    if (!std::filesystem::exists(chain_->dir / "guess.db")) GTEST_SKIP() << "synth or match failed";
+  }
+
+  // sfm --detect-markers on `db` with the control points and a scale bar (measured in the
+  // control-point frame); `extra` adds the intrinsics options.
+  static nlohmann::json RunDetected(const std::string& db, const std::string& name,
+                                    const std::vector<std::string>& extra) {
+    std::vector<std::string> args = {(chain_->dir / db).string(),
+                                      "-o",
+                                      (chain_->dir / name).string(),
+                                      "--image-path",
+                                      (chain_->face / "images").string(),
+                                      "--detect-markers",
+                                      "DICT_4X4_50",
+                                      "--control-points",
+                                      (chain_->face / "control_points.csv").string(),
+                                      "--scale-bar",
+                                      ScaleBarArgument(*chain_),
+                                      "--report",
+                                      (chain_->dir / (name + ".json")).string(),
+                                      "--threads",
+                                      "2",
+                                      "-q"};
+    args.insert(args.end(), extra.begin(), extra.end());
+    const auto r = RunTool("sfm", args);
+    EXPECT_EQ(r.exit_code, 0) << r.err;
+    if (r.exit_code != 0) return {};
+    return ReadJson(chain_->dir / (name + ".json"))["results"];
+  }
+
+  // The detections sfm wrote beside the model against the ideal observations: every one a true
+  // target of that image, the median centre error within the detector's bar; the report counts
+  // them.
+  static void CheckDetections(const std::string& name, const nlohmann::json& res) {
+    const auto observed = ReadObservations(chain_->face / "marker_observations.csv");
+    const auto detected = ReadObservations(chain_->dir / name / "marker_detections.csv");
+    ASSERT_FALSE(detected.empty());
+    std::vector<double> errors;
+    for (const auto& [key, px] : detected) {
+      const auto it = observed.find(key);
+      ASSERT_NE(it, observed.end()) << "no such target in the image: " << key.first << " "
+                                    << key.second;
+      errors.push_back((px - it->second).norm());
+    }
+    std::sort(errors.begin(), errors.end());
+    const double median = errors[errors.size() / 2];
+    EXPECT_LT(median, kMaxMedianDetectionErrorPx);
+    EXPECT_EQ(res["marker_detections"]["detections"].get<std::size_t>(), detected.size());
+    EXPECT_EQ(res["marker_detections"]["images_searched"].get<std::size_t>(),
+              chain_->truth.images.size());
+    std::printf("%s: %zu of %zu true observations detected, centre error median %.3f px, max "
+                "%.3f px\n",
+                name.c_str(), detected.size(), observed.size(), median, errors.back());
+  }
+
+  // The chain's bars on a run: aligned and tunnel-frame cameras, the scale bar.
+  static void CheckRun(const std::string& name, const nlohmann::json& res) {
+    const PoseErrors e = CheckAligned(*chain_, res, name);
+    const PoseErrors f = CheckTunnelFrame(*chain_, res, name);
+    ASSERT_EQ(res["scale_bars"].size(), 1u);
+    const double bar_error = res["scale_bars"][0]["relative_error"].get<double>();
+    EXPECT_LT(std::abs(bar_error), kMaxScaleError);
+    std::printf(
+        "%s: %d points, reproj %.3f px; aligned: centres %.4f %% of extent, rotation %.4f deg, "
+        "scale %+.4f %%; tunnel frame: centres %.4f %%, rotation %.4f deg, control rms %.4f m, "
+        "scale bar %+.4f %%; camera %s\n",
+        name.c_str(), res["points3D"].get<int>(), res["mean_reprojection_error_px"].get<double>(),
+        100 * e.max_center_error_m / chain_->extent_m, e.max_rotation_deg, 100 * (e.scale - 1.0),
+        100 * f.max_center_error_m / chain_->extent_m, f.max_rotation_deg,
+        res["control_points_rms_m"].get<double>(), 100 * bar_error, res["cameras"].dump().c_str());
+  }
+
+  static Chain* chain_;
+};
+
+Chain* SfmOnPrintedTargets::chain_ = nullptr;
+
+TEST_F(SfmOnPrintedTargets, CalibratedCamera) {
+  const auto res = RunDetected("matches.db", "calibrated",
+                               {"--camera", (chain_->face / "camera.yml").string()});
+  ASSERT_FALSE(res.is_null());
+  CheckDetections("calibrated", res);
+  CheckRun("calibrated", res);
+}
+
+TEST_F(SfmOnPrintedTargets, IntrinsicsRefinedFromAGuess) {
+  // No calibration: match's guess (SIMPLE_RADIAL, focal 1.2 x the longer side), focal length and
+  // distortion refined in global bundle adjustment.
+  const auto res = RunDetected("guess.db", "guessed", {"--refine-intrinsics", "1"});
+  ASSERT_FALSE(res.is_null());
+  CheckDetections("guessed", res);
+  CheckRun("guessed", res);
+}
+
+TEST_F(SfmOnPrintedTargets, UndetectedMarkerIsNamed) {
+  // A scale bar to a target the face does not have: the existing error, naming the source.
+  const auto r = RunTool(
+      "sfm", {(chain_->dir / "matches.db").string(), "-o", (chain_->dir / "bad").string(),
+              "--camera", (chain_->face / "camera.yml").string(), "--image-path",
+              (chain_->face / "images").string(), "--detect-markers", "DICT_4X4_50",
+              "--scale-bar", "1,7,1.0", "--threads", "2", "-q"});
+  EXPECT_EQ(r.exit_code, 1) << r.err;
+  EXPECT_NE(r.err.find("marker '7' has no detection in --detect-markers DICT_4X4_50"),
+            std::string::npos)
+      << r.err;
 }
 
 }  // namespace

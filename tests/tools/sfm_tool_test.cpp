@@ -155,6 +155,21 @@ TEST_F(SfmTool, BadInputsExitWithAClearError) {
   EXPECT_EQ(r.exit_code, 2) << r.err;
   r = RunTool("sfm", {(dir_ / "db.db").string(), "-o", (dir_ / "out").string(), "--scale-bar", "1,2,3"});
   EXPECT_EQ(r.exit_code, 2) << r.err;  // a scale bar needs detections
+  // Markers from a CSV or from the pixels, not both.
+  r = RunTool("sfm", {(dir_ / "db.db").string(), "-o", (dir_ / "out").string(), "--detections",
+                      (dir_ / "markers.csv").string(), "--detect-markers", "DICT_4X4_50",
+                      "--image-path", (dir_ / "images").string()});
+  EXPECT_EQ(r.exit_code, 2) << r.err;
+  EXPECT_NE(r.err.find("--detections and --detect-markers"), std::string::npos) << r.err;
+  // An unknown dictionary: the message lists the names.
+  r = RunTool("sfm", {(dir_ / "db.db").string(), "-o", (dir_ / "out").string(), "--detect-markers",
+                      "DICT_3X3_9", "--image-path", (dir_ / "images").string()});
+  EXPECT_EQ(r.exit_code, 2) << r.err;
+  EXPECT_NE(r.err.find("DICT_4X4_50, DICT_4X4_100"), std::string::npos) << r.err;
+  r = RunTool("sfm", {(dir_ / "db.db").string(), "-o", (dir_ / "out").string(), "--detect-markers",
+                      "DICT_4X4_50"});
+  EXPECT_EQ(r.exit_code, 2) << r.err;  // the images are needed
+  EXPECT_NE(r.err.find("--image-path"), std::string::npos) << r.err;
   r = RunTool("sfm", {(dir_ / "db.db").string(), "-o", (dir_ / "out").string(), "--init-pair",
                       "nope.png,s00_img00.png"});
   EXPECT_EQ(r.exit_code, 1);

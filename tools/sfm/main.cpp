@@ -1,13 +1,60 @@
 // sfm: incremental structure from motion with bundle adjustment ([face-blasting] §2.5(1)). docs/sfm.md
+#include <map>
 #include <nlohmann/json.hpp>
+#include <set>
 
 #include "tk/core/atomic_file.hpp"
 #include "tk/core/cli.hpp"
 #include "tk/core/error.hpp"
 #include "tk/core/log.hpp"
 #include "tk/core/parallel.hpp"
+#include "tk/io/aruco_dictionary.hpp"
+#include "tk/io/colmap_database.hpp"
 #include "tk/io/colmap_model.hpp"
+#include "tk/photo/marker_detect.hpp"
 #include "tk/sfm/sfm_run.hpp"
+
+namespace {
+
+// --detect-markers: the printed targets of `dictionary` in the database's images under
+// `image_path` (the detections sfm then uses and writes out).
+std::vector<tk::photo::MarkerDetection> DetectMarkers(const std::string& database,
+                                                      const std::string& image_path,
+                                                      const std::string& dictionary_name) {
+  const auto dictionary = tk::io::FindArucoDictionary(dictionary_name);
+  if (!dictionary) {
+    throw tk::UsageError("--detect-markers '" + dictionary_name +
+                         "': not a cv::aruco predefined dictionary (one of " +
+                         tk::io::ArucoDictionaryNames() + ")");
+  }
+  if (image_path.empty()) {
+    throw tk::UsageError("--detect-markers needs --image-path (the folder of the images)");
+  }
+  std::vector<std::string> names;
+  for (const auto& image :
+       tk::io::ColmapDatabase(database, tk::io::ColmapDatabaseMode::kReadOnly).ReadImages()) {
+    names.push_back(image.name);
+  }
+  return tk::photo::DetectArucoMarkersInImages(image_path, names, *dictionary);
+}
+
+// The report's account of the detections: how many, in how many images, per marker id.
+nlohmann::json DetectionCounts(const std::string& dictionary, std::size_t images,
+                               const std::vector<tk::photo::MarkerDetection>& detections) {
+  std::map<std::string, int> per_marker;
+  std::set<std::string> with_markers;
+  for (const auto& d : detections) {
+    ++per_marker[std::to_string(d.id)];
+    with_markers.insert(d.image);
+  }
+  return {{"dictionary", dictionary},
+          {"images_searched", images},
+          {"images_with_markers", with_markers.size()},
+          {"detections", detections.size()},
+          {"per_marker", per_marker}};
+}
+
+}  // namespace
 
 int main(int argc, char** argv) {
   return tk::core::RunTool("sfm", [&] {
@@ -17,11 +64,13 @@ int main(int argc, char** argv) {
         "initial pair by the essential matrix, PnP registration, triangulation, Ceres bundle\n"
         "adjustment ([face-blasting] §2.5(1)). Writes a COLMAP model folder, a sparse PLY and a plan view.\n"
         "  sfm matches.db --camera camera.yml -o sparse --ply sparse.ply --report sfm.json\n"
-        "  sfm matches.db --camera camera.yml -o sparse --detections markers.csv --scale-bar 1,2,2.0");
+        "  sfm matches.db --camera camera.yml -o sparse --detections markers.csv --scale-bar 1,2,2.0\n"
+        "  sfm matches.db -o sparse --image-path images --detect-markers DICT_4X4_50 \\\n"
+        "      --control-points cp.csv");
     tk::sfm::SfmOptions options;
     auto& mapper = options.mapper;
     std::string database, output, format = "binary", ply, png, loss = "cauchy", solver = "auto",
-                camera, images, detections, control, init_pair;
+                camera, images, detections, detect_markers, control, init_pair;
     std::vector<std::string> scale_bars;
     auto& cli = app.cli();
     cli.add_option("database", database, "COLMAP database with verified matches")->required();
@@ -37,6 +86,10 @@ int main(int argc, char** argv) {
                    "Refine focal length and distortion in global bundle adjustment")
         ->capture_default_str();
     cli.add_option("--detections", detections, "Marker detections CSV: image,id,x,y [px, COLMAP]");
+    cli.add_option("--detect-markers", detect_markers,
+                   "Detect printed ArUco markers of this dictionary (e.g. DICT_4X4_50) in the "
+                   "--image-path images instead of --detections; centre = the diagonals' "
+                   "intersection of the sub-pixel corners; written to OUT/marker_detections.csv");
     cli.add_option("--scale-bar", scale_bars, "a,b,length: marker ids and distance [m] (repeatable)");
     cli.add_option("--control-points", control, "Control points CSV: id,x,y,z [m, tunnel frame]");
     bool no_split = false;
@@ -105,8 +158,17 @@ int main(int argc, char** argv) {
     mapper.ba.linear_solver = tk::sfm::BaLinearSolverFromName(solver);
     mapper.ba.threads = tk::core::ThreadCount();
     mapper.seed = app.common().seed;
+    options.use_marker_observations = !detect_markers.empty();
+    options.detections_source = "--detect-markers " + detect_markers;
     std::string why;
     if (!options.Check(&why)) throw tk::UsageError(why);
+    std::vector<tk::photo::MarkerDetection> detected;
+    if (options.use_marker_observations) {
+      detected = DetectMarkers(database, images, detect_markers);
+      for (const auto& d : detected) {
+        options.marker_observations.push_back({d.image, std::to_string(d.id), d.centre});
+      }
+    }
 
     app.report().AddInput(database);
     if (!camera.empty()) app.report().AddInput(camera);
@@ -124,6 +186,9 @@ int main(int argc, char** argv) {
       tk::core::AtomicDirectory out(output);
       tk::io::WriteColmapModel(out.path(), tk::sfm::ToColmapModel(run.reconstruction),
                                model_format);
+      if (options.use_marker_observations) {
+        tk::photo::WriteMarkerDetectionsCsv(out.path() / "marker_detections.csv", detected);
+      }
       for (std::size_t m = 0; m < run.other_models.size(); ++m) {
         tk::io::WriteColmapModel(out.path() / std::to_string(m + 1),
                                  tk::sfm::ToColmapModel(run.other_models[m].reconstruction),
@@ -145,6 +210,13 @@ int main(int argc, char** argv) {
       app.report().AddOutput(png);
     }
     app.report().results() = tk::sfm::SfmResultsJson(run);
+    if (options.use_marker_observations) {
+      auto counts = DetectionCounts(detect_markers, run.reconstruction.images.size(), detected);
+      if (!output.empty()) {
+        counts["csv"] = (std::filesystem::path(output) / "marker_detections.csv").string();
+      }
+      app.report().results()["marker_detections"] = counts;
+    }
     for (const auto& [name, s] : run.stage_seconds) app.report().AddStage(name, s);
     app.FinishReport();
     char line[256];

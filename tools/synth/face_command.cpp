@@ -3,6 +3,7 @@
 #include <nlohmann/json.hpp>
 
 #include "commands.hpp"
+#include "tk/core/error.hpp"
 #include "tk/core/log.hpp"
 #include "tk/synth/face.hpp"
 
@@ -15,6 +16,7 @@ struct FaceCommandState {
   std::string preset = "small";
   std::vector<std::string> joint_sets;
   double wall_length_m = 0.0;
+  std::string marker_style = "coded";
 };
 
 // Values of the realistic preset (Huangtai tunnel, [face-blasting] §3.1: 16.5 m wide, ~12 m high).
@@ -96,8 +98,20 @@ void AddFaceCommand(tk::core::ToolApp& app, SceneRunner* run) {
   sub->add_option("--overbreak-m", sc.overbreak_m, "Largest wall overbreak [m]");
   sub->add_option("--wall-length-m", s->wall_length_m,
                   "Tunnel stub in front of the face [m] (0 = to 1.5 m behind the last station)");
-  sub->add_option("--markers", sc.markers, "Coded circular targets (control points), 0 to 8");
-  sub->add_option("--marker-radius-m", sc.marker_radius_m, "Target radius [m]");
+  sub->add_option("--markers", sc.markers, "Targets (control points, ids 1 to N), 0 to 8");
+  sub->add_option("--marker-radius-m", sc.marker_radius_m,
+                  "Target radius [m] (the flat disc under it is 1.3 x this)");
+  sub->add_option("--marker-style", s->marker_style,
+                  "coded (black disc, white centre dot, 8-sector code) or aruco (a printed ArUco "
+                  "square, id = the control point's id); --marker-dictionary or --marker-size-m "
+                  "alone mean aruco")
+      ->check(CLI::IsMember({"coded", "aruco"}));
+  sub->add_option("--marker-dictionary", sc.marker_dictionary,
+                  "aruco: cv::aruco predefined dictionary of the printed targets")
+      ->capture_default_str();
+  sub->add_option("--marker-size-m", sc.marker_size_m,
+                  "aruco: printed side of the marker (black border included) [m]; 0 = 1.3 x "
+                  "--marker-radius-m; on a white sheet one module wider on every side");
   sub->add_option("--width-px", cap.width_px, "Image width [px]");
   sub->add_option("--height-px", cap.height_px, "Image height [px] (0 = 2/3 of the width)");
   sub->add_option("--hfov-deg", cap.hfov_deg, "Horizontal field of view [deg]");
@@ -125,6 +139,13 @@ void AddFaceCommand(tk::core::ToolApp& app, SceneRunner* run) {
   sub->callback([&app, sub, run, s] {
     *run = [&app, sub, s] {
       if (s->preset == "huangtai") ApplyHuangtai(*sub, *s);
+      const bool aruco_option = sub->count("--marker-dictionary") + sub->count("--marker-size-m") > 0;
+      if (s->marker_style == "coded" && sub->count("--marker-style") && aruco_option) {
+        throw tk::UsageError("--marker-dictionary and --marker-size-m are for --marker-style aruco");
+      }
+      if (s->marker_style == "aruco" || (aruco_option && !sub->count("--marker-style"))) {
+        s->run.scene.marker_style = tk::synth::FaceSceneOptions::MarkerStyle::kAruco;
+      }
       if (!s->joint_sets.empty()) {
         s->run.scene.joint_sets.clear();
         for (const std::string& text : s->joint_sets) {

@@ -125,13 +125,22 @@ void Markers(const SfmOptions& options, SfmRun* run) {
   std::map<std::string, int> index_of;
   for (std::size_t i = 0; i < rec.images.size(); ++i) index_of[rec.images[i].name] = static_cast<int>(i);
   std::map<std::string, std::vector<Detection>> detections;
-  for (const auto& row : io::ReadCsvWithHeader(options.detections_csv, {"image", "id", "x", "y"})) {
-    const auto& f = row.fields;
-    const std::string where = options.detections_csv.string() + ":" + std::to_string(row.line);
-    const auto it = index_of.find(f[0]);
-    if (it == index_of.end()) continue;  // an image outside the database
-    detections[f[1]].push_back(
-        {it->second, Eigen::Vector2d(io::TableNumber(f[2], where), io::TableNumber(f[3], where))});
+  if (options.use_marker_observations) {
+    for (const MarkerObservation& o : options.marker_observations) {
+      const auto it = index_of.find(o.image);
+      if (it == index_of.end()) continue;  // an image outside the database
+      detections[o.id].push_back({it->second, o.pixel});
+    }
+  } else {
+    for (const auto& row :
+         io::ReadCsvWithHeader(options.detections_csv, {"image", "id", "x", "y"})) {
+      const auto& f = row.fields;
+      const std::string where = options.detections_csv.string() + ":" + std::to_string(row.line);
+      const auto it = index_of.find(f[0]);
+      if (it == index_of.end()) continue;  // an image outside the database
+      detections[f[1]].push_back({it->second, Eigen::Vector2d(io::TableNumber(f[2], where),
+                                                               io::TableNumber(f[3], where))});
+    }
   }
   for (const auto& [id, list] : detections) {
     MarkerResult m;
@@ -180,14 +189,20 @@ MarkerResult* FindMarker(SfmRun* run, const std::string& id) {
   return nullptr;
 }
 
+// Where the marker observations came from, for messages.
+std::string DetectionsSource(const SfmOptions& options) {
+  return options.use_marker_observations ? options.detections_source
+                                         : options.detections_csv.string();
+}
+
 void ScaleAndFrame(const SfmOptions& options, SfmRun* run) {
-  if (options.detections_csv.empty()) return;
+  if (options.detections_csv.empty() && !options.use_marker_observations) return;
   Markers(options, run);
   const auto marker_point = [&](const std::string& id, const char* use) -> Eigen::Vector3d {
     MarkerResult* m = FindMarker(run, id);
     if (!m) {
       throw Error(std::string(use) + ": marker '" + id + "' has no detection in " +
-                  options.detections_csv.string());
+                  DetectionsSource(options));
     }
     if (!m->triangulated) {
       throw Error(std::string(use) + ": marker '" + id + "' is seen in " +
@@ -214,7 +229,7 @@ void ScaleAndFrame(const SfmOptions& options, SfmRun* run) {
     }
     if (model.size() < 3) {
       throw Error(options.control_points_csv.string() + ": only " + std::to_string(model.size()) +
-                  " control point(s) were triangulated from " + options.detections_csv.string() +
+                  " control point(s) were triangulated from " + DetectionsSource(options) +
                   "; at least 3 (not collinear) are needed to fix the tunnel frame");
     }
     const geometry::Sim3d output_from_model = geometry::EstimateSim3d(model, known, true);
@@ -387,8 +402,15 @@ bool SfmOptions::Check(std::string* why) const {
     *why = "--focal-px must be a positive number of pixels";
     return false;
   }
-  if ((!scale_bars.empty() || !control_points_csv.empty()) && detections_csv.empty()) {
-    *why = "--scale-bar and --control-points need --detections (the markers' image positions)";
+  if (!detections_csv.empty() && use_marker_observations) {
+    *why = "--detections and --detect-markers exclude each other: give the markers' image "
+           "positions as a CSV or detect them in the images, not both";
+    return false;
+  }
+  if ((!scale_bars.empty() || !control_points_csv.empty()) && detections_csv.empty() &&
+      !use_marker_observations) {
+    *why = "--scale-bar and --control-points need --detections or --detect-markers (the "
+           "markers' image positions)";
     return false;
   }
   return mapper.Check(why);
@@ -504,7 +526,7 @@ SfmRun RunSfm(const SfmOptions& options, core::Progress& progress) {
   if (run.frame == "arbitrary") {
     run.warnings.push_back(
         "no scale bar or control points: the model is in arbitrary units (give --scale-bar or "
-        "--control-points with --detections for metres)");
+        "--control-points with --detections or --detect-markers for metres)");
   }
   run.stage_seconds.emplace_back("scale_and_frame", Seconds(start));
   return run;

@@ -86,7 +86,7 @@ std::vector<MarkerObservation> DetectMarkers(const FaceScene& scene,
     for (const ControlPoint& c : scene.control_points) {
       if (c.id == seen.id) cp = &c;
     }
-    if (!cp) continue;
+    if (!cp || !cp->modules.empty()) continue;  // a printed ArUco square has no centre dot
     const double radius_px = ProjectedRadiusPx(scene, camera, shot, *cp, seen.pixel);
     if (kDotRadius * radius_px < kMinDotRadiusPx) continue;
     const double window = kWindowRadius * radius_px;

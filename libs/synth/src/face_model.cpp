@@ -43,7 +43,7 @@ FaceModel::FaceModel(const FaceScene& scene) : scene_(scene) {
     disc.a = cp.center.dot(scene.frame.r);
     disc.h = cp.center.dot(scene.frame.u);
     disc.depth = cp.center.dot(scene.frame.t);
-    disc.inner = 1.3 * cp.radius_m;
+    disc.inner = FaceSceneOptions::kFlatDiscRadius * cp.radius_m;
     disc.outer = 2.2 * cp.radius_m;
     markers_.push_back(disc);
   }

@@ -56,7 +56,15 @@ json SceneParameters(const FaceSceneOptions& o) {
           {"wall_length_m", o.wall_length_m},
           {"overbreak_m", o.overbreak_m},
           {"markers", o.markers},
-          {"marker_radius_m", o.marker_radius_m}};
+          {"marker_radius_m", o.marker_radius_m},
+          {"marker_style", o.marker_style == FaceSceneOptions::MarkerStyle::kAruco ? "aruco"
+                                                                                   : "coded"},
+          {"marker_dictionary", o.marker_style == FaceSceneOptions::MarkerStyle::kAruco
+                                    ? json(o.marker_dictionary)
+                                    : json(nullptr)},
+          {"marker_size_m", o.marker_style == FaceSceneOptions::MarkerStyle::kAruco
+                                ? json(o.PrintedMarkerSide())
+                                : json(nullptr)}};
 }
 
 json CaptureParameters(const FaceCaptureOptions& c) {
@@ -275,8 +283,13 @@ FaceRunSummary RunFace(const FaceRunOptions& options, const std::filesystem::pat
   }
   json markers = json::array();
   for (const ControlPoint& cp : scene.control_points) {
-    markers.push_back({{"id", cp.id}, {"center", Vec(cp.center)}, {"normal", Vec(cp.normal)},
-                       {"radius_m", cp.radius_m}});
+    json m = {{"id", cp.id}, {"center", Vec(cp.center)}, {"normal", Vec(cp.normal)},
+              {"radius_m", cp.radius_m}};
+    if (!cp.modules.empty()) {
+      m["aruco_id"] = cp.id;
+      m["printed_side_m"] = cp.module_m * cp.modules_per_side;
+    }
+    markers.push_back(m);
   }
   json doc;
   doc["scene"] = "face";
@@ -317,7 +330,7 @@ FaceRunSummary RunFace(const FaceRunOptions& options, const std::filesystem::pat
                   {"traces", "traces.json"},
                   {"control_points", "control_points.csv"},
                   {"marker_observations", "marker_observations.csv (ideal detector: truth)"},
-                  {"marker_detections", "marker_detections.csv (centroid detector)"}};
+                  {"marker_detections", "marker_detections.csv (centroid detector; coded targets only)"}};
   doc["markers"] = {{"observations", num_observed}, {"detections", num_detected}};
   WriteJson(out.path() / "scene.json", doc);
   out.Commit();

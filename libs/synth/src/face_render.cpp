@@ -67,6 +67,43 @@ struct Texture {
     return 1.0 + cover * fade * (tone - 1.0);
   }
 
+  // A printed ArUco target at (da, dh) from its centre (along r, u): the pixel's footprint as a
+  // square box of `footprint` metres, its coverage of each module and of the white margin
+  // integrated exactly (the marker's edges are sharp, the pixel averages them), the rock showing
+  // where the box leaves the sheet.
+  static Vec3 PrintedMarker(const ControlPoint& cp, double da, double dh, double footprint,
+                            const Vec3& rock) {
+    const int n = cp.modules_per_side;
+    // Module coordinates: x along r, y down along -u, the marker spanning [0, n]^2, the sheet
+    // [-1, n + 1]^2.
+    const double half = 0.5 * std::max(footprint, 1e-9) / cp.module_m;
+    const double x = da / cp.module_m + 0.5 * n, y = 0.5 * n - dh / cp.module_m;
+    const double x0 = x - half, x1 = x + half, y0 = y - half, y1 = y + half;
+    const auto overlap = [](double a0, double a1, double b0, double b1) {
+      return std::max(0.0, std::min(a1, b1) - std::max(a0, b0));
+    };
+    const double area = 4.0 * half * half;
+    const double sheet = overlap(x0, x1, -1.0, n + 1.0) * overlap(y0, y1, -1.0, n + 1.0) / area;
+    if (sheet <= 0.0) return rock;
+    // White share: the sheet minus the black modules under the box.
+    double black = 0.0;
+    const int c0 = std::max(0, static_cast<int>(std::floor(x0)));
+    const int c1 = std::min(n - 1, static_cast<int>(std::floor(x1)));
+    const int r0 = std::max(0, static_cast<int>(std::floor(y0)));
+    const int r1 = std::min(n - 1, static_cast<int>(std::floor(y1)));
+    for (int r = r0; r <= r1; ++r) {
+      const double wy = overlap(y0, y1, r, r + 1.0);
+      for (int c = c0; c <= c1; ++c) {
+        if (cp.modules[static_cast<std::size_t>(r) * n + c] == 0) {
+          black += wy * overlap(x0, x1, c, c + 1.0);
+        }
+      }
+    }
+    const double white = sheet - black / area;
+    const double value = 0.03 * sheet + 0.8 * white;  // the coded targets' black and white
+    return (1.0 - sheet) * rock + Vec3(value, value, value);
+  }
+
   Vec3 Albedo(const Vec3& p, int set_id, int region, float open_weight, double footprint) const {
     // Colour of the block behind the surface (3 mm inside the rock).
     const std::uint64_t block = model.CellHash(model.Cell(p + 0.003 * scene.frame.t));
@@ -99,13 +136,18 @@ struct Texture {
         colour *= 0.25 + 0.75 * noise::SmoothStep(0.35 * width, width, d);
       }
     }
-    // Coded circular targets on the face: black disc, white centre dot, 8-sector white code.
+    // Targets on the face: printed ArUco squares, or coded circular targets (black disc, white
+    // centre dot, 8-sector white code).
     if (region == kRegionFace) {
       const double a = p.dot(scene.frame.r), h = p.dot(scene.frame.u);
       for (const ControlPoint& cp : scene.control_points) {
         const double da = a - cp.center.dot(scene.frame.r), dh = h - cp.center.dot(scene.frame.u);
         const double R = cp.radius_m, rho = std::hypot(da, dh);
         if (rho >= 1.3 * R) continue;
+        if (!cp.modules.empty()) {
+          colour = PrintedMarker(cp, da, dh, footprint, colour);
+          break;
+        }
         const double edge = 0.5 * footprint;
         auto inside = [&](double radius) { return 1.0 - noise::SmoothStep(radius - edge,
                                                                          radius + edge, rho); };

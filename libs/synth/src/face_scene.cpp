@@ -7,6 +7,7 @@
 #include <map>
 #include <sstream>
 
+#include "face_aruco.hpp"
 #include "face_model.hpp"
 #include "face_volume.hpp"
 #include "noise.hpp"
@@ -14,6 +15,7 @@
 #include "tk/core/parallel.hpp"
 #include "tk/core/random.hpp"
 #include "tk/geometry/orientation.hpp"
+#include "tk/io/aruco_dictionary.hpp"
 
 namespace tk::synth {
 namespace {
@@ -438,7 +440,37 @@ bool FaceSceneOptions::Check(std::string* why) const {
   if (!(axis_azimuth_deg >= -360 && axis_azimuth_deg <= 360)) {
     return fail("--axis-azimuth must be in [-360, 360] deg");
   }
+  if (marker_style == MarkerStyle::kAruco) {
+    const auto dictionary = io::FindArucoDictionary(marker_dictionary);
+    if (!dictionary) {
+      return fail("--marker-dictionary '" + marker_dictionary +
+                  "' is not a cv::aruco predefined dictionary (" + io::ArucoDictionaryNames() +
+                  ")");
+    }
+    if (dictionary->num_markers <= markers) {
+      return fail("--marker-dictionary " + marker_dictionary + " has no marker id " +
+                  std::to_string(markers) + " (the targets are ids 1 to --markers)");
+    }
+    if (!(marker_size_m >= 0.0 && marker_size_m < 1.0)) {
+      return fail("--marker-size must be in [0, 1) m");
+    }
+    // The white sheet (the marker and one module of margin) must lie on the flat disc.
+    const int n = dictionary->bits + 2;
+    const double sheet = PrintedMarkerSide() * (n + 2) / n;
+    if (sheet * std::sqrt(0.5) > kFlatDiscRadius * marker_radius_m) {
+      return fail("--marker-size " + std::to_string(PrintedMarkerSide()) +
+                  " m: the printed sheet does not fit on the flat disc of --marker-radius " +
+                  std::to_string(marker_radius_m) + " m (at most " +
+                  std::to_string(kFlatDiscRadius * marker_radius_m * std::sqrt(2.0) * n /
+                                 (n + 2)) +
+                  " m; or a larger --marker-radius)");
+    }
+  }
   return true;
+}
+
+double FaceSceneOptions::PrintedMarkerSide() const {
+  return marker_size_m > 0.0 ? marker_size_m : kDefaultPrintedSide * marker_radius_m;
 }
 
 bool FaceScene::InsideContour(double a, double h) const {
@@ -587,6 +619,12 @@ FaceScene BuildFaceScene(const FaceSceneOptions& options, tk::core::Progress& pr
       cp.radius_m = R;
       cp.center = scene.frame.World(best_a, bare.Fracture(best_a, best_h), best_h);
       cp.normal = -scene.frame.t;
+      if (options.marker_style == FaceSceneOptions::MarkerStyle::kAruco) {
+        const io::ArucoDictionary dictionary = *io::FindArucoDictionary(options.marker_dictionary);
+        cp.modules = detail::ArucoModules(dictionary, cp.id);
+        cp.modules_per_side = dictionary.bits + 2;
+        cp.module_m = options.PrintedMarkerSide() / cp.modules_per_side;
+      }
       scene.control_points.push_back(cp);
     }
   }

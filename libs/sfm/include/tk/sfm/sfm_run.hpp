@@ -8,7 +8,8 @@
 //
 // Markers (scale and frame): a detections CSV `image,id,x,y` (header line required; image = the
 // image name in the database, id = marker id, x y = pixel in COLMAP's convention, the top-left
-// pixel centre at (0.5, 0.5)) gives each marker's observations; a marker seen in >= 2 registered
+// pixel centre at (0.5, 0.5)), or the same rows given in memory (`sfm --detect-markers`: the
+// printed-target detector's output), gives each marker's observations; a marker seen in >= 2 registered
 // images is triangulated (DLT then least squares). A scale bar (ids a, b and their distance in
 // metres) scales the model; control points (CSV `id,x,y,z` in the tunnel frame, metres; >= 3
 // triangulated) give the similarity to the tunnel frame. Without either the model is in
@@ -35,12 +36,24 @@ struct ScaleBar {
 // "a,b,length" -> ScaleBar; tk::UsageError when malformed or the length is not positive.
 ScaleBar ParseScaleBar(const std::string& text);
 
+// One marker observation: a row of the detections CSV.
+struct MarkerObservation {
+  std::string image;  // the image's name in the database
+  std::string id;
+  Eigen::Vector2d pixel = Eigen::Vector2d::Zero();  // COLMAP convention
+};
+
 struct SfmOptions {
   std::filesystem::path database;
   std::filesystem::path camera_yaml;      // empty: cameras from the database
   double focal_px = 0.0;                  // > 0: focal length fallback for the database cameras
   std::filesystem::path image_path;       // empty: points are grey
   std::filesystem::path detections_csv;   // marker observations
+  // Marker observations in memory instead of detections_csv (not both); `detections_source`
+  // names where they came from in messages ("--detect-markers DICT_4X4_50").
+  bool use_marker_observations = false;
+  std::vector<MarkerObservation> marker_observations;
+  std::string detections_source;
   std::filesystem::path control_points_csv;
   std::vector<ScaleBar> scale_bars;
   bool refine_intrinsics = false;         // focal length and distortion in global BA

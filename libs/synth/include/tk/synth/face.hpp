@@ -13,7 +13,7 @@
 // (rasterizer.hpp), and shaded per pixel: a procedural solid rock texture evaluated at the 3D
 // surface point (multi-octave gradient noise band-limited to the pixel footprint, mineral
 // speckle, colour per block, iron-stained joint facets, dark open joint traces, coded circular
-// targets), lit by a point light beside the camera with inverse-square fall-off, optional dust
+// targets or printed ArUco squares), lit by a point light beside the camera with inverse-square fall-off, optional dust
 // haze, vignetting, sensor noise, then JPEG (or PNG) encoding.
 //
 // Outputs (the directory is replaced atomically):
@@ -27,7 +27,8 @@
 //   traces.json             trace polylines per set and their lengths
 //   control_points.csv      id,x,y,z of the target centres
 //   marker_observations.csv image,id,x,y: true pixel of every visible target centre (ObserveMarkers)
-//   marker_detections.csv   image,id,x,y: the same refined from the pixels (DetectMarkers)
+//   marker_detections.csv   image,id,x,y: the same refined from the pixels (DetectMarkers; coded
+//                           targets only, header only for printed ArUco targets)
 //   scene.json              everything above summarised, with the seed and all parameters
 #pragma once
 
@@ -116,7 +117,9 @@ std::vector<MarkerObservation> ObserveMarkers(const FaceScene& scene,
 // intensity-weighted centroid of the target's white centre dot in a window of half the target's
 // projected radius around it (iterated); targets whose centre dot is smaller than
 // 1.5 px in radius, or whose window has no contrast, are not detected. It starts from the true
-// position (perfect coarse localisation), so it measures sub-pixel localisation only.
+// position (perfect coarse localisation), so it measures sub-pixel localisation only. Coded
+// targets only: printed ArUco targets (FaceSceneOptions::kAruco) have no centre dot and are left
+// to a real detector (`sfm --detect-markers`).
 std::vector<MarkerObservation> DetectMarkers(const FaceScene& scene,
                                              const geometry::Camera& camera,
                                              const FaceShot& shot, const RgbImage& image,

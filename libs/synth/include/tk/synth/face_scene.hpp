@@ -90,7 +90,19 @@ struct FaceSceneOptions {
   double wall_length_m = 6.0;             // tunnel wall/roof/floor stub in front of the face
   double overbreak_m = 0.05;              // largest outward roughness of the wall contour
   int markers = 4;                        // flat circular targets (control points) on the face
-  double marker_radius_m = 0.05;
+  double marker_radius_m = 0.05;          // the flat disc under a target is 1.3 x this in radius
+  // What is printed on the flat disc (docs/synth.md "Targets"): kCoded, a black disc with a white
+  // centre dot and an 8-sector code; kAruco, an ArUco marker of `marker_dictionary` (id = the
+  // control point's id) as a printed square: the marker's black border and bits, `marker_size_m`
+  // on a side (0 = 1.3 x marker_radius_m), on a white sheet one module wider on every side.
+  enum class MarkerStyle { kCoded, kAruco };
+  MarkerStyle marker_style = MarkerStyle::kCoded;
+  std::string marker_dictionary = "DICT_4X4_50";
+  double marker_size_m = 0.0;
+  // The flat disc's radius and the default printed side, in units of marker_radius_m.
+  static constexpr double kFlatDiscRadius = 1.3;
+  static constexpr double kDefaultPrintedSide = 1.3;
+  double PrintedMarkerSide() const;  // kAruco: the marker's printed side [m]
   std::uint64_t seed = 1;
 
   bool Check(std::string* why) const;
@@ -145,6 +157,12 @@ struct ControlPoint {
   Eigen::Vector3d center;  // world, on the face surface
   Eigen::Vector3d normal;  // the marker faces this way (toward the tunnel)
   double radius_m = 0.0;
+  // kAruco: the printed marker's modules (1 = white), row-major from its top-left corner as a
+  // viewer looking along t sees it (columns along r, rows down along -u), border included:
+  // modules_per_side^2 values; empty for coded targets. module_m: one module's side on the face.
+  std::vector<std::uint8_t> modules;
+  int modules_per_side = 0;
+  double module_m = 0.0;
 };
 
 struct Zone {
