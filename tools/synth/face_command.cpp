@@ -16,7 +16,7 @@ struct FaceCommandState {
   std::string preset = "small";
   std::vector<std::string> joint_sets;
   double wall_length_m = 0.0;
-  std::string marker_style = "coded";
+  std::string marker_style;  // empty: FaceSceneOptions' default
 };
 
 // Values of the realistic preset (Huangtai tunnel, [face-blasting] §3.1: 16.5 m wide, ~12 m high).
@@ -103,8 +103,8 @@ void AddFaceCommand(tk::core::ToolApp& app, SceneRunner* run) {
                   "Target radius [m] (the flat disc under it is 1.3 x this)");
   sub->add_option("--marker-style", s->marker_style,
                   "coded (black disc, white centre dot, 8-sector code) or aruco (a printed ArUco "
-                  "square, id = the control point's id); --marker-dictionary or --marker-size-m "
-                  "alone mean aruco")
+                  "square, id = the control point's id); default coded; --marker-dictionary or "
+                  "--marker-size-m alone mean aruco")
       ->check(CLI::IsMember({"coded", "aruco"}));
   sub->add_option("--marker-dictionary", sc.marker_dictionary,
                   "aruco: cv::aruco predefined dictionary of the printed targets")
@@ -139,13 +139,13 @@ void AddFaceCommand(tk::core::ToolApp& app, SceneRunner* run) {
   sub->callback([&app, sub, run, s] {
     *run = [&app, sub, s] {
       if (s->preset == "huangtai") ApplyHuangtai(*sub, *s);
+      using Style = tk::synth::FaceSceneOptions::MarkerStyle;
       const bool aruco_option = sub->count("--marker-dictionary") + sub->count("--marker-size-m") > 0;
-      if (s->marker_style == "coded" && sub->count("--marker-style") && aruco_option) {
+      if (s->marker_style == "coded" && aruco_option) {
         throw tk::UsageError("--marker-dictionary and --marker-size-m are for --marker-style aruco");
       }
-      if (s->marker_style == "aruco" || (aruco_option && !sub->count("--marker-style"))) {
-        s->run.scene.marker_style = tk::synth::FaceSceneOptions::MarkerStyle::kAruco;
-      }
+      if (s->marker_style == "coded") s->run.scene.marker_style = Style::kCoded;
+      if (s->marker_style == "aruco" || aruco_option) s->run.scene.marker_style = Style::kAruco;
       if (!s->joint_sets.empty()) {
         s->run.scene.joint_sets.clear();
         for (const std::string& text : s->joint_sets) {
