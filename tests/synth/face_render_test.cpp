@@ -156,6 +156,61 @@ TEST(FaceRenderTest, TargetsAreDrawnAtTheirTrueCentres) {
   EXPECT_GT(seen, 8);
 }
 
+TEST(FaceRenderTest, PrintedArucoTargetsShowTheirModulesUpright) {
+  // Each module's centre and the white margin, projected with the true camera, must show the
+  // module's colour: the printed square sits at the control point, unmirrored and upright.
+  const Fixture& f = Small();
+  FaceSceneOptions o = SceneOptions();
+  o.wall_length_m = f.plan.farthest_m + 1.5;
+  o.marker_style = FaceSceneOptions::MarkerStyle::kAruco;
+  const FaceScene scene = BuildFaceScene(o);
+  int markers = 0;
+  for (std::size_t s = 0; s < f.plan.shots.size(); ++s) {
+    const FaceShot& shot = f.plan.shots[s];
+    if (shot.station != 1) continue;  // 3 px modules; the second station's are under 2 px
+    const RgbImage image = RenderFaceImage(scene, f.plan.camera, shot, f.capture, s + 1);
+    const auto grey = [&](const Eigen::Vector2d& px) {
+      const auto i = (static_cast<std::size_t>(px.y()) * image.width +
+                      static_cast<std::size_t>(px.x())) * 3;
+      return (image.rgb[i] + image.rgb[i + 1] + image.rgb[i + 2]) / 3.0;
+    };
+    for (const ControlPoint& cp : scene.control_points) {
+      ASSERT_EQ(cp.modules.size(), 36u);  // DICT_4X4_50: 4 x 4 bits and the border
+      const int n = cp.modules_per_side;
+      const auto at = [&](double col, double row) {  // module coordinates -> world
+        return Eigen::Vector3d(cp.center + (col - 0.5 * n) * cp.module_m * scene.frame.r +
+                               (0.5 * n - row) * cp.module_m * scene.frame.u);
+      };
+      bool inside = true;
+      for (double c : {-1.0, n + 1.0}) {
+        for (double r : {-1.0, n + 1.0}) {
+          const auto px = geometry::ProjectPoint(f.plan.camera, shot.cam_from_world, at(c, r));
+          inside = inside && px && px->x() > 1 && px->y() > 1 && px->x() < image.width - 1 &&
+                   px->y() < image.height - 1;
+        }
+      }
+      if (!inside) continue;
+      for (int r = -1; r <= n; ++r) {
+        for (int c = -1; c <= n; ++c) {
+          const bool margin = r < 0 || c < 0 || r == n || c == n;
+          const bool white = margin || cp.modules[static_cast<std::size_t>(r) * n + c] != 0;
+          const auto px = geometry::ProjectPoint(f.plan.camera, shot.cam_from_world,
+                                                 at(c + 0.5, r + 0.5));
+          ASSERT_TRUE(px.has_value());
+          // Black (albedo 0.03) renders near grey 60 after the 1/2.2 gamma, white near 250.
+          if (white) {
+            EXPECT_GT(grey(*px), 150) << "target " << cp.id << " module " << r << "," << c;
+          } else {
+            EXPECT_LT(grey(*px), 100) << "target " << cp.id << " module " << r << "," << c;
+          }
+        }
+      }
+      ++markers;
+    }
+  }
+  EXPECT_GE(markers, 8);
+}
+
 TEST(FaceRenderTest, SiftFindsAndMatchesFeaturesAt1600Px) {
   FaceCaptureOptions capture;
   capture.width_px = 1600;

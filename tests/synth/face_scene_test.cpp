@@ -313,5 +313,23 @@ TEST(FaceSceneTest, BadOptionsAreUsageErrors) {
   EXPECT_THROW(BuildFaceScene(o), tk::UsageError);
 }
 
+TEST(FaceSceneTest, PrintedTargetsMustBeArucoAndFitTheirDisc) {
+  FaceSceneOptions o = SmallOptions();
+  o.marker_style = FaceSceneOptions::MarkerStyle::kAruco;
+  std::string why;
+  EXPECT_TRUE(o.Check(&why)) << why;
+  EXPECT_NEAR(o.PrintedMarkerSide(), 1.3 * o.marker_radius_m, 1e-12);
+  // The sheet (6 + 2 modules of DICT_4X4) has a half-diagonal of 1.3 R at 1.379 R of marker side.
+  o.marker_size_m = 1.37 * o.marker_radius_m;
+  EXPECT_TRUE(o.Check(&why)) << why;
+  o.marker_size_m = 1.39 * o.marker_radius_m;
+  EXPECT_FALSE(o.Check(&why));
+  EXPECT_NE(why.find("flat disc"), std::string::npos) << why;
+  o.marker_size_m = 0.0;
+  o.marker_dictionary = "DICT_3X3_9";
+  EXPECT_FALSE(o.Check(&why));
+  EXPECT_NE(why.find("DICT_4X4_50"), std::string::npos) << why;  // the names are listed
+}
+
 }  // namespace
 }  // namespace tk::synth
