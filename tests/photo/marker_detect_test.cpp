@@ -23,10 +23,10 @@ constexpr double kNoiseDn = 2.0;    // as `synth face` renders
 constexpr double kBlack = 20.0, kWhite = 210.0;
 // The bar: 0.2 px median. sfm triangulates the centres with its camera poses, which the rendered
 // face tests bring to 0.26-0.42 px mean reprojection error; a centre within 0.2 px adds less than
-// that, and at the face captures' 1.1-3.5 m and ~630 px focal length 0.2 px is 0.35-1.1 mm on the
-// face, a fifth or less of the 0.5 % scale-bar bar on bars of 0.5 m and more. It is also the
-// accuracy the sfm e2e bars were first met with (the centroid detector on the coded targets,
-// 0.13-0.17 px from the true centres).
+// that. At the default face capture's 2.2-4.0 m and ~630 px focal length 0.2 px is 0.7-1.3 mm on
+// the face, a tenth of the 0.5 % scale bar bar on the 2.4 m bar between targets 1 and 2 (12 mm).
+// It is also the accuracy the sfm e2e bars were first met with (the centroid detector on the
+// coded targets, 0.13-0.17 px from the true centres).
 constexpr double kMaxMedianCentreErrorPx = 0.2;
 
 struct Pose {
@@ -117,8 +117,8 @@ TEST(ArucoMarkerDetector, CentreIsTheProjectedCentreOfTheSquare) {
   tk::core::Rng rng(7);
   std::vector<double> errors;
   int cases = 0;
-  // Module sizes of the face captures (about 2.5 px at 3.5 m to 7 px at 1.1 m for the default
-  // 65 mm target at 800 px), from straight on to 40 deg of tilt, at several rolls.
+  // Module sizes of a 65 mm target (the synth face default) at 800 px seen from 1 to 2.3 m
+  // (6.8 px at 1 m, 3.1 px at 2.2 m), from straight on to 40 deg of tilt, at several rolls.
   for (double module_px : {3.0, 4.0, 5.5, 7.0}) {
     for (double tilt : {0.0, 20.0, 40.0}) {
       for (double roll : {0.0, 23.0, 71.0}) {
