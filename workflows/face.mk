@@ -84,7 +84,8 @@ endif
 
 # sfm in metres in the tunnel frame from the marker detections and control points (synth writes
 # both; with photos, put them beside the images as scene/marker_detections.csv and
-# scene/control_points.csv).
+# scene/control_points.csv; printed ArUco targets can instead be detected by sfm itself with
+# --detect-markers DICT, docs/sfm.md).
 ifneq ($(HAVE_SFM),)
 $(OUT)/%/sfm.json: $(OUT)/%/match.json $(CONFIG)/sfm.json
 	@echo "face.mk: $* sfm" >&2
