@@ -27,17 +27,27 @@ const std::filesystem::path& ScratchPath() {
   return path;
 }
 
+// The chunked readers get a small chunk so that the inputs cross chunk boundaries.
+constexpr std::size_t kChunkPoints = 3;
+void IgnoreChunk(const tk::io::PointCloud&) {}
+
+// Each reader runs whole, then chunked (the chunked read runs only when the whole read accepted
+// the bytes: both share their checks, so a file one refuses the other refuses too).
 void Read(const std::filesystem::path& path) {
 #if TK_FUZZ_READER_PLY
   tk::io::ReadPly(path);
   std::vector<std::string> notes;
   tk::io::ReadPlyMesh(path, &notes);
+  tk::io::ReadPlyChunks(path, kChunkPoints, IgnoreChunk);
 #elif TK_FUZZ_READER_LAS
   tk::io::ReadLas(path);
+  tk::io::ReadLasChunks(path, kChunkPoints, IgnoreChunk);
 #elif TK_FUZZ_READER_PCD
   tk::io::ReadPcd(path);
+  tk::io::ReadPcdChunks(path, kChunkPoints, IgnoreChunk);
 #elif TK_FUZZ_READER_XYZ
   tk::io::ReadXyz(path);
+  tk::io::ReadXyzChunks(path, kChunkPoints, IgnoreChunk);
   tk::io::XyzReadOptions options;
   options.columns = {"x", "y", "z", "label", "r", "g", "b"};
   tk::io::ReadXyz(path, options);

@@ -297,5 +297,23 @@ TEST(LasBadInput, EveryProblemIsNamed) {
   corrupt("scale.las", 131, std::string(8, '\0'), "bad scale or offset");
 }
 
+// An extra-bytes field of a reserved data type (31-255) has no known size: the file is refused,
+// whole and chunked (it once read past the record: found by fuzzing).
+TEST(LasBadInput, ReservedExtraBytesTypeIsNamed) {
+  TempDir dir;
+  PointCloud cloud;
+  cloud.positions = {{0, 0, 0}, {1, 2, 3}, {4, 5, 6}};
+  cloud.AddField("roughness", ScalarType::kFloat64, 0.5);
+  WriteLas(dir / "good.las", cloud);
+  std::string bytes = ReadBytes(dir / "good.las");
+  // The descriptor's data type is 2 bytes after its start, the name 4 bytes after it.
+  const std::size_t name = bytes.find("roughness");
+  ASSERT_NE(name, std::string::npos);
+  bytes[name - 2] = static_cast<char>(31);
+  WriteBytes(dir / "reserved.las", bytes);
+  ExpectError(dir / "reserved.las", "'roughness' has the reserved data type 31");
+  EXPECT_THROW(ReadLasChunks(dir / "reserved.las", 2, [](const PointCloud&) {}), tk::Error);
+}
+
 }  // namespace
 }  // namespace tk::io

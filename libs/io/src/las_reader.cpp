@@ -82,7 +82,7 @@ double LoadExtra(const unsigned char* p, std::uint8_t data_type) {
     default:
       break;
   }
-  ScalarType type;
+  ScalarType type = ScalarType::kUInt8;
   detail::LasExtraBytesScalarType(data_type, &type);
   return detail::LoadScalar(p, type, detail::ByteOrder::kLittle);
 }
@@ -102,6 +102,10 @@ std::vector<ExtraTarget> BindExtraBytes(const InputFile& file,
   std::size_t at = base_bytes;
   int normal_slots[3] = {-1, -1, -1};
   for (const auto& e : extra) {
+    if (e.data_type != 0 && detail::LasExtraBytesTypeSize(e.data_type) == 0) {
+      file.Fail("the extra bytes field '" + e.name + "' has the reserved data type " +
+                std::to_string(e.data_type) + " (1-30 are defined), so its size is unknown");
+    }
     if (at + e.bytes > record_bytes) {
       file.Fail("the extra bytes descriptions (" + e.name + ") do not fit the " +
                 std::to_string(record_bytes) + "-byte point record");
