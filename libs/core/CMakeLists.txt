@@ -12,6 +12,7 @@ tk_library(core
     src/cli.cpp
     src/json_config.cpp
     src/log.cpp
+    src/memory.cpp
     src/parallel.cpp
     src/progress.cpp
     src/random.cpp

@@ -2,6 +2,7 @@ tk_library(io
   SOURCES
     src/aruco_dictionary.cpp
     src/camera_yaml.cpp
+    src/cloud_memory.cpp
     src/colmap_binary.cpp
     src/colmap_database.cpp
     src/colmap_model.cpp

@@ -165,6 +165,45 @@ TEST(ConvertTool, BadInputsExitOneNameTheFileAndLeaveNoOutput) {
   ExpectDataError(dir, "trunc.las", "LASF" + std::string(50, '\0'), "truncated LAS header");
 }
 
+// A PLY of `points` points of x y z float and `bytes` uchar properties: 12 + bytes in the file,
+// 24 + 8 * bytes in memory (every scalar field is a double there).
+std::string WideBytePly(int points, int bytes) {
+  std::string text = "ply\nformat binary_little_endian 1.0\nelement vertex " +
+                     std::to_string(points) +
+                     "\nproperty float x\nproperty float y\nproperty float z\n";
+  for (int b = 0; b < bytes; ++b) text += "property uchar f" + std::to_string(b) + "\n";
+  text += "end_header\n";
+  text.append(static_cast<std::size_t>(points) * (12 + bytes), '\0');
+  return text;
+}
+
+// The preflight check (docs/cli.md "Memory") on the real tool: under a 150 MB address-space limit
+// a 29 MB file whose cloud takes 202 MB stops before reading, with exit 1, one line naming the
+// file, the need and what is available, and no output; a small file converts under the same limit.
+TEST(ConvertTool, RefusesACloudThatDoesNotFitTheAddressSpaceLimit) {
+  TempDir dir;
+  constexpr std::uint64_t kLimit = 150'000'000;
+  WriteBytes(dir / "wide.ply", WideBytePly(400'000, 60));
+  const auto r = tk::testing::RunToolWithAddressLimit(
+      "convert", {(dir / "wide.ply").string(), "-o", (dir / "wide.las").string()}, kLimit);
+  EXPECT_EQ(r.exit_code, 1) << r.err;
+  const std::string file = (dir / "wide.ply").string();
+  EXPECT_EQ(r.err.rfind("convert: error: " + file + ": needs about 202 MB of memory for 400000 "
+                        "points, ",
+                        0),
+            0u)
+      << r.err;
+  EXPECT_NE(r.err.find(" MB available"), std::string::npos) << r.err;
+  EXPECT_EQ(r.err.find('\n'), r.err.size() - 1) << r.err;  // one line
+  for (const auto& entry : std::filesystem::directory_iterator(dir.path())) {
+    EXPECT_EQ(entry.path().filename(), "wide.ply") << "left behind: " << entry.path();
+  }
+  WriteBytes(dir / "small.ply", WideBytePly(1000, 60));
+  const auto ok = tk::testing::RunToolWithAddressLimit(
+      "convert", {(dir / "small.ply").string(), "-o", (dir / "small.las").string()}, kLimit);
+  EXPECT_EQ(ok.exit_code, 0) << ok.err;
+}
+
 TEST(ConvertTool, UsageErrorsExitTwo) {
   TempDir dir;
   WriteBytes(dir / "a.xyz", "1 2 3\n");

@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "byte_order.hpp"
+#include "cloud_memory.hpp"
 #include "input_file.hpp"
 #include "las_format.hpp"
 #include "tk/core/error.hpp"
@@ -209,6 +210,16 @@ PointCloud ReadLas(const std::filesystem::path& path) {
               " (truncated or corrupt file)");
   }
 
+  {
+    // Every standard field of the format is filled before the empty ones are dropped; extra
+    // bytes (normals among them) count as one double each; 16-bit colours are held until scaled.
+    std::uint64_t fields = 0;
+    for (int s = 0; s < kStandardCount; ++s) fields += detail::LasFormatHas(format, s) ? 1 : 0;
+    for (const auto& e : vlrs.extra) fields += e.data_type != 0 ? 1 : 0;
+    const bool rgb = format.rgb_offset >= 0;
+    detail::CheckCloudMemory(file, h.point_count,
+                             detail::CloudBytes(h.point_count, fields, false, rgb, rgb ? 6 : 0));
+  }
   PointCloud cloud;
   const std::size_t n = static_cast<std::size_t>(h.point_count);
   cloud.coordinate_type = ScalarType::kFloat64;

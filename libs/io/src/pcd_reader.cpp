@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "cloud_decode.hpp"
+#include "cloud_memory.hpp"
 #include "input_file.hpp"
 #include "lzf.hpp"
 #include "text_number.hpp"
@@ -215,6 +216,13 @@ std::vector<Component> Bind(const PcdHeader& h, PointCloud* cloud, const InputFi
   if (!rgb) rgb = find("rgba");
   if (rgb && rgb->size != 4) rgb = nullptr;
   const std::size_t n = static_cast<std::size_t>(h.points);
+  std::uint64_t fields = 0;  // every component not bound to x y z, normals or rgb (at most)
+  for (const auto& f : h.fields) fields += f.name == "_" ? 0 : f.count;
+  fields -= 3 + (normals ? 3 : 0) + (rgb ? 1 : 0);
+  // A compressed body is held unpacked beside the cloud.
+  const std::uint64_t scratch = h.data == PcdData::kCompressed ? h.record_bytes : 0;
+  detail::CheckCloudMemory(file, h.points,
+                           detail::CloudBytes(h.points, fields, normals, rgb != nullptr, scratch));
   cloud->positions.resize(n);
   cloud->coordinate_type =
       xyz[0]->type == ScalarType::kFloat64 ? ScalarType::kFloat64 : ScalarType::kFloat32;

@@ -9,6 +9,7 @@
 
 #include "byte_order.hpp"
 #include "cloud_decode.hpp"
+#include "cloud_memory.hpp"
 #include "input_file.hpp"
 #include "ply_header.hpp"
 #include "text_number.hpp"
@@ -57,7 +58,10 @@ bool BindTriple(const PlyElement& e, std::initializer_list<std::array<const char
   return false;
 }
 
-std::vector<Binding> BindVertices(const PlyElement& e, PointCloud* cloud, const InputFile& file) {
+// `preflight`: check first that the cloud (and `extra_bytes` beside it, a mesh's faces) fits in the
+// memory available; a streamed read checks nothing (its chunks are small).
+std::vector<Binding> BindVertices(const PlyElement& e, PointCloud* cloud, const InputFile& file,
+                                  bool preflight = false, std::uint64_t extra_bytes = 0) {
   std::vector<Binding> bindings(e.properties.size());
   if (!BindTriple(e, {{"x", "y", "z"}}, Target::kPosition, &bindings, false)) {
     file.Fail("the vertex element has no x, y and z properties");
@@ -72,6 +76,14 @@ std::vector<Binding> BindVertices(const PlyElement& e, PointCloud* cloud, const 
       {{"red", "green", "blue"}, {"r", "g", "b"}, {"diffuse_red", "diffuse_green", "diffuse_blue"}},
       Target::kColor, &bindings, true);
   const std::size_t n = static_cast<std::size_t>(e.count);
+  if (preflight) {
+    std::uint64_t fields = 0;
+    for (std::size_t i = 0; i < e.properties.size(); ++i) {
+      if (!e.properties[i].is_list && bindings[i].target == Target::kSkip) ++fields;
+    }
+    detail::CheckCloudMemory(file, e.count,
+                             detail::CloudBytes(e.count, fields, normals, colors) + extra_bytes);
+  }
   detail::ResizeForOutput(&cloud->positions, n);
   if (normals) detail::ResizeForOutput(&cloud->normals, n);
   if (colors) detail::ResizeForOutput(&cloud->colors, n);
@@ -127,6 +139,20 @@ void CheckCountFits(const InputFile& file, const PlyElement& e, PlyEncoding enco
               std::to_string(remaining) + " bytes follow byte " + std::to_string(offset) +
               " (truncated or corrupt file)");
   }
+}
+
+// What a mesh's faces will take in memory: three indices and a double per face field each.
+// A count the file cannot hold is left to CheckCountFits to report.
+std::uint64_t FaceBytes(const PlyHeader& header, std::uint64_t file_size, bool mesh) {
+  if (!mesh) return 0;
+  for (const PlyElement& e : header.elements) {
+    if (e.name != "face") continue;
+    if (e.count > file_size / MinRecordBytes(e, header.encoding)) return 0;
+    std::uint64_t fields = 0;
+    for (const auto& p : e.properties) fields += p.is_list ? 0 : 1;
+    return e.count * (sizeof(Eigen::Vector3i) + 8 * fields);
+  }
+  return 0;
 }
 
 // ---- fixed-size binary vertices, column by column ----
@@ -374,7 +400,8 @@ void ReadPlyImpl(const std::filesystem::path& path, PointCloud* cloud, TriangleM
   for (const PlyElement& e : header.elements) {
     if (e.name == "vertex" && !have_vertices) {
       CheckCountFits(file, e, header.encoding, reader.offset());
-      const auto bindings = BindVertices(e, cloud, file);
+      const auto bindings =
+          BindVertices(e, cloud, file, true, FaceBytes(header, file.size(), mesh != nullptr));
       if (header.encoding != PlyEncoding::kAscii && e.fixed_bytes > 0) {
         ReadFixedVertices(reader, e, bindings, OrderOf(header.encoding), cloud, file);
       } else {

@@ -8,6 +8,7 @@
 #include <string_view>
 
 #include "cloud_decode.hpp"
+#include "cloud_memory.hpp"
 #include "input_file.hpp"
 #include "text_number.hpp"
 #include "tk/core/atomic_file.hpp"
@@ -191,6 +192,12 @@ PointCloud ReadXyz(const std::filesystem::path& path, const XyzReadOptions& opti
       if (header || IsComment(line)) continue;
     } else if (IsComment(line)) {
       continue;
+    }
+    if (cloud.positions.empty()) {
+      // The point count of text is not known up front: estimate it from the first data line.
+      const std::uint64_t points = file.size() / (line.size() + 1);
+      detail::CheckCloudMemory(
+          file, points, detail::CloudBytes(points, cloud.fields.size(), normals, colors));
     }
     Split(line, delim, &tokens);
     if (tokens.size() != names.size()) {

@@ -2,6 +2,7 @@
 
 #include <fcntl.h>
 #include <gtest/gtest.h>
+#include <sys/resource.h>
 #include <sys/stat.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -102,7 +103,11 @@ std::filesystem::path ToolPath(const std::string& tool) {
   return std::filesystem::path(dir) / tool;
 }
 
-ToolResult RunTool(const std::string& tool, const std::vector<std::string>& args) {
+namespace {
+
+// address_space_bytes: 0 = no limit.
+ToolResult Run(const std::string& tool, const std::vector<std::string>& args,
+               std::uint64_t address_space_bytes) {
   char out_name[] = "/tmp/tk-out-XXXXXX";
   char err_name[] = "/tmp/tk-err-XXXXXX";
   const int out_fd = ::mkstemp(out_name);
@@ -120,6 +125,10 @@ ToolResult RunTool(const std::string& tool, const std::vector<std::string>& args
     ::dup2(null_fd, 0);
     ::dup2(out_fd, 1);
     ::dup2(err_fd, 2);
+    if (address_space_bytes > 0) {
+      const rlimit limit{address_space_bytes, address_space_bytes};
+      if (::setrlimit(RLIMIT_AS, &limit) != 0) ::_exit(126);
+    }
     ::execv(exe.c_str(), argv.data());
     ::_exit(127);
   }
@@ -140,6 +149,17 @@ ToolResult RunTool(const std::string& tool, const std::vector<std::string>& args
     ADD_FAILURE() << tool << " changed the file " << path << " in place (an input, or an output not written atomically)";
   }
   return result;
+}
+
+}  // namespace
+
+ToolResult RunTool(const std::string& tool, const std::vector<std::string>& args) {
+  return Run(tool, args, 0);
+}
+
+ToolResult RunToolWithAddressLimit(const std::string& tool, const std::vector<std::string>& args,
+                                   std::uint64_t address_space_bytes) {
+  return Run(tool, args, address_space_bytes);
 }
 
 std::filesystem::path SourceDir() {
