@@ -6,6 +6,7 @@
 
 #include <cstring>
 #include <filesystem>
+#include <map>
 #include <string>
 
 #include "expect_io_error.hpp"
@@ -261,6 +262,39 @@ TEST(LasStream, ChunksWithPatchedHeader) {
   }
   EXPECT_EQ(Values(back, "classification").back(),
             chunk.FindField("classification")->values.back());
+}
+
+// Reading in chunks gives the points, normals, colours and fields of the whole read, in order,
+// with one origin; the chunks also keep the empty standard fields that ReadLas drops.
+TEST(LasStream, ReadInChunksIsTheWholeReadInPieces) {
+  TempDir dir;
+  LasWriteOptions options;
+  options.point_format = 3;  // colours and gps_time
+  WriteLas(dir / "c.las", Survey(1000, Eigen::Vector3d(500000, 4000000, 100)), options);
+  const PointCloud whole = ReadLas(dir / "c.las");
+  std::vector<std::size_t> sizes;
+  PointCloud joined;
+  std::map<std::string, std::vector<double>> fields;
+  const std::uint64_t n = ReadLasChunks(dir / "c.las", 300, [&](const PointCloud& chunk) {
+    sizes.push_back(chunk.size());
+    EXPECT_EQ(chunk.origin, whole.origin);
+    ASSERT_NE(chunk.FindField("user_data"), nullptr);  // all zero: dropped by ReadLas only
+    joined.positions.insert(joined.positions.end(), chunk.positions.begin(), chunk.positions.end());
+    joined.normals.insert(joined.normals.end(), chunk.normals.begin(), chunk.normals.end());
+    joined.colors.insert(joined.colors.end(), chunk.colors.begin(), chunk.colors.end());
+    for (const auto& f : whole.fields) {
+      const ScalarField* c = chunk.FindField(f.name);
+      ASSERT_NE(c, nullptr) << f.name;
+      auto& into = fields[f.name];
+      into.insert(into.end(), c->values.begin(), c->values.end());
+    }
+  });
+  EXPECT_EQ(n, 1000u);
+  EXPECT_EQ(sizes, (std::vector<std::size_t>{300, 300, 300, 100}));
+  EXPECT_EQ(joined.positions, whole.positions);
+  EXPECT_EQ(joined.normals, whole.normals);
+  EXPECT_EQ(joined.colors, whole.colors);
+  for (const auto& f : whole.fields) EXPECT_EQ(fields[f.name], f.values) << f.name;
 }
 
 void ExpectError(const std::filesystem::path& path, const std::string& what) {

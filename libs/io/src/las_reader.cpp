@@ -2,6 +2,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -159,10 +160,14 @@ Eigen::Vector3d ChooseOrigin(const LasHeader& h) {
   return (centre / 1000.0).array().round() * 1000.0;
 }
 
-}  // namespace
+// A LAS file whose header and VLRs passed every check.
+struct LasSource {
+  LasHeader h;
+  LasPointFormat format;
+  Vlrs vlrs;
+};
 
-PointCloud ReadLas(const std::filesystem::path& path) {
-  const InputFile file(path);
+LasSource OpenLas(const InputFile& file) {
   if (file.size() == 0) file.Fail("empty file (expected a LAS header)");
   unsigned char bytes[detail::kLasHeaderBytes14] = {};
   const std::size_t got = file.ReadAt(0, bytes, sizeof(bytes));
@@ -177,7 +182,9 @@ PointCloud ReadLas(const std::filesystem::path& path) {
     file.Fail("unsupported LAS version " + std::to_string(bytes[24]) + "." +
               std::to_string(bytes[25]) + " (1.0-1.4 are read)");
   }
-  const LasHeader h = detail::ParseLasHeader(bytes, got);
+  LasSource src;
+  src.h = detail::ParseLasHeader(bytes, got);
+  const LasHeader& h = src.h;
   if (h.header_bytes < detail::kLasHeaderBytes12 || h.header_bytes > h.point_data_offset) {
     file.Fail("bad header size " + std::to_string(h.header_bytes) + " (point data at byte " +
               std::to_string(h.point_data_offset) + ")");
@@ -186,15 +193,14 @@ PointCloud ReadLas(const std::filesystem::path& path) {
       got < detail::kLasHeaderBytes14) {
     file.Fail("truncated LAS 1.4 header (" + std::to_string(got) + " bytes)");
   }
-  const Vlrs vlrs = ReadVlrs(file, h);
-  if ((h.point_format_byte & 0xC0) != 0 || vlrs.laszip) file.Fail(kLazMessage);
-  LasPointFormat format;
-  if (!detail::LasPointFormatInfo(h.point_format_byte, &format)) {
+  src.vlrs = ReadVlrs(file, h);
+  if ((h.point_format_byte & 0xC0) != 0 || src.vlrs.laszip) file.Fail(kLazMessage);
+  if (!detail::LasPointFormatInfo(h.point_format_byte, &src.format)) {
     file.Fail("unknown point data record format " + std::to_string(h.point_format_byte));
   }
-  if (h.record_bytes < format.bytes) {
+  if (h.record_bytes < src.format.bytes) {
     file.Fail("point record length " + std::to_string(h.record_bytes) + " is shorter than format " +
-              std::to_string(format.id) + " needs (" + std::to_string(format.bytes) + ")");
+              std::to_string(src.format.id) + " needs (" + std::to_string(src.format.bytes) + ")");
   }
   for (int k = 0; k < 3; ++k) {
     if (!std::isfinite(h.scale[k]) || h.scale[k] == 0 || !std::isfinite(h.offset[k])) {
@@ -209,41 +215,48 @@ PointCloud ReadLas(const std::filesystem::path& path) {
               " bytes follow byte " + std::to_string(h.point_data_offset) +
               " (truncated or corrupt file)");
   }
+  return src;
+}
 
-  {
-    // Every standard field of the format is filled before the empty ones are dropped; extra
-    // bytes (normals among them) count as one double each; 16-bit colours are held until scaled.
-    std::uint64_t fields = 0;
-    for (int s = 0; s < kStandardCount; ++s) fields += detail::LasFormatHas(format, s) ? 1 : 0;
-    for (const auto& e : vlrs.extra) fields += e.data_type != 0 ? 1 : 0;
-    const bool rgb = format.rgb_offset >= 0;
-    detail::CheckCloudMemory(file, h.point_count,
-                             detail::CloudBytes(h.point_count, fields, false, rgb, rgb ? 6 : 0));
-  }
-  PointCloud cloud;
-  const std::size_t n = static_cast<std::size_t>(h.point_count);
-  cloud.coordinate_type = ScalarType::kFloat64;
-  cloud.origin = ChooseOrigin(h);
-  cloud.positions.resize(n);
-  if (format.rgb_offset >= 0) cloud.colors.resize(n);
-  // Standard fields first (fixed order), then the extra bytes.
+// Where the records' values go in a cloud of the file's layout.
+struct LasLayout {
   int standard_index[kStandardCount];
+  std::vector<ExtraTarget> extra;
+};
+
+// Sizes `cloud` to `n` points of the file's layout: positions, colours, every standard field of the
+// point format (in a fixed order), then the extra bytes.
+LasLayout PrepareCloud(const InputFile& file, const LasSource& src, std::size_t n,
+                       PointCloud* cloud) {
+  LasLayout layout;
+  cloud->coordinate_type = ScalarType::kFloat64;
+  cloud->origin = ChooseOrigin(src.h);
+  cloud->positions.resize(n);
+  if (src.format.rgb_offset >= 0) cloud->colors.resize(n);
   for (int s = 0; s < kStandardCount; ++s) {
-    standard_index[s] = -1;
-    if (detail::LasFormatHas(format, s)) {
-      cloud.AddField(detail::kLasStandard[s].name, detail::kLasStandard[s].type);
-      standard_index[s] = static_cast<int>(cloud.fields.size() - 1);
+    layout.standard_index[s] = -1;
+    if (detail::LasFormatHas(src.format, s)) {
+      cloud->AddField(detail::kLasStandard[s].name, detail::kLasStandard[s].type);
+      layout.standard_index[s] = static_cast<int>(cloud->fields.size() - 1);
     }
   }
-  const auto extra = BindExtraBytes(file, vlrs.extra, format.bytes, h.record_bytes, &cloud);
+  layout.extra = BindExtraBytes(file, src.vlrs.extra, src.format.bytes, src.h.record_bytes, cloud);
+  return layout;
+}
+
+// Decodes the next `n` records of `reader` into points [0, n) of `cloud` (prepared for at least n
+// points); 16-bit colours go to `rgb16` (3 per point) for ScaleColours.
+void DecodeRecords(BlockReader& reader, const LasSource& src, const LasLayout& layout,
+                   std::size_t n, PointCloud* cloud, std::vector<std::uint16_t>* rgb16) {
+  const LasHeader& h = src.h;
+  const LasPointFormat& format = src.format;
   std::vector<double*> values(kStandardCount, nullptr);
   for (int s = 0; s < kStandardCount; ++s) {
-    if (standard_index[s] >= 0) values[s] = cloud.fields[standard_index[s]].values.data();
+    if (layout.standard_index[s] >= 0) {
+      values[s] = cloud->fields[layout.standard_index[s]].values.data();
+    }
   }
-  std::vector<std::uint16_t> rgb16(format.rgb_offset >= 0 ? 3 * n : 0);
-  const Eigen::Vector3d shift = h.offset - cloud.origin;
-
-  BlockReader reader(file, h.point_data_offset);
+  const Eigen::Vector3d shift = h.offset - cloud->origin;
   const std::size_t stride = h.record_bytes;
   const std::size_t per_block = std::max<std::size_t>(1, BlockReader::kDefaultBlockBytes / stride);
   for (std::size_t begin = 0; begin < n; begin += per_block) {
@@ -253,7 +266,7 @@ PointCloud ReadLas(const std::filesystem::path& path) {
       const unsigned char* r = block + j * stride;
       const std::size_t i = begin + j;
       for (int a = 0; a < 3; ++a) {
-        cloud.positions[i][a] = Load<std::int32_t>(r + 4 * a) * h.scale[a] + shift[a];
+        cloud->positions[i][a] = Load<std::int32_t>(r + 4 * a) * h.scale[a] + shift[a];
       }
       values[kIntensity][i] = Load<std::uint16_t>(r + 12);
       if (format.extended) {
@@ -282,29 +295,56 @@ PointCloud ReadLas(const std::filesystem::path& path) {
       if (format.gps_offset >= 0) values[kGpsTime][i] = Load<double>(r + format.gps_offset);
       if (format.rgb_offset >= 0) {
         for (int c = 0; c < 3; ++c)
-          rgb16[3 * i + c] = Load<std::uint16_t>(r + format.rgb_offset + 2 * c);
+          (*rgb16)[3 * i + c] = Load<std::uint16_t>(r + format.rgb_offset + 2 * c);
       }
       if (format.nir_offset >= 0) values[kNir][i] = Load<std::uint16_t>(r + format.nir_offset);
-      for (const auto& t : extra) {
+      for (const auto& t : layout.extra) {
         const double v = LoadExtra(r + t.offset, t.data_type) * t.scale + t.shift;
         if (t.normal_axis >= 0) {
-          cloud.normals[i][t.normal_axis] = static_cast<float>(v);
+          cloud->normals[i][t.normal_axis] = static_cast<float>(v);
         } else if (t.field >= 0) {
-          cloud.fields[t.field].values[i] = v;
+          cloud->fields[t.field].values[i] = v;
         }
       }
     }
     reader.Consume(k * stride);
   }
-  if (!rgb16.empty()) {
-    const bool eight_bit = *std::max_element(rgb16.begin(), rgb16.end()) <= 255;
-    for (std::size_t i = 0; i < n; ++i) {
-      for (int c = 0; c < 3; ++c) {
-        const std::uint16_t v = rgb16[3 * i + c];
-        cloud.colors[i][c] = static_cast<std::uint8_t>(eight_bit ? v : std::lround(v / 257.0));
-      }
+}
+
+// 16-bit colours to 8 bits: round(v / 257), or as they are when none exceeds 255.
+void ScaleColours(const std::vector<std::uint16_t>& rgb16, PointCloud* cloud) {
+  if (rgb16.empty()) return;
+  const bool eight_bit = *std::max_element(rgb16.begin(), rgb16.end()) <= 255;
+  for (std::size_t i = 0; i < cloud->size(); ++i) {
+    for (int c = 0; c < 3; ++c) {
+      const std::uint16_t v = rgb16[3 * i + c];
+      cloud->colors[i][c] = static_cast<std::uint8_t>(eight_bit ? v : std::lround(v / 257.0));
     }
   }
+}
+
+}  // namespace
+
+PointCloud ReadLas(const std::filesystem::path& path) {
+  const InputFile file(path);
+  const LasSource src = OpenLas(file);
+  {
+    // Every standard field of the format is filled before the empty ones are dropped; extra
+    // bytes (normals among them) count as one double each; 16-bit colours are held until scaled.
+    std::uint64_t fields = 0;
+    for (int s = 0; s < kStandardCount; ++s) fields += detail::LasFormatHas(src.format, s) ? 1 : 0;
+    for (const auto& e : src.vlrs.extra) fields += e.data_type != 0 ? 1 : 0;
+    const bool rgb = src.format.rgb_offset >= 0;
+    detail::CheckCloudMemory(file, src.h.point_count,
+                             detail::CloudBytes(src.h.point_count, fields, false, rgb, rgb ? 6 : 0));
+  }
+  PointCloud cloud;
+  const std::size_t n = static_cast<std::size_t>(src.h.point_count);
+  const LasLayout layout = PrepareCloud(file, src, n, &cloud);
+  std::vector<std::uint16_t> rgb16(src.format.rgb_offset >= 0 ? 3 * n : 0);
+  BlockReader reader(file, src.h.point_data_offset);
+  DecodeRecords(reader, src, layout, n, &cloud, &rgb16);
+  ScaleColours(rgb16, &cloud);
   // Drop the auxiliary standard fields that carry nothing.
   std::vector<ScalarField> kept;
   for (auto& f : cloud.fields) {
@@ -318,6 +358,28 @@ PointCloud ReadLas(const std::filesystem::path& path) {
   }
   cloud.fields = std::move(kept);
   return cloud;
+}
+
+std::uint64_t ReadLasChunks(const std::filesystem::path& path, std::size_t chunk_points,
+                            const std::function<void(const PointCloud& chunk)>& on_chunk) {
+  const InputFile file(path);
+  const LasSource src = OpenLas(file);
+  const std::uint64_t n = src.h.point_count;
+  const std::size_t step = std::max<std::size_t>(1, chunk_points);
+  BlockReader reader(file, src.h.point_data_offset);
+  PointCloud chunk;
+  std::vector<std::uint16_t> rgb16;
+  for (std::uint64_t begin = 0; begin < n || begin == 0; begin += step) {
+    const std::size_t k = static_cast<std::size_t>(std::min<std::uint64_t>(step, n - begin));
+    chunk = PointCloud();
+    const LasLayout layout = PrepareCloud(file, src, k, &chunk);
+    rgb16.assign(src.format.rgb_offset >= 0 ? 3 * k : 0, 0);
+    DecodeRecords(reader, src, layout, k, &chunk, &rgb16);
+    ScaleColours(rgb16, &chunk);
+    on_chunk(chunk);
+    if (n == 0) break;
+  }
+  return n;
 }
 
 }  // namespace tk::io

@@ -12,6 +12,7 @@
 #include "profiles_internal.hpp"
 #include "tk/core/error.hpp"
 #include "tk/core/parallel.hpp"
+#include "tk/io/las.hpp"
 #include "tk/io/ply.hpp"
 #include "tk/io/point_cloud_io.hpp"
 #include "tk/tunnel/profiles_run.hpp"
@@ -33,12 +34,16 @@ constexpr double kSlabCellDivisions = 2.0;
 // the slab points sees their neighbours beyond the slab faces.
 constexpr double kSlabMargin_m = 0.1;
 
-// Calls `fn` with every chunk of the cloud: PLY streamed, other formats read whole.
+// Calls `fn` with every chunk of the cloud: PLY and LAS streamed, other formats read whole.
 void ForEachFileChunk(const std::filesystem::path& path, const std::function<void(const io::PointCloud&)>& fn) {
   std::string ext = path.extension().string();
   for (char& c : ext) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
   if (ext == ".ply") {
     io::ReadPlyChunks(path, kChunkPoints, fn);
+    return;
+  }
+  if (ext == ".las") {
+    io::ReadLasChunks(path, kChunkPoints, fn);
     return;
   }
   const io::PointCloud cloud = io::ReadPointCloud(path);

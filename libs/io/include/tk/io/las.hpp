@@ -29,6 +29,7 @@
 
 #include <Eigen/Core>
 #include <filesystem>
+#include <functional>
 #include <optional>
 #include <string>
 #include <vector>
@@ -47,6 +48,14 @@ struct LasWriteOptions {
 };
 
 PointCloud ReadLas(const std::filesystem::path& path);
+
+// Reads the points in chunks of at most `chunk_points`, calling `on_chunk` with each, in O(chunk)
+// memory (clouds too big for it; profiles streams LAS this way). Every chunk has the same origin
+// and the same fields: all standard fields of the point format (the empty ones are not dropped, as
+// ReadLas drops them after seeing every point), and each chunk scales its own colours (8-bit
+// values are kept when none in the chunk exceeds 255). Returns the point count. Errors as ReadLas.
+std::uint64_t ReadLasChunks(const std::filesystem::path& path, std::size_t chunk_points,
+                            const std::function<void(const PointCloud& chunk)>& on_chunk);
 
 // `notes` (optional) receives what was renamed or dropped.
 void WriteLas(const std::filesystem::path& path, const PointCloud& cloud,
