@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "byte_order.hpp"
+#include "cloud_memory.hpp"
 #include "input_file.hpp"
 #include "las_format.hpp"
 #include "tk/core/error.hpp"
@@ -218,6 +219,17 @@ class LasPoints {
   }
 
   std::size_t count() const { return static_cast<std::size_t>(h_.point_count); }
+  // Throws when the whole cloud would not fit in the memory available: every standard field of
+  // the format is filled before the empty ones are dropped, the extra bytes (normals among them)
+  // count as one double each, and the 16-bit colours are held until scaled.
+  void CheckWholeCloudFits() const {
+    std::uint64_t fields = 0;
+    for (int s = 0; s < kStandardCount; ++s) fields += detail::LasFormatHas(format_, s) ? 1 : 0;
+    for (const auto& e : vlrs_.extra) fields += e.data_type != 0 ? 1 : 0;
+    const bool rgb = has_rgb();
+    detail::CheckCloudMemory(file_, h_.point_count,
+                             detail::CloudBytes(h_.point_count, fields, false, rgb, rgb ? 6 : 0));
+  }
   bool has_rgb() const { return format_.rgb_offset >= 0; }
   std::size_t RecordBytes() const { return h_.record_bytes; }
   BlockReader Records() const { return BlockReader(file_, h_.point_data_offset); }
@@ -365,6 +377,7 @@ void Finish(const LasFileTraits& traits, const std::vector<std::uint16_t>& rgb16
 
 PointCloud ReadLas(const std::filesystem::path& path) {
   LasPoints las(path);
+  las.CheckWholeCloudFits();
   const std::size_t n = las.count();
   std::vector<std::uint16_t> rgb16;
   PointCloud cloud = las.Empty(n, &rgb16);

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "cloud_decode.hpp"
+#include "cloud_memory.hpp"
 #include "input_file.hpp"
 #include "lzf.hpp"
 #include "text_number.hpp"
@@ -200,9 +201,10 @@ struct Component {
   bool rgb = false;
 };
 
-// Binds the header's fields to a cloud of `n` points.
+// Binds the header's fields to a cloud of `n` points. `preflight`: check first that the whole
+// cloud fits in the memory available (a chunked read checks nothing: its chunks are small).
 std::vector<Component> Bind(const PcdHeader& h, std::size_t n, PointCloud* cloud,
-                            const InputFile& file) {
+                            const InputFile& file, bool preflight) {
   std::vector<Component> comps;
   auto find = [&](const char* name) -> const PcdField* {
     for (const auto& f : h.fields) {
@@ -217,6 +219,15 @@ std::vector<Component> Bind(const PcdHeader& h, std::size_t n, PointCloud* cloud
   const PcdField* rgb = find("rgb");
   if (!rgb) rgb = find("rgba");
   if (rgb && rgb->size != 4) rgb = nullptr;
+  if (preflight) {
+    std::uint64_t fields = 0;  // every component not bound to x y z, normals or rgb (at most)
+    for (const auto& f : h.fields) fields += f.name == "_" ? 0 : f.count;
+    fields -= 3 + (normals ? 3 : 0) + (rgb ? 1 : 0);
+    // A compressed body is held unpacked beside the cloud.
+    const std::uint64_t scratch = h.data == PcdData::kCompressed ? h.record_bytes : 0;
+    detail::CheckCloudMemory(file, h.points,
+                             detail::CloudBytes(h.points, fields, normals, rgb != nullptr, scratch));
+  }
   cloud->positions.resize(n);
   cloud->coordinate_type =
       xyz[0]->type == ScalarType::kFloat64 ? ScalarType::kFloat64 : ScalarType::kFloat32;
@@ -410,7 +421,7 @@ PointCloud ReadPcd(const std::filesystem::path& path) {
   }
   PointCloud cloud;
   const std::size_t n = static_cast<std::size_t>(h.points);
-  const auto comps = Bind(h, n, &cloud, file);
+  const auto comps = Bind(h, n, &cloud, file, true);
   if (h.data == PcdData::kAscii) {
     BlockReader reader(file, h.body_offset);
     int line_no = h.lines;
@@ -451,7 +462,7 @@ std::uint64_t ReadPcdChunks(const std::filesystem::path& path, std::size_t chunk
   Eigen::Vector3d origin = Eigen::Vector3d::Zero();
   for (std::size_t begin = 0; begin < n || begin == 0; begin += step) {
     PointCloud chunk;
-    const auto comps = Bind(h, std::min(step, n - begin), &chunk, file);
+    const auto comps = Bind(h, std::min(step, n - begin), &chunk, file, false);
     if (h.data == PcdData::kAscii) {
       ReadAscii(reader, h, comps, begin, &line_no, &chunk, file);
     } else {

@@ -9,6 +9,7 @@
 #include <string_view>
 
 #include "cloud_decode.hpp"
+#include "cloud_memory.hpp"
 #include "input_file.hpp"
 #include "text_number.hpp"
 #include "tk/core/atomic_file.hpp"
@@ -218,6 +219,13 @@ std::uint64_t ReadXyzImpl(const std::filesystem::path& path, const XyzReadOption
       if (header || IsComment(line)) continue;
     } else if (IsComment(line)) {
       continue;
+    }
+    if (chunk_points == 0 && total == 0 && cloud.positions.empty()) {
+      // A whole read: the point count of text is not known up front, so estimate it from the
+      // first data line.
+      const std::uint64_t points = file.size() / (line.size() + 1);
+      detail::CheckCloudMemory(
+          file, points, detail::CloudBytes(points, cloud.fields.size(), normals, colors));
     }
     Split(line, delim, &tokens);
     if (tokens.size() != names.size()) {
