@@ -137,4 +137,24 @@ inline void ShiftOriginToFirstPoint(PointCloud* cloud) {
   cloud->origin = origin;
 }
 
+// One origin for every chunk of a streamed read: the first chunk's (ShiftOriginToFirstPoint), to
+// which the later chunks, read about a zero origin, are moved.
+class ChunkOrigin {
+ public:
+  void Apply(PointCloud* chunk) {
+    if (first_) {
+      ShiftOriginToFirstPoint(chunk);
+      origin_ = chunk->origin;
+      first_ = false;
+    } else if (origin_ != Eigen::Vector3d::Zero()) {
+      for (auto& p : chunk->positions) p -= origin_;
+      chunk->origin = origin_;
+    }
+  }
+
+ private:
+  bool first_ = true;
+  Eigen::Vector3d origin_ = Eigen::Vector3d::Zero();
+};
+
 }  // namespace tk::io::detail

@@ -459,7 +459,7 @@ std::uint64_t ReadPcdChunks(const std::filesystem::path& path, std::size_t chunk
   const std::size_t step = std::max<std::size_t>(1, chunk_points);
   BlockReader reader(file, h.body_offset);
   int line_no = h.lines;
-  Eigen::Vector3d origin = Eigen::Vector3d::Zero();
+  detail::ChunkOrigin origin;
   for (std::size_t begin = 0; begin < n || begin == 0; begin += step) {
     PointCloud chunk;
     const auto comps = Bind(h, std::min(step, n - begin), &chunk, file, false);
@@ -468,13 +468,7 @@ std::uint64_t ReadPcdChunks(const std::filesystem::path& path, std::size_t chunk
     } else {
       ReadBinary(reader, h, comps, begin, &chunk, file);
     }
-    if (begin == 0) {
-      detail::ShiftOriginToFirstPoint(&chunk);
-      origin = chunk.origin;
-    } else if (origin != Eigen::Vector3d::Zero()) {
-      for (auto& p : chunk.positions) p -= origin;
-      chunk.origin = origin;
-    }
+    origin.Apply(&chunk);
     on_chunk(chunk);
     if (n == 0) break;
   }

@@ -452,20 +452,14 @@ std::uint64_t ReadPlyChunks(const std::filesystem::path& path, std::size_t chunk
   BlockReader reader(file, header.body_offset);
   const std::uint64_t n = vertex->count;
   const std::uint64_t step = std::max<std::size_t>(1, chunk_points);
-  Eigen::Vector3d origin = Eigen::Vector3d::Zero();
+  detail::ChunkOrigin origin;
   for (std::uint64_t begin = 0; begin < n || begin == 0; begin += step) {
     PlyElement part = *vertex;
     part.count = std::min(step, n - begin);
     PointCloud chunk;
     const auto bindings = BindVertices(part, &chunk, file);
     ReadFixedVertices(reader, part, bindings, OrderOf(header.encoding), &chunk, file, begin);
-    if (begin == 0) {
-      detail::ShiftOriginToFirstPoint(&chunk);
-      origin = chunk.origin;
-    } else if (origin != Eigen::Vector3d::Zero()) {
-      for (auto& p : chunk.positions) p -= origin;
-      chunk.origin = origin;
-    }
+    origin.Apply(&chunk);
     on_chunk(chunk);
     if (n == 0) break;
   }

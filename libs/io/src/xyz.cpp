@@ -169,18 +169,10 @@ std::uint64_t ReadXyzImpl(const std::filesystem::path& path, const XyzReadOption
     file.Fail("line " + std::to_string(line_no) + ": " + m);
   };
   std::uint64_t total = 0;
-  bool first_chunk = true;
-  Eigen::Vector3d origin = Eigen::Vector3d::Zero();
+  detail::ChunkOrigin origin;
   const auto flush = [&] {
     cloud.coordinate_type = ScalarType::kFloat64;
-    if (first_chunk) {
-      detail::ShiftOriginToFirstPoint(&cloud);
-      origin = cloud.origin;
-      first_chunk = false;
-    } else if (origin != Eigen::Vector3d::Zero()) {
-      for (auto& p : cloud.positions) p -= origin;
-      cloud.origin = origin;
-    }
+    origin.Apply(&cloud);
     total += cloud.size();
     on_chunk(cloud);
     cloud.positions.clear();
