@@ -297,6 +297,31 @@ TEST_F(MatchTool, BadInputs) {
   EXPECT_FALSE(std::filesystem::exists(dir / "db.db"));
 }
 
+// The preflight check (docs/cli.md "Memory"): two 12 MP photos on 2 threads need two SIFT scale
+// spaces, about 5.9 GB; under a 2 GB address-space limit match stops before the extraction with one
+// line naming the first photo, and leaves no database. With --max-image-size 800 the same photos
+// pass the check.
+TEST_F(MatchTool, RefusesPhotosWhoseScaleSpacesDoNotFitTheMemoryLimit) {
+  TempDir dir;
+  cv::Mat big(3000, 4000, CV_8UC1);
+  cv::randu(big, 0, 255);
+  std::filesystem::create_directories(dir / "big");
+  cv::imwrite((dir / "big/a.png").string(), big);
+  cv::imwrite((dir / "big/b.png").string(), big);
+  constexpr std::uint64_t kLimit = 2'000'000'000;
+  auto r = tk::testing::RunToolWithAddressLimit(
+      "match", {(dir / "big").string(), "-o", (dir / "db.db").string(), "--threads", "2", "-q"}, kLimit);
+  EXPECT_EQ(r.exit_code, 1) << r.err;
+  EXPECT_EQ(r.err.rfind("match: error: " + (dir / "big/a.png").string() + ": needs about ", 0), 0u) << r.err;
+  EXPECT_NE(r.err.find("2 images of 4000 x 3000 px on 2 threads"), std::string::npos) << r.err;
+  EXPECT_EQ(r.err.find('\n'), r.err.size() - 1) << r.err;  // one line
+  EXPECT_FALSE(std::filesystem::exists(dir / "db.db"));
+  r = tk::testing::RunToolWithAddressLimit("match", {(dir / "big").string(), "-o", (dir / "db.db").string(),
+                                                     "--threads", "2", "--max-image-size", "800", "-q"},
+                                           kLimit);
+  EXPECT_EQ(r.err.find("needs about"), std::string::npos) << r.err;
+}
+
 bool HaveColmap() { return std::system("command -v colmap > /dev/null 2>&1") == 0; }
 
 TEST_F(MatchTool, ColmapMapperReconstructsFromOurDatabase) {

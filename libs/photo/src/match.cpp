@@ -24,6 +24,7 @@
 
 #include "tk/core/atomic_file.hpp"
 #include "tk/core/error.hpp"
+#include "tk/core/memory.hpp"
 #include "tk/core/parallel.hpp"
 #include "tk/core/random.hpp"
 #include "tk/core/timing.hpp"
@@ -826,6 +827,26 @@ std::vector<std::string> InputWarnings(const std::vector<ImageInput>& images) {
   return warnings;
 }
 
+// Stops before the extraction when it would not fit in the memory available (docs/cli.md
+// "Memory"): one SIFT scale space per thread (about 240 B a working pixel) and every image's
+// features (788 B a keypoint at --max-features), taking every image to be the size of the first.
+void CheckMatchMemory(const std::vector<ImageInput>& images, const FeatureOptions& o) {
+  const cv::Mat first = io::ReadPhoto(images.front().path, io::PhotoChannels::kGrey);
+  double pixels = static_cast<double>(first.cols) * first.rows;
+  const int longer = std::max(first.cols, first.rows);
+  if (o.max_image_size_px > 0 && longer > o.max_image_size_px) {
+    const double s = static_cast<double>(o.max_image_size_px) / longer;
+    pixels *= s * s;
+  }
+  const double threads = std::min<double>(core::ThreadCount(), static_cast<double>(images.size()));
+  const double needed = 100e6 + threads * 240.0 * pixels +
+                        static_cast<double>(images.size()) * o.max_features * 788.0;
+  core::CheckMemory(images.front().path.string(), static_cast<std::uint64_t>(needed),
+                    std::to_string(images.size()) + " images of " + std::to_string(first.cols) +
+                        " x " + std::to_string(first.rows) + " px on " +
+                        std::to_string(static_cast<int>(threads)) + " threads");
+}
+
 }  // namespace
 
 MatchRun RunMatch(const MatchRunOptions& options, const std::vector<ImageInput>& images,
@@ -839,6 +860,7 @@ MatchRun RunMatch(const MatchRunOptions& options, const std::vector<ImageInput>&
   const auto pairs = SelectPairs(options, images);
   MatchRun run;
   run.warnings = InputWarnings(images);
+  CheckMatchMemory(images, options.features);
 
   const auto t0 = std::chrono::steady_clock::now();
   std::vector<ImageFeatures> features(images.size());
