@@ -231,7 +231,6 @@ class LasPoints {
                              detail::CloudBytes(h_.point_count, fields, false, rgb, rgb ? 6 : 0));
   }
   bool has_rgb() const { return format_.rgb_offset >= 0; }
-  std::size_t RecordBytes() const { return h_.record_bytes; }
   BlockReader Records() const { return BlockReader(file_, h_.point_data_offset); }
   std::size_t RecordsPerBlock() const {
     return std::max<std::size_t>(1, BlockReader::kDefaultBlockBytes / h_.record_bytes);
@@ -257,7 +256,20 @@ class LasPoints {
     return cloud;
   }
 
-  // Decodes `k` records at `block` into points first..first+k-1 of `cloud` (made by Empty).
+  // Decodes the next `n` records of `reader` (from Records()) into points [0, n) of `cloud` (made
+  // by Empty), a block at a time.
+  void DecodeNext(BlockReader& reader, std::size_t n, PointCloud* cloud,
+                  std::vector<std::uint16_t>* rgb16) const {
+    const std::size_t per_block = RecordsPerBlock();
+    for (std::size_t begin = 0; begin < n; begin += per_block) {
+      const std::size_t k = std::min(per_block, n - begin);
+      Decode(reader.Need(h_.record_bytes * k, "point records"), k, begin, cloud, rgb16);
+      reader.Consume(h_.record_bytes * k);
+    }
+  }
+
+ private:
+  // Decodes `k` records at `block` into points first..first+k-1 of `cloud`.
   void Decode(const unsigned char* block, std::size_t k, std::size_t first, PointCloud* cloud,
               std::vector<std::uint16_t>* rgb16) const {
     double* values[kStandardCount];
@@ -313,7 +325,6 @@ class LasPoints {
     }
   }
 
- private:
   InputFile file_;
   LasHeader h_;
   LasPointFormat format_;
@@ -382,12 +393,7 @@ PointCloud ReadLas(const std::filesystem::path& path) {
   std::vector<std::uint16_t> rgb16;
   PointCloud cloud = las.Empty(n, &rgb16);
   BlockReader reader = las.Records();
-  const std::size_t per_block = las.RecordsPerBlock();
-  for (std::size_t begin = 0; begin < n; begin += per_block) {
-    const std::size_t k = std::min(per_block, n - begin);
-    las.Decode(reader.Need(las.RecordBytes() * k, "point records"), k, begin, &cloud, &rgb16);
-    reader.Consume(las.RecordBytes() * k);
-  }
+  las.DecodeNext(reader, n, &cloud, &rgb16);
   std::vector<bool> nonzero(cloud.fields.size(), false);
   std::uint16_t rgb_max = 0;
   ScanTraits(cloud, rgb16, &nonzero, &rgb_max);
@@ -408,11 +414,7 @@ std::uint64_t ReadLasChunks(const std::filesystem::path& path, std::size_t chunk
     for (std::size_t begin = 0; begin < n; begin += per_chunk) {
       const std::size_t k = std::min(per_chunk, n - begin);
       PointCloud chunk = las.Empty(k, &rgb16);
-      for (std::size_t at = 0; at < k; at += las.RecordsPerBlock()) {
-        const std::size_t m = std::min(las.RecordsPerBlock(), k - at);
-        las.Decode(reader.Need(las.RecordBytes() * m, "point records"), m, at, &chunk, &rgb16);
-        reader.Consume(las.RecordBytes() * m);
-      }
+      las.DecodeNext(reader, k, &chunk, &rgb16);
       fn(chunk, rgb16);
     }
   };
@@ -425,7 +427,7 @@ std::uint64_t ReadLasChunks(const std::filesystem::path& path, std::size_t chunk
   });
   const LasFileTraits traits = TraitsFrom(layout, nonzero, rgb_max);
   if (n == 0) {
-    PointCloud empty = las.Empty(0, &none);
+    PointCloud empty = layout;
     Finish(traits, none, &empty);
     on_chunk(empty);
     return 0;
