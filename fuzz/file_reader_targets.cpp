@@ -23,6 +23,8 @@
 #include "tk/io/colmap_model.hpp"
 #include "tk/io/gltf.hpp"
 #include "tk/rockmass/traces_output.hpp"
+#include "tk/segmentation/model_file.hpp"
+#include "tk/sfm/marker_tables.hpp"
 #include "tk/tunnel/design.hpp"
 #include "tk/tunnel/profiles_run.hpp"
 
@@ -184,6 +186,23 @@ void RunFileReaderTarget(const std::string& target, const std::uint8_t* data, st
     const fs::path path = ScratchDir() / "traces.json";
     WriteFile(path, data, size);
     tk::rockmass::ReadTracePolylines(path, Eigen::Vector3d(1.0, 2.0, 3.0));
+    return;
+  }
+  if (target == "sfm_markers") {
+    // The first byte picks the table: even, marker detections; odd, control points.
+    if (size == 0) return;
+    const fs::path path = ScratchDir() / "markers.csv";
+    WriteFile(path, data + 1, size - 1);
+    if (data[0] % 2 == 0) {
+      tk::sfm::ReadMarkerDetections(path);
+    } else {
+      tk::sfm::ReadControlPoints(path);
+    }
+    return;
+  }
+  if (target == "segment_model") {
+    WriteFile(ScratchDir() / "model.json", data, size);
+    tk::segmentation::ReadSegmentModel(ScratchDir());
     return;
   }
   throw std::invalid_argument("no fuzz target " + target);

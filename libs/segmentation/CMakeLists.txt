@@ -13,6 +13,7 @@ tk_library(segmentation
     src/classes.cpp
     src/geometric.cpp
     src/metrics.cpp
+    src/model_file.cpp
     src/network_options.cpp
     src/sampling.cpp
     src/segment_run.cpp

@@ -3,7 +3,8 @@
 # sanitizer build.
 add_library(tk_fuzz_targets STATIC ${PROJECT_SOURCE_DIR}/fuzz/file_reader_targets.cpp)
 target_include_directories(tk_fuzz_targets PUBLIC ${PROJECT_SOURCE_DIR}/fuzz)
-target_link_libraries(tk_fuzz_targets PUBLIC tk_core PRIVATE tk_io tk_tunnel tk_blasting tk_fusion tk_rockmass)
+target_link_libraries(tk_fuzz_targets PUBLIC tk_core PRIVATE tk_io tk_tunnel tk_blasting tk_fusion tk_rockmass
+                      tk_sfm tk_segmentation)
 tk_apply_warnings(tk_fuzz_targets)
 
 tk_test(fuzz_replay_test

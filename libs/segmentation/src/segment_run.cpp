@@ -16,111 +16,19 @@
 #include "tk/geometry/point_index.hpp"
 #include "tk/io/point_cloud_io.hpp"
 #include "tk/segmentation/metrics.hpp"
+#include "tk/segmentation/model_file.hpp"
 
 namespace tk::segmentation {
 namespace {
 
 namespace fs = std::filesystem;
 using nlohmann::json;
-constexpr const char* kFormat = "tunnelkit-segment-model";
-constexpr int kFormatVersion = 1;
 
 io::PointCloud ReadCloud(const std::string& path) {
   io::PointCloud cloud = io::ReadPointCloud(path);
   if (cloud.empty()) throw Error(path + ": the cloud has no points");
   cloud.Validate(path);
   return cloud;
-}
-
-json NetworkJson(const NetworkOptions& o) {
-  return {{"points", o.points}, {"radii_m", o.radii}, {"neighbours", o.neighbours}, {"centres", o.Centres()},
-          {"width", o.width}, {"spatial_attention", o.spatial_attention}, {"gase", o.gase},
-          {"reduction", o.reduction}, {"classes", o.classes}, {"model", "pointnet2-tunnel"}};
-}
-
-NetworkOptions NetworkFromJson(const json& j) {
-  NetworkOptions o;
-  o.points = j.at("points").get<int>();
-  o.radii = j.at("radii_m").get<std::vector<double>>();
-  o.neighbours = j.at("neighbours").get<std::vector<int>>();
-  o.centres = j.at("centres").get<std::vector<int>>();
-  o.width = j.at("width").get<double>();
-  o.spatial_attention = j.at("spatial_attention").get<bool>();
-  o.gase = j.at("gase").get<bool>();
-  o.reduction = j.at("reduction").get<int>();
-  o.classes = j.at("classes").get<int>();
-  return o;
-}
-
-json ClassesJson(const ClassTable& t) {
-  json a = json::array();
-  for (int i = 0; i < t.size(); ++i) {
-    a.push_back({{"id", i}, {"name", t.names[static_cast<std::size_t>(i)]}, {"wall", bool(t.wall[static_cast<std::size_t>(i)])}});
-  }
-  return a;
-}
-
-ClassTable ClassesFromJson(const json& a) {
-  ClassTable t;
-  for (const auto& c : a) {
-    if (c.at("id").get<int>() != t.size()) throw Error("class ids must be 0..n-1 in order");
-    t.names.push_back(c.at("name").get<std::string>());
-    t.wall.push_back(c.at("wall").get<bool>());
-  }
-  return t;
-}
-
-json BlocksJson(const BlockOptions& b) {
-  return {{"length_m", b.length_m}, {"stride_m", b.stride_m}, {"min_points", b.min_points}};
-}
-
-BlockOptions BlocksFromJson(const json& j) {
-  BlockOptions b;
-  b.length_m = j.at("length_m").get<double>();
-  b.stride_m = j.at("stride_m").get<double>();
-  b.min_points = j.at("min_points").get<int>();
-  return b;
-}
-
-struct Model {
-  NetworkOptions network;
-  ClassTable classes;
-  BlockOptions blocks;
-  std::string label_field;
-  double radius_m = 0;  // median cross-section radius of the training clouds
-  json doc;
-};
-
-Model ReadModel(const fs::path& dir) {
-  const fs::path path = dir / "model.json";
-  std::ifstream in(path);
-  if (!in) throw Error(path.string() + ": cannot read the model (give the folder segment train wrote)");
-  Model m;
-  try {
-    in >> m.doc;
-    if (m.doc.value("format", "") != kFormat) throw Error("not a " + std::string(kFormat) + " file");
-    if (m.doc.value("format_version", 0) != kFormatVersion) {
-      throw Error("format_version " + std::to_string(m.doc.value("format_version", 0)) + ", this build reads " +
-                  std::to_string(kFormatVersion));
-    }
-    const json& arch = m.doc.at("architecture");
-    if (arch.value("model", "") != "pointnet2-tunnel") {
-      throw Error("architecture '" + arch.value("model", std::string("?")) + "' is not pointnet2-tunnel");
-    }
-    m.network = NetworkFromJson(arch);
-    m.classes = ClassesFromJson(m.doc.at("classes"));
-    m.blocks = BlocksFromJson(m.doc.at("blocks"));
-    m.label_field = m.doc.at("label_field").get<std::string>();
-    m.radius_m = m.doc.at("training").at("radius_estimate_m").get<double>();
-  } catch (const json::exception& e) {
-    throw Error(path.string() + ": bad model file: " + e.what());
-  } catch (const Error& e) {
-    throw Error(path.string() + ": " + e.what());
-  }
-  std::string why;
-  if (!m.network.Check(&why) || !m.classes.Check(&why) || !m.blocks.Check(&why)) throw Error(path.string() + ": " + why);
-  if (m.network.classes != m.classes.size()) throw Error(path.string() + ": architecture classes != class table size");
-  return m;
 }
 
 // Class ids of a field, checked against the table.
@@ -310,8 +218,8 @@ void RunSegmentTrain(const SegmentTrainOptions& o, core::Progress& progress, nlo
   const double seconds = core::Seconds(t0);
 
   json model;
-  model["format"] = kFormat;
-  model["format_version"] = kFormatVersion;
+  model["format"] = kSegmentModelFormat;
+  model["format_version"] = kSegmentModelFormatVersion;
   model["architecture"] = NetworkJson(net_o);
   model["classes"] = ClassesJson(table);
   model["label_field"] = o.label_field;
@@ -368,12 +276,12 @@ bool SegmentPredictOptions::Check(std::string* why) const {
 void RunSegmentPredict(const SegmentPredictOptions& o, core::Progress& progress, nlohmann::json* results) {
   std::string why;
   if (!o.Check(&why)) throw UsageError(why);
-  std::optional<Model> model;
+  std::optional<SegmentModel> model;
   std::unique_ptr<Network> net;
   if (o.method == "network") {
-    model = ReadModel(o.model_dir);
+    model = ReadSegmentModel(o.model_dir);
     net = std::make_unique<Network>(model->network, 0);
-    net->LoadWeights(o.model_dir / model->doc.value("weights", std::string("weights.bin")));
+    net->LoadWeights(model->weights);
   }
   io::PointCloud cloud = ReadCloud(o.input);
   CheckMetres(cloud.positions, o.input);

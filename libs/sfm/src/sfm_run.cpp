@@ -124,23 +124,13 @@ void Markers(const SfmOptions& options, SfmRun* run) {
   const Reconstruction& rec = run->reconstruction;
   std::map<std::string, int> index_of;
   for (std::size_t i = 0; i < rec.images.size(); ++i) index_of[rec.images[i].name] = static_cast<int>(i);
+  const std::vector<MarkerObservation> observations =
+      options.use_marker_observations ? options.marker_observations : ReadMarkerDetections(options.detections_csv);
   std::map<std::string, std::vector<Detection>> detections;
-  if (options.use_marker_observations) {
-    for (const MarkerObservation& o : options.marker_observations) {
-      const auto it = index_of.find(o.image);
-      if (it == index_of.end()) continue;  // an image outside the database
-      detections[o.id].push_back({it->second, o.pixel});
-    }
-  } else {
-    for (const auto& row :
-         io::ReadCsvWithHeader(options.detections_csv, {"image", "id", "x", "y"})) {
-      const auto& f = row.fields;
-      const std::string where = options.detections_csv.string() + ":" + std::to_string(row.line);
-      const auto it = index_of.find(f[0]);
-      if (it == index_of.end()) continue;  // an image outside the database
-      detections[f[1]].push_back({it->second, Eigen::Vector2d(io::TableNumber(f[2], where),
-                                                               io::TableNumber(f[3], where))});
-    }
+  for (const MarkerObservation& o : observations) {
+    const auto it = index_of.find(o.image);
+    if (it == index_of.end()) continue;  // an image outside the database
+    detections[o.id].push_back({it->second, o.pixel});
   }
   for (const auto& [id, list] : detections) {
     MarkerResult m;
@@ -214,18 +204,13 @@ void ScaleAndFrame(const SfmOptions& options, SfmRun* run) {
   if (!options.control_points_csv.empty()) {
     std::vector<Eigen::Vector3d> model, known;
     std::vector<std::string> ids;
-    for (const auto& table_row : io::ReadCsvWithHeader(options.control_points_csv, {"id", "x", "y", "z"})) {
-      const auto& row = table_row.fields;
-      const std::string where = options.control_points_csv.string() + ":" +
-                                std::to_string(table_row.line) + " (" + row[0] + ")";
-      const Eigen::Vector3d p(io::TableNumber(row[1], where), io::TableNumber(row[2], where),
-                              io::TableNumber(row[3], where));
-      MarkerResult* m = FindMarker(run, row[0]);
+    for (const ControlPoint& control : ReadControlPoints(options.control_points_csv)) {
+      MarkerResult* m = FindMarker(run, control.id);
       if (!m || !m->triangulated) continue;
       m->is_control_point = true;
       model.push_back(m->point);
-      known.push_back(p);
-      ids.push_back(row[0]);
+      known.push_back(control.position);
+      ids.push_back(control.id);
     }
     if (model.size() < 3) {
       throw Error(options.control_points_csv.string() + ": only " + std::to_string(model.size()) +

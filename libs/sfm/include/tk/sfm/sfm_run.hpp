@@ -24,6 +24,7 @@
 #include "tk/core/progress.hpp"
 #include "tk/geometry/rigid3.hpp"
 #include "tk/sfm/incremental_mapper.hpp"
+#include "tk/sfm/marker_tables.hpp"
 #include "tk/sfm/reconstruction.hpp"
 
 namespace tk::sfm {
@@ -35,13 +36,6 @@ struct ScaleBar {
 
 // "a,b,length" -> ScaleBar; tk::UsageError when malformed or the length is not positive.
 ScaleBar ParseScaleBar(const std::string& text);
-
-// One marker observation: a row of the detections CSV.
-struct MarkerObservation {
-  std::string image;  // the image's name in the database
-  std::string id;
-  Eigen::Vector2d pixel = Eigen::Vector2d::Zero();  // COLMAP convention
-};
 
 struct SfmOptions {
   std::filesystem::path database;
