@@ -10,6 +10,7 @@ tk_library(geometry
     src/orientation.cpp
     src/point_index.cpp
     src/principal_axes.cpp
+    src/radius_grid.cpp
     src/relative_pose_refinement.cpp
     src/rigid3.cpp
     src/triangulation.cpp

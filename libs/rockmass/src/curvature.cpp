@@ -7,6 +7,7 @@
 #include "tk/core/error.hpp"
 #include "tk/core/parallel.hpp"
 #include "tk/geometry/point_index.hpp"
+#include "tk/geometry/radius_grid.hpp"
 
 namespace tk::rockmass {
 namespace {
@@ -104,50 +105,90 @@ std::size_t FillBoundary(const io::TriangleMesh& mesh, const MeshMeasures& m,
   return filled_total - unknown;
 }
 
+// Surface variation of one neighbourhood (indices into `points` / `weights`) about `query`,
+// and the surface it stands for; false when too few neighbours carry weight.
+bool NeighbourhoodVariation(const std::vector<Eigen::Vector3d>& points, const std::vector<double>& weights,
+                            const Eigen::Vector3d& query, const std::vector<int>& neighbours, double* variation,
+                            double* area) {
+  // One pass of weighted sums about the query point (local coordinates keep the sum-of-squares
+  // form free of cancellation at UTM-size or far-from-origin positions).
+  // Plain scalar sums: Eigen's rankUpdate is a call a neighbour, most of the time of the whole run.
+  double weight_sum = 0, sx = 0, sy = 0, sz = 0, sxx = 0, sxy = 0, sxz = 0, syy = 0, syz = 0, szz = 0;
+  int used = 0;
+  for (int j : neighbours) {
+    const double w = weights[static_cast<std::size_t>(j)];
+    if (w <= 0) continue;
+    const Eigen::Vector3d& p = points[static_cast<std::size_t>(j)];
+    const double dx = p.x() - query.x(), dy = p.y() - query.y(), dz = p.z() - query.z();
+    const double wx = w * dx, wy = w * dy, wz = w * dz;
+    weight_sum += w;
+    sx += wx;
+    sy += wy;
+    sz += wz;
+    sxx += wx * dx;
+    sxy += wx * dy;
+    sxz += wx * dz;
+    syy += wy * dy;
+    syz += wy * dz;
+    szz += wz * dz;
+    ++used;
+  }
+  if (used < kMinNeighbours || weight_sum <= 0) return false;
+  const Eigen::Vector3d mean = Eigen::Vector3d(sx, sy, sz) / weight_sum;
+  Eigen::Matrix3d cov;
+  cov << sxx, sxy, sxz, sxy, syy, syz, sxz, syz, szz;
+  cov = cov / weight_sum - mean * mean.transpose();
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> solver;
+  solver.computeDirect(cov, Eigen::EigenvaluesOnly);
+  const Eigen::Vector3d lambda = solver.eigenvalues().cwiseMax(0.0);  // ascending
+  const double total = lambda.sum();
+  *variation = total > 0 ? lambda[0] / total : 0.0;
+  // The surface the point stands for: the occupied area of its neighbourhood, 4 pi
+  // sqrt(l1 l2) (pi r^2 for a full disc), shared by its points.
+  *area = 4.0 * M_PI * std::sqrt(lambda[1] * lambda[2]) / used;
+  return true;
+}
+
+// Every point at the same radius: on the radius grid (points and weights in its sorted order),
+// or, for a cloud too wide for the grid at this radius, one kd-tree query a point.
 std::vector<double> SurfaceVariation(const io::TriangleMesh& mesh, const MeshMeasures& m,
                                      double radius, std::size_t* sparse, std::vector<double>* areas,
                                      core::Progress& progress) {
   const auto& p = mesh.vertices.positions;
-  const geometry::PointIndex index(p);
   std::vector<double> out(p.size(), 0.0);
   if (areas) areas->assign(p.size(), 0.0);
   std::vector<char> is_sparse(p.size(), 0);
   progress.Start("surface variation", p.size());
-  core::ParallelFor(0, static_cast<std::int64_t>(p.size()), [&](std::int64_t v) {
-    thread_local std::vector<int> neighbours;
-    index.Radius(p[v], radius, &neighbours, geometry::PointIndex::Order::kAny);
-    // One pass of weighted sums about the query point (local coordinates keep the
-    // sum-of-squares form free of cancellation at UTM-size or far-from-origin positions).
-    double weight_sum = 0;
-    Eigen::Vector3d weighted = Eigen::Vector3d::Zero();
-    Eigen::Matrix3d sum_outer = Eigen::Matrix3d::Zero();
-    int used = 0;
-    for (int j : neighbours) {
-      const double w = m.vertex_areas[j];
-      if (w <= 0) continue;
-      const Eigen::Vector3d d = p[j] - p[v];
-      weight_sum += w;
-      weighted += w * d;
-      sum_outer.selfadjointView<Eigen::Lower>().rankUpdate(d, w);
-      ++used;
-    }
-    progress.Advance();
-    if (used < kMinNeighbours || weight_sum <= 0) {
+  const auto record = [&](std::size_t v, bool ok, double variation, double area) {
+    if (!ok) {
       is_sparse[v] = 1;
       return;
     }
-    const Eigen::Vector3d mean = weighted / weight_sum;
-    Eigen::Matrix3d cov = sum_outer.selfadjointView<Eigen::Lower>();
-    cov = cov / weight_sum - mean * mean.transpose();
-    Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> solver;
-    solver.computeDirect(cov, Eigen::EigenvaluesOnly);
-    const Eigen::Vector3d lambda = solver.eigenvalues().cwiseMax(0.0);  // ascending
-    const double total = lambda.sum();
-    out[v] = total > 0 ? lambda[0] / total : 0.0;
-    // The surface the point stands for: the occupied area of its neighbourhood, 4 pi
-    // sqrt(l1 l2) (pi r^2 for a full disc), shared by its points.
-    if (areas) (*areas)[v] = 4.0 * M_PI * std::sqrt(lambda[1] * lambda[2]) / used;
-  });
+    out[v] = variation;
+    if (areas) (*areas)[v] = area;
+  };
+  if (geometry::RadiusGrid::Fits(p, radius)) {
+    const geometry::RadiusGrid grid(p, radius);
+    std::vector<double> weights(p.size());
+    for (std::size_t k = 0; k < p.size(); ++k) weights[k] = m.vertex_areas[static_cast<std::size_t>(grid.original_index(k))];
+    grid.ForEach([&](std::size_t k, const std::vector<int>& neighbours) {
+      double variation = 0, area = 0;
+      const bool ok = NeighbourhoodVariation(grid.sorted_points(), weights, grid.sorted_points()[k], neighbours,
+                                             &variation, &area);
+      record(static_cast<std::size_t>(grid.original_index(k)), ok, variation, area);
+      progress.Advance();
+    });
+  } else {
+    const geometry::PointIndex index(p);
+    core::ParallelFor(0, static_cast<std::int64_t>(p.size()), [&](std::int64_t v) {
+      thread_local std::vector<int> neighbours;
+      index.Radius(p[v], radius, &neighbours, geometry::PointIndex::Order::kAny);
+      double variation = 0, area = 0;
+      const bool ok = NeighbourhoodVariation(p, m.vertex_areas, p[v], neighbours, &variation, &area);
+      record(static_cast<std::size_t>(v), ok, variation, area);
+      progress.Advance();
+    });
+  }
   progress.Finish();
   for (char s : is_sparse) *sparse += s;
   return out;
