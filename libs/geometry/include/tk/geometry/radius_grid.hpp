@@ -2,9 +2,9 @@
 // the same radius (surface variation, normals over a radius). The points are bucketed in cubic
 // cells of half the radius and sorted cell by cell; a point's candidates are the points of the
 // 5 x 5 x 5 cells about its own, contiguous runs of the sorted order, so the candidates of a cell
-// are read once for all its points and from consecutive memory. On a surface that is 2 candidate
-// distances per neighbour found, against a kd-tree walk per point: about 3x faster than one
-// PointIndex::Radius a point on the clouds of the curvature benchmark (docs/curvature.md).
+// are read once for all its points and from consecutive memory. On a surface that is about 2
+// candidate distances per neighbour found, against a kd-tree walk per point (docs/curvature.md
+// has the measured effect on surface variation).
 //
 // Work in the grid's sorted order: sorted_points()[k] is the point `original_index(k)`; a visit
 // gets k and its neighbours as sorted positions, so per-point data the caller permutes once into
