@@ -15,10 +15,13 @@
 #include "file_reader_targets.hpp"
 
 #include <stdexcept>
+#include <nlohmann/json.hpp>
+
 #include "tk/blasting/blast_design.hpp"
 #include "tk/blasting/blast_rules.hpp"
 #include "tk/core/cli.hpp"
 #include "tk/fusion/rig.hpp"
+#include "tk/fusion/twin.hpp"
 #include "tk/io/camera_yaml.hpp"
 #include "tk/io/colmap_model.hpp"
 #include "tk/io/gltf.hpp"
@@ -203,6 +206,20 @@ void RunFileReaderTarget(const std::string& target, const std::uint8_t* data, st
   if (target == "segment_model") {
     WriteFile(ScratchDir() / "model.json", data, size);
     tk::segmentation::ReadSegmentModel(ScratchDir());
+    return;
+  }
+  if (target == "twin_orthoview") {
+    // twin's reading of an orthoview folder: orthoview.json and the five views' images it names
+    // (bytes only: twin embeds them undecoded).
+    const fs::path dir = ScratchDir() / "ortho";
+    fs::create_directories(dir);
+    static const std::string kPng = "\x89PNG\r\n\x1a\n";
+    for (const char* view : {"face", "roof", "floor", "left", "right"}) {
+      WriteFile(dir / (std::string(view) + ".png"), reinterpret_cast<const std::uint8_t*>(kPng.data()), kPng.size());
+    }
+    WriteFile(dir / "orthoview.json", data, size);
+    nlohmann::json summary;
+    tk::fusion::BuildTwin({dir, {}}, &summary);
     return;
   }
   throw std::invalid_argument("no fuzz target " + target);

@@ -15,7 +15,7 @@ namespace tk::fuzz {
 inline const std::vector<std::string>& FileReaderTargets() {
   static const std::vector<std::string> names = {
       "colmap_text", "colmap_binary", "camera", "config", "design_polyline", "design_json",
-      "alignment", "blast_design", "blast_rules", "rig", "glb", "traces", "sfm_markers", "segment_model"};
+      "alignment", "blast_design", "blast_rules", "rig", "glb", "traces", "sfm_markers", "segment_model", "twin_orthoview"};
   return names;
 }
 

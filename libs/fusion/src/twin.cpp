@@ -57,7 +57,14 @@ io::GltfScene BuildTwin(const TwinInputs& in, nlohmann::json* summary) {
       m.normals.assign(4, n);
       m.indices = {0, 1, 2, 0, 2, 3};
       m.texture = static_cast<int>(scene.textures_png.size());
-      scene.textures_png.push_back(io::ReadFileBytes(in.orthoview_dir / v.at("file").get<std::string>()));
+      // The view's image: a file of the orthoview folder, never a path elsewhere (nor a device).
+      const std::string file = v.at("file").get<std::string>();
+      const std::filesystem::path image = in.orthoview_dir / file;
+      if (file.empty() || std::filesystem::path(file).has_parent_path() || !std::filesystem::is_regular_file(image)) {
+        throw Error(ortho_json.string() + ": view '" + name + "' names the image '" + file +
+                    "', which is not a file in " + in.orthoview_dir.string());
+      }
+      scene.textures_png.push_back(io::ReadFileBytes(image));
       scene.meshes.push_back(std::move(m));
     } catch (const nlohmann::json::exception& e) {
       throw Error(ortho_json.string() + ": view '" + name + "' is missing or malformed (" + e.what() + ")");
