@@ -19,7 +19,7 @@ endforeach()
 
 # The other readers of a user's files: one driver per target of tk_fuzz_targets
 # (file_reader_targets.cpp, built in tests/fuzz, where a test replays the seeds and regressions).
-foreach(name colmap_text colmap_binary camera config design_polyline design_json alignment
+foreach(name colmap_text colmap_binary colmap_database camera config design_polyline design_json alignment
              blast_design blast_rules rig glb traces sfm_markers segment_model twin_orthoview)
   add_executable(fuzz_${name} file_reader_fuzzer.cpp)
   target_compile_definitions(fuzz_${name} PRIVATE TK_FUZZ_TARGET_NAME="${name}")

@@ -14,6 +14,8 @@
 
 #include "file_reader_targets.hpp"
 
+#include "colmap_database_target.hpp"
+
 #include <stdexcept>
 #include <nlohmann/json.hpp>
 
@@ -95,6 +97,10 @@ void RunFileReaderTarget(const std::string& target, const std::uint8_t* data, st
   if (target == "colmap_binary") {
     WriteParts(SplitFiles(data, size, 3), {"cameras.bin", "images.bin", "points3D.bin"});
     tk::io::ReadColmapModel(ScratchDir(), tk::io::ColmapFormat::kBinary);
+    return;
+  }
+  if (target == "colmap_database") {
+    RunColmapDatabaseTarget(ScratchDir() / "database.db", data, size);
     return;
   }
   if (target == "camera") {

@@ -14,7 +14,7 @@ namespace tk::fuzz {
 // The targets' names, as scripts/fuzz and fuzz/seeds/<name>/ spell them.
 inline const std::vector<std::string>& FileReaderTargets() {
   static const std::vector<std::string> names = {
-      "colmap_text", "colmap_binary", "camera", "config", "design_polyline", "design_json",
+      "colmap_text", "colmap_binary", "colmap_database", "camera", "config", "design_polyline", "design_json",
       "alignment", "blast_design", "blast_rules", "rig", "glb", "traces", "sfm_markers", "segment_model", "twin_orthoview"};
   return names;
 }
