@@ -3,6 +3,7 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <cstdio>
 
 #include <Eigen/Geometry>
@@ -74,6 +75,42 @@ TEST(Poisson, SphereIsAccurateClosedAndManifold) {
     EXPECT_LE(l.final_residual, o.tolerance * l.initial_residual * 1.0000001 + 1e-300)
         << "depth " << l.depth;
   }
+}
+
+TEST(Poisson, FinestDepthFollowsTheSamplingDensity) {
+  core::SetThreadCount(2);
+  // 5000 samples on the unit sphere: sigma = 5000 / (4 pi) per unit area. On a uniformly
+  // sampled surface the kernel density of a sample is ~0.55 sigma h^2 at a kernel cell h, so the
+  // normals are splatted at depth log4(0.55 sigma S^2 / samples_per_node) for a cube of side S,
+  // 4.7 here: the tree stops at depth 5 whatever finer depth is asked for.
+  const Cloud c = testing::Sphere(5000, 3);
+  PoissonOptions o;
+  o.depth = 9;
+  const PoissonResult fine = ReconstructPoisson(c.points, c.normals, o, nullptr);
+  const double sigma = 5000 / (4 * M_PI);
+  const double splat = std::log(0.55 * sigma * fine.cube_side * fine.cube_side / o.samples_per_node) / std::log(4.0);
+  ASSERT_GT(splat, 4.5);
+  ASSERT_LT(splat, 5.0);
+  EXPECT_EQ(fine.depth, 5);
+  EXPECT_EQ(fine.levels.size(), 4u);  // depths 2..5
+  EXPECT_DOUBLE_EQ(fine.finest_cell, fine.cube_side / 32);
+  // The same mesh as asking for depth 5 (the samples are in the same order).
+  o.depth = 5;
+  const PoissonResult at5 = ReconstructPoisson(c.points, c.normals, o, nullptr);
+  EXPECT_EQ(at5.depth, 5);
+  ASSERT_EQ(fine.mesh.faces, at5.mesh.faces);
+  ASSERT_EQ(fine.mesh.vertices.positions, at5.mesh.vertices.positions);
+  const Errors e = Measure(fine.mesh, testing::SphereDistance, [](const Eigen::Vector3d&) { return true; });
+  EXPECT_LT(e.mean, kMeanErrorCells * fine.finest_cell);
+  EXPECT_LT(e.max, kMaxErrorCells * fine.finest_cell);
+  const MeshCheck m = CheckMesh(fine.mesh);
+  EXPECT_TRUE(m.watertight);
+  EXPECT_TRUE(m.manifold);
+  EXPECT_EQ(m.euler_characteristic, 2);
+  // A depth the data support is kept: 20000 samples splat at 5.7, so depth 6 stays.
+  const Cloud dense = testing::Sphere(20000, 1);
+  o.depth = 6;
+  EXPECT_EQ(ReconstructPoisson(dense.points, dense.normals, o, nullptr).depth, 6);
 }
 
 TEST(Poisson, BumpyHeightFieldIsAccurate) {

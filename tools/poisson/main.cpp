@@ -48,7 +48,8 @@ int main(int argc, char** argv) {
     cli.add_option("-o,--output", output,
                    "Output mesh PLY (binary little-endian): vertices with `density`, faces");
     cli.add_option("--depth", options.poisson.depth,
-                   "Finest octree depth: the bounding cube is split into 2^depth cells per axis")
+                   "Finest octree depth, at most: the bounding cube is split into 2^depth cells per "
+                   "axis, or fewer where the samples are too sparse for it (docs/poisson.md)")
         ->capture_default_str();
     cli.add_option("--samples-per-node", options.poisson.samples_per_node,
                    "Normals are splatted at the depth where about this many samples fall in a "
@@ -138,6 +139,11 @@ int main(int argc, char** argv) {
     results["peak_rss_mb"] = PeakRssMb();
     app.report().results() = results;
     app.FinishReport();
+    if (run.result.depth < options.poisson.depth) {
+      tk::core::LogInfo("depth " + std::to_string(run.result.depth) + " instead of " +
+                        std::to_string(options.poisson.depth) +
+                        ": the samples are too sparse for a finer one (--samples-per-node)");
+    }
     tk::core::LogInfo(std::to_string(run.result.mesh.vertices.size()) + " vertices, " +
                       std::to_string(run.result.mesh.faces.size()) + " faces");
     return 0;

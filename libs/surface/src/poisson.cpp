@@ -245,7 +245,43 @@ struct Sample {
   Eigen::Vector3d u;  // in the unit cube
   Eigen::Vector3d n;
   std::uint64_t morton;
+  std::uint32_t index;  // in the input: ties of equal Morton codes keep the input order
 };
+
+// Morton code of the cell of u at `bits` depth (x, y, z interleaved, x highest).
+std::uint64_t MortonCode(const Eigen::Vector3d& u, int bits) {
+  const int n = 1 << bits;
+  int c[3];
+  for (int a = 0; a < 3; ++a) c[a] = std::clamp(static_cast<int>(std::floor(u[a] * n)), 0, n - 1);
+  std::uint64_t m = 0;
+  for (int b = bits - 1; b >= 0; --b) {
+    m = (m << 3) | (static_cast<std::uint64_t>((c[0] >> b) & 1) << 2) |
+        (static_cast<std::uint64_t>((c[1] >> b) & 1) << 1) | static_cast<std::uint64_t>((c[2] >> b) & 1);
+  }
+  return m;
+}
+
+void SortSamples(std::vector<Sample>* samples) {
+  std::sort(samples->begin(), samples->end(), [](const Sample& a, const Sample& b) {
+    return a.morton != b.morton ? a.morton < b.morton : a.index < b.index;
+  });
+}
+
+// The 1D basis of depth d under the boundary condition (free: one function past each end).
+Basis1D MakeBasis(int d, BoundaryType boundary) {
+  Basis1D b;
+  b.n = 1 << d;
+  if (boundary == BoundaryType::kFree) {
+    b.lo = -1;
+    b.hi = b.n;
+    b.sign = 0;
+  } else {
+    b.lo = 0;
+    b.hi = b.n - 1;
+    b.sign = boundary == BoundaryType::kNeumann ? 1.0 : -1.0;
+  }
+  return b;
+}
 
 // Per-point basis values of the 3 nodes around the point's cell along each axis.
 struct PointBasis {
@@ -404,6 +440,14 @@ struct KeySet {
   KeyMap index;
 };
 
+struct DensityGrid {
+  Basis1D plain;  // the kernel depth's basis without reflection
+  KeyMap index;
+  std::vector<double> values;
+};
+DensityGrid SplatDensity(const std::vector<Sample>& samples, int finest, int kd, const Basis1D& basis);
+double DensityOf(const DensityGrid& g, const Eigen::Vector3d& u);
+
 // Parents of each fine index along one axis with their weights (children of I are 2I-1+k,
 // k = 0..3, folded back into the range by the reflection of the basis, or dropped when free).
 std::vector<std::vector<std::pair<int, double>>> ParentLists(const Basis1D& coarse,
@@ -469,6 +513,8 @@ class Solver {
   void BuildLevels();
   void BuildTables(Level* L, const Level* parent);
   void BuildReps(Level* L);
+  int DataDepth() const;
+  double SplatDepth(double rho, int kernel_depth) const;
   void EstimateDensity();
   void SplatNormals();
   void Divergence();
@@ -490,7 +536,7 @@ class Solver {
   double cube_side_ = 1;
   int d0_ = 2, depth_ = 8, kernel_depth_ = 6;
   std::vector<Level> levels_;  // levels_[d - d0_]
-  std::vector<double> density_grid_;  // on the kernel level's nodes
+  DensityGrid density_;  // the kernel-depth density splat
   double area_ = 0;
   double density_scale_ = 1, median_density_ = 0;
 };
@@ -515,8 +561,6 @@ void Solver::Setup(const std::vector<Eigen::Vector3d>& points,
   cube_min_ = 0.5 * (lo + hi) - Eigen::Vector3d::Constant(0.5 * cube_side_);
   depth_ = opt_.depth;
   d0_ = std::min(2, depth_);
-  kernel_depth_ = std::max(d0_, depth_ - 2);
-  const int bits = depth_;
   samples_.resize(points.size());
   std::size_t zero_normals = 0;
   core::ParallelFor(0, static_cast<std::int64_t>(points.size()), [&](std::int64_t i) {
@@ -525,21 +569,50 @@ void Solver::Setup(const std::vector<Eigen::Vector3d>& points,
     Eigen::Vector3d n = normals[static_cast<std::size_t>(i)].cast<double>();
     const double len = n.norm();
     s.n = len > 0 ? Eigen::Vector3d(n / len) : Eigen::Vector3d::Zero();
-    std::uint64_t m = 0;
-    const int N = 1 << bits;
-    int c[3];
-    for (int a = 0; a < 3; ++a) c[a] = std::clamp(static_cast<int>(std::floor(s.u[a] * N)), 0, N - 1);
-    for (int b = bits - 1; b >= 0; --b) {
-      m = (m << 3) | (static_cast<std::uint64_t>((c[0] >> b) & 1) << 2) |
-          (static_cast<std::uint64_t>((c[1] >> b) & 1) << 1) |
-          static_cast<std::uint64_t>((c[2] >> b) & 1);
-    }
-    s.morton = m;
+    s.morton = MortonCode(s.u, depth_);
+    s.index = static_cast<std::uint32_t>(i);
   });
   for (const auto& s : samples_) zero_normals += s.n.squaredNorm() == 0;
   if (zero_normals == samples_.size()) throw Error("every normal is zero");
-  std::stable_sort(samples_.begin(), samples_.end(),
-                   [](const Sample& a, const Sample& b) { return a.morton < b.morton; });
+  SortSamples(&samples_);
+  // The finest depth follows the sampling density. The density is estimated again at each
+  // coarser depth until the depth holds: a kernel cell of the requested depth may hold a sample
+  // or two, too few for a stable estimate. The fixed point is a depth D whose own estimate gives
+  // D, and the samples are in the order of a run at --depth D, so it gives the same bytes.
+  for (int d = DataDepth(); d < depth_; d = DataDepth()) {
+    const int shift = 3 * (depth_ - d);
+    for (auto& s : samples_) s.morton >>= shift;
+    depth_ = d;
+    SortSamples(&samples_);
+  }
+  kernel_depth_ = std::max(d0_, depth_ - 2);
+}
+
+// Splat depth of a sample of kernel density rho: samples per node at depth d ~ rho /
+// 4^(d - kernel depth) on a surface, so d = kernel + log4(rho / samples_per_node)
+// ([poisson] §4.3); unclamped.
+double Solver::SplatDepth(double rho, int kernel_depth) const {
+  return rho > 0 ? kernel_depth + std::log(rho / opt_.samples_per_node) / std::log(4.0)
+                 : static_cast<double>(d0_);
+}
+
+// The finest depth the data support, at most the current one: the depth at which the samples'
+// normals would be splatted, at the 90th percentile of the samples (rounded up). PoissonRecon keeps a
+// node only where splatted normal data reach it, so its tree stops refining where samples are
+// too sparse for the depth; this is one depth for the whole tree, and the percentile instead of
+// the maximum keeps the fluctuations of the density estimate (a kernel cell may hold one or two
+// samples at the requested depth) from deciding it.
+int Solver::DataDepth() const {
+  const int kd = std::max(d0_, depth_ - 2);
+  const DensityGrid g = SplatDensity(samples_, depth_, kd, MakeBasis(kd, opt_.boundary));
+  std::vector<double> ds(samples_.size());
+  core::ParallelFor(0, static_cast<std::int64_t>(samples_.size()), [&](std::int64_t t) {
+    ds[static_cast<std::size_t>(t)] = SplatDepth(DensityOf(g, samples_[static_cast<std::size_t>(t)].u), kd);
+  });
+  const auto q = static_cast<std::ptrdiff_t>(0.9 * static_cast<double>(ds.size() - 1));
+  std::nth_element(ds.begin(), ds.begin() + q, ds.end());
+  const int d = static_cast<int>(std::ceil(ds[static_cast<std::size_t>(q)]));
+  return std::clamp(d, d0_, depth_);
 }
 
 // Cell key of sample s at depth d (from the finest-depth Morton code).
@@ -555,6 +628,74 @@ inline void SampleCell(const Sample& s, int d, int finest, int* x, int* y, int* 
   *x = c[0];
   *y = c[1];
   *z = c[2];
+}
+
+// The kernel-depth density splat: every sample splatted with plain (unreflected) B-splines on
+// the nodes within one cell of its cell (the only nodes it reaches), clipped to the basis range.
+DensityGrid SplatDensity(const std::vector<Sample>& samples, int finest, int kd, const Basis1D& basis) {
+  DensityGrid g;
+  g.plain = basis;
+  g.plain.sign = 0;
+  // Per-cell sample ranges (Morton order keeps a cell's samples contiguous).
+  const int shift = 3 * (finest - kd);
+  std::vector<std::size_t> begin;
+  std::vector<Key> cell_keys;
+  for (std::size_t a = 0; a < samples.size(); ++a) {
+    if (a == 0 || (samples[a].morton >> shift) != (samples[a - 1].morton >> shift)) {
+      int x, y, z;
+      SampleCell(samples[a], kd, finest, &x, &y, &z);
+      begin.push_back(a);
+      cell_keys.push_back(PackKey(x, y, z));
+    }
+  }
+  begin.push_back(samples.size());
+  KeyMap cells;
+  cells.Reserve(cell_keys.size());
+  for (std::size_t c = 0; c < cell_keys.size(); ++c) cells.Insert(cell_keys[c], static_cast<std::int32_t>(c));
+  std::vector<Key> sorted = cell_keys;
+  std::sort(sorted.begin(), sorted.end());
+  const std::vector<Key> nodes = Dilate(sorted, 1, basis.lo, basis.hi);
+  g.index.BuildFromSorted(nodes);
+  g.values.assign(nodes.size(), 0.0);
+  const Basis1D& plain = g.plain;
+  core::ParallelFor(0, static_cast<std::int64_t>(nodes.size()), [&](std::int64_t t) {
+    int x, y, z;
+    UnpackKey(nodes[static_cast<std::size_t>(t)], &x, &y, &z);
+    double sum = 0;
+    for (int dx = -1; dx <= 1; ++dx)
+      for (int dy = -1; dy <= 1; ++dy)
+        for (int dz = -1; dz <= 1; ++dz) {
+          const int c = cells.Find(PackKey(x + dx, y + dy, z + dz));
+          if (c < 0) continue;
+          for (std::size_t s = begin[static_cast<std::size_t>(c)]; s < begin[static_cast<std::size_t>(c) + 1]; ++s) {
+            const auto& u = samples[s].u;
+            sum += plain.Value(x, u[0]) * plain.Value(y, u[1]) * plain.Value(z, u[2]);
+          }
+        }
+    g.values[static_cast<std::size_t>(t)] = sum;
+  });
+  return g;
+}
+
+double DensityOf(const DensityGrid& g, const Eigen::Vector3d& u) {
+  const Basis1D& plain = g.plain;
+  int c[3];
+  for (int a = 0; a < 3; ++a) c[a] = std::clamp(static_cast<int>(std::floor(u[a] * plain.n)), 0, plain.n - 1);
+  double sum = 0;
+  for (int dx = -1; dx <= 1; ++dx) {
+    const double wx = Beta(u[0] * plain.n - (c[0] + dx) - 0.5);
+    if (wx == 0) continue;
+    for (int dy = -1; dy <= 1; ++dy) {
+      const double wy = Beta(u[1] * plain.n - (c[1] + dy) - 0.5);
+      if (wy == 0) continue;
+      for (int dz = -1; dz <= 1; ++dz) {
+        const int i = g.index.Find(PackKey(c[0] + dx, c[1] + dy, c[2] + dz));
+        if (i < 0) continue;
+        sum += wx * wy * Beta(u[2] * plain.n - (c[2] + dz) - 0.5) * g.values[static_cast<std::size_t>(i)];
+      }
+    }
+  }
+  return sum;
 }
 
 void Solver::BuildTables(Level* L, const Level* parent) {
@@ -597,16 +738,7 @@ void Solver::BuildLevels() {
   for (int d = d0_; d <= depth_; ++d) {
     Level& L = levels_[static_cast<std::size_t>(d - d0_)];
     L.depth = d;
-    L.basis.n = 1 << d;
-    if (opt_.boundary == BoundaryType::kFree) {
-      L.basis.lo = -1;
-      L.basis.hi = L.basis.n;
-      L.basis.sign = 0;
-    } else {
-      L.basis.lo = 0;
-      L.basis.hi = L.basis.n - 1;
-      L.basis.sign = opt_.boundary == BoundaryType::kNeumann ? 1.0 : -1.0;
-    }
+    L.basis = MakeBasis(d, opt_.boundary);
     std::vector<Key> cells;
     cells.reserve(samples_.size());
     for (const auto& s : samples_) {
@@ -675,44 +807,9 @@ inline double NodeWeight(const PointBasis& pb, int x, int y, int z) {
 }
 
 void Solver::EstimateDensity() {
-  // Splat one per sample with the B-spline weights at the kernel depth (gathered per node), then
-  // evaluate the splatted field at each sample: ~samples per kernel node ([poisson] §4.3).
-  Level& K = levels_[static_cast<std::size_t>(kernel_depth_ - d0_)];
-  Basis1D plain = K.basis;
-  plain.sign = 0;  // a plain B-spline density, no reflection
-  // Per-cell sample ranges at the kernel depth.
-  const int shift = 3 * (depth_ - kernel_depth_);
-  std::vector<std::size_t> begin;
-  std::vector<Key> cell_keys;
-  for (std::size_t a = 0; a < samples_.size(); ++a) {
-    if (a == 0 || (samples_[a].morton >> shift) != (samples_[a - 1].morton >> shift)) {
-      int x, y, z;
-      SampleCell(samples_[a], kernel_depth_, depth_, &x, &y, &z);
-      begin.push_back(a);
-      cell_keys.push_back(PackKey(x, y, z));
-    }
-  }
-  begin.push_back(samples_.size());
-  KeyMap cells;
-  cells.Reserve(cell_keys.size());
-  for (std::size_t c = 0; c < cell_keys.size(); ++c) cells.Insert(cell_keys[c], static_cast<std::int32_t>(c));
-  density_grid_.assign(K.size(), 0.0);
-  core::ParallelFor(0, static_cast<std::int64_t>(K.size()), [&](std::int64_t t) {
-    int x, y, z;
-    UnpackKey(K.keys[static_cast<std::size_t>(t)], &x, &y, &z);
-    double sum = 0;
-    for (int dx = -1; dx <= 1; ++dx)
-      for (int dy = -1; dy <= 1; ++dy)
-        for (int dz = -1; dz <= 1; ++dz) {
-          const int c = cells.Find(PackKey(x + dx, y + dy, z + dz));
-          if (c < 0) continue;
-          for (std::size_t s = begin[static_cast<std::size_t>(c)]; s < begin[static_cast<std::size_t>(c) + 1]; ++s) {
-            const auto& u = samples_[s].u;
-            sum += plain.Value(x, u[0]) * plain.Value(y, u[1]) * plain.Value(z, u[2]);
-          }
-        }
-    density_grid_[static_cast<std::size_t>(t)] = sum;
-  });
+  // Splat one per sample with the B-spline weights at the kernel depth, then evaluate the
+  // splatted field at each sample: ~samples per kernel node ([poisson] §4.3).
+  density_ = SplatDensity(samples_, depth_, kernel_depth_, MakeBasis(kernel_depth_, opt_.boundary));
   sample_density_.resize(samples_.size());
   sample_area_.resize(samples_.size());
   // The two-step kernel sum_j B_j(p) B_j(q) integrates over a plane to ~0.55 h^2 (between 0.5
@@ -732,28 +829,7 @@ void Solver::EstimateDensity() {
   median_density_ = sorted[sorted.size() / 2] * density_scale_;
 }
 
-double Solver::DensityAt(const Eigen::Vector3d& u) const {
-  const Level& K = levels_[static_cast<std::size_t>(kernel_depth_ - d0_)];
-  Basis1D plain = K.basis;
-  plain.sign = 0;
-  int c[3];
-  for (int a = 0; a < 3; ++a) c[a] = std::clamp(static_cast<int>(std::floor(u[a] * plain.n)), 0, plain.n - 1);
-  double sum = 0;
-  for (int dx = -1; dx <= 1; ++dx) {
-    const double wx = Beta(u[0] * plain.n - (c[0] + dx) - 0.5);
-    if (wx == 0) continue;
-    for (int dy = -1; dy <= 1; ++dy) {
-      const double wy = Beta(u[1] * plain.n - (c[1] + dy) - 0.5);
-      if (wy == 0) continue;
-      for (int dz = -1; dz <= 1; ++dz) {
-        const int i = K.index.Find(PackKey(c[0] + dx, c[1] + dy, c[2] + dz));
-        if (i < 0) continue;
-        sum += wx * wy * Beta(u[2] * plain.n - (c[2] + dz) - 0.5) * density_grid_[static_cast<std::size_t>(i)];
-      }
-    }
-  }
-  return sum;
-}
+double Solver::DensityAt(const Eigen::Vector3d& u) const { return DensityOf(density_, u); }
 
 void Solver::SplatNormals() {
   // Splat depth per sample: samples per node at depth d ~ density / 4^(d - kernel depth)
@@ -762,9 +838,7 @@ void Solver::SplatNormals() {
   std::vector<int> lo_depth(samples_.size());
   std::vector<double> frac(samples_.size());
   for (std::size_t s = 0; s < samples_.size(); ++s) {
-    const double rho = sample_density_[s];
-    double ds = rho > 0 ? kernel_depth_ + std::log(rho / opt_.samples_per_node) / std::log(4.0)
-                        : static_cast<double>(d0_);
+    double ds = SplatDepth(sample_density_[s], kernel_depth_);
     ds = std::clamp(ds, static_cast<double>(d0_), static_cast<double>(depth_));
     lo_depth[s] = std::min(static_cast<int>(std::floor(ds)), depth_);
     frac[s] = lo_depth[s] == depth_ ? 0.0 : ds - lo_depth[s];
@@ -1383,6 +1457,7 @@ PoissonResult Solver::Run() {
   result.cube_side = cube_side_;
   result.cube_min = cube_min_;
   result.finest_cell = cube_side_ / (1 << depth_);
+  result.depth = depth_;
   result.kernel_depth = kernel_depth_;
   result.sample_density_median = median_density_;
   return result;

@@ -197,6 +197,8 @@ nlohmann::json PoissonResultsJson(const PoissonRun& run, const PoissonRunOptions
   j["faces"] = r.mesh.faces.size();
   j["iso_value"] = r.iso_value;
   j["cube_side"] = r.cube_side;
+  j["depth"] = r.depth;
+  j["depth_requested"] = options.poisson.depth;
   j["finest_cell"] = r.finest_cell;
   j["kernel_depth"] = r.kernel_depth;
   j["sample_density_median"] = r.sample_density_median;

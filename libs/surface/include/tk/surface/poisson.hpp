@@ -4,7 +4,10 @@
 // The indicator function chi of the solid is written as a sum of degree-2 (tri-quadratic)
 // B-splines over an adaptive octree of the bounding cube (scaled by `scale` about the cloud's
 // centre): at every depth d the nodes are the cells within a few cells of a sample's cell, so
-// the octree is complete down to `depth` around the samples only. chi minimises
+// the octree is complete down to its finest depth around the samples only. The finest depth is
+// `depth` or less: the depth at which the samples' normals are splatted (below), at the 90th
+// percentile of the samples and rounded up, so the tree stops where the samples are too sparse
+// for `depth` (PoissonRecon's tree stops refining where no splatted normal reaches). chi minimises
 //   int |grad chi - V|^2 + alpha * 2^d * (Area / N) * sum_s chi(p_s)^2            ([screened-poisson] eq. 3)
 // where V is the normal field splatted from the samples at an adaptive depth chosen from the
 // sampling density so that about `samples_per_node` samples fall in a node ([poisson] §4.3), and the
@@ -44,7 +47,8 @@ const char* BoundaryTypeName(BoundaryType type);
 BoundaryType BoundaryTypeFromName(const std::string& name);  // throws tk::UsageError
 
 struct PoissonOptions {
-  int depth = 8;                  // finest octree depth: the cube is split in 2^depth cells
+  int depth = 8;                  // finest octree depth, at most: the cube is split in 2^depth
+                                  // cells, or fewer where the samples are too sparse (see above)
   double samples_per_node = 1.5;  // splat depth so that about this many samples fall in a node
   double point_weight = 4.0;      // alpha of the screening term (0 = unscreened Poisson)
   BoundaryType boundary = BoundaryType::kNeumann;
@@ -80,6 +84,7 @@ struct PoissonResult {
   double iso_value = 0;
   double cube_side = 0;                   // in input units
   Eigen::Vector3d cube_min = Eigen::Vector3d::Zero();
+  int depth = 0;                          // finest depth used: --depth or less (see above)
   double finest_cell = 0;                 // cube_side / 2^depth
   int kernel_depth = 0;
   double sample_density_median = 0;       // the density at the samples, median (per unit area)
