@@ -79,18 +79,19 @@ TEST(Poisson, SphereIsAccurateClosedAndManifold) {
 
 TEST(Poisson, FinestDepthFollowsTheSamplingDensity) {
   core::SetThreadCount(2);
-  // 5000 samples on the unit sphere: sigma = 5000 / (4 pi) per unit area. On a uniformly
+  // 3000 samples on the unit sphere: sigma = 3000 / (4 pi) per unit area. On a uniformly
   // sampled surface the kernel density of a sample is ~0.55 sigma h^2 at a kernel cell h, so the
   // normals are splatted at depth log4(0.55 sigma S^2 / samples_per_node) for a cube of side S,
-  // 4.7 here: the tree stops at depth 5 whatever finer depth is asked for.
-  const Cloud c = testing::Sphere(5000, 3);
+  // 4.4 here (the deepest sample up to half a depth more, by the fluctuation of the random
+  // sampling): the tree stops at depth 5 whatever finer depth is asked for.
+  const Cloud c = testing::Sphere(3000, 3);
   PoissonOptions o;
   o.depth = 9;
   const PoissonResult fine = ReconstructPoisson(c.points, c.normals, o, nullptr);
-  const double sigma = 5000 / (4 * M_PI);
+  const double sigma = 3000 / (4 * M_PI);
   const double splat = std::log(0.55 * sigma * fine.cube_side * fine.cube_side / o.samples_per_node) / std::log(4.0);
-  ASSERT_GT(splat, 4.5);
-  ASSERT_LT(splat, 5.0);
+  ASSERT_GT(splat, 4.0);
+  ASSERT_LT(splat, 4.5);
   EXPECT_EQ(fine.depth, 5);
   EXPECT_EQ(fine.levels.size(), 4u);  // depths 2..5
   EXPECT_DOUBLE_EQ(fine.finest_cell, fine.cube_side / 32);
@@ -107,7 +108,7 @@ TEST(Poisson, FinestDepthFollowsTheSamplingDensity) {
   EXPECT_TRUE(m.watertight);
   EXPECT_TRUE(m.manifold);
   EXPECT_EQ(m.euler_characteristic, 2);
-  // A depth the data support is kept: 20000 samples splat at 5.7, so depth 6 stays.
+  // A depth the data support is kept: 20000 samples splat at 5.7 (6 when rounded up).
   const Cloud dense = testing::Sphere(20000, 1);
   o.depth = 6;
   EXPECT_EQ(ReconstructPoisson(dense.points, dense.normals, o, nullptr).depth, 6);

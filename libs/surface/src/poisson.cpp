@@ -94,7 +94,7 @@ class KeyMap {
  public:
   void Reserve(std::size_t n) {
     std::size_t cap = 16;
-    while (cap < 2 * n + 2) cap <<= 1;
+    while (3 * cap < 4 * n + 4) cap <<= 1;
     keys_.assign(cap, kNoKey);
     vals_.assign(cap, -1);
     mask_ = cap - 1;
@@ -106,7 +106,7 @@ class KeyMap {
   }
   // Inserts when absent; returns the stored value.
   std::int32_t Insert(Key k, std::int32_t v) {
-    if (2 * (size_ + 1) > keys_.size()) Grow();
+    if (4 * (size_ + 1) > 3 * keys_.size()) Grow();
     std::size_t h = Mix(k) & mask_;
     while (keys_[h] != kNoKey) {
       if (keys_[h] == k) return vals_[h];
@@ -350,24 +350,48 @@ void BuildRows(L_* L) {
   L->row_index.BuildFromSorted(L->row_keys);
 }
 
-// Sorted unique keys of `cells` dilated by r along each axis (separably), clipped to [lo, hi].
+// The key with its components rotated: (x, y, z) -> (y, z, x).
+inline Key RotateKey(Key k) {
+  int x, y, z;
+  UnpackKey(k, &x, &y, &z);
+  return PackKey(y, z, x);
+}
+
+// Sorted unique `keys` dilated by r along the last component, clipped to [lo, hi]. The keys of
+// one row (the first two components) are contiguous with the last increasing, so the dilated
+// intervals of a row merge in order and the output comes out sorted, without a sort of
+// (2r + 1) times the keys.
+std::vector<Key> DilateLast(const std::vector<Key>& keys, int r, int lo, int hi) {
+  std::vector<Key> out;
+  out.reserve(keys.size() + keys.size() / 2);
+  std::size_t i = 0;
+  while (i < keys.size()) {
+    const Key row = keys[i] >> 21;
+    int a = 0, b = -1;  // the interval being merged (empty)
+    for (; i < keys.size() && (keys[i] >> 21) == row; ++i) {
+      const int z = static_cast<int>(keys[i] & 0x1FFFFF) - kOff;
+      const int a0 = std::max(lo, z - r), a1 = std::min(hi, z + r);
+      if (b >= a && a0 <= b + 1) {
+        b = std::max(b, a1);
+        continue;
+      }
+      for (int c = a; c <= b; ++c) out.push_back((row << 21) | static_cast<Key>(c + kOff));
+      a = a0;
+      b = a1;
+    }
+    for (int c = a; c <= b; ++c) out.push_back((row << 21) | static_cast<Key>(c + kOff));
+  }
+  return out;
+}
+
+// Sorted unique keys of `cells` (sorted unique, inside [lo, hi]) dilated by r along each axis
+// (separably), clipped to [lo, hi]: z, then x and y by rotating the components so that the
+// axis is the last one.
 std::vector<Key> Dilate(std::vector<Key> cells, int r, int lo, int hi) {
   for (int axis = 0; axis < 3; ++axis) {
-    std::vector<Key> out;
-    out.reserve(cells.size() * (2 * r + 1));
-    for (Key k : cells) {
-      int c[3];
-      UnpackKey(k, &c[0], &c[1], &c[2]);
-      const int a0 = std::max(lo, c[axis] - r), a1 = std::min(hi, c[axis] + r);
-      for (int a = a0; a <= a1; ++a) {
-        int d[3] = {c[0], c[1], c[2]};
-        d[axis] = a;
-        out.push_back(PackKey(d[0], d[1], d[2]));
-      }
-    }
-    std::sort(out.begin(), out.end());
-    out.erase(std::unique(out.begin(), out.end()), out.end());
-    cells.swap(out);
+    cells = DilateLast(cells, r, lo, hi);
+    for (Key& k : cells) k = RotateKey(k);
+    std::sort(cells.begin(), cells.end());
   }
   return cells;
 }
@@ -447,6 +471,17 @@ struct DensityGrid {
 };
 DensityGrid SplatDensity(const std::vector<Sample>& samples, int finest, int kd, const Basis1D& basis);
 double DensityOf(const DensityGrid& g, const Eigen::Vector3d& u);
+
+// Index of key k in a KeySet with row tables, or -1: the row by its map, then a binary search
+// in the row (rows of a ring are short). Saves a map over every key of the ring.
+int FindInRows(const KeySet& s, Key k) {
+  const int r = s.row_index.Find(k >> 21);
+  if (r < 0) return -1;
+  const auto b = s.keys.begin() + s.row_begin[static_cast<std::size_t>(r)];
+  const auto e = s.keys.begin() + s.row_begin[static_cast<std::size_t>(r) + 1];
+  const auto it = std::lower_bound(b, e, k);
+  return it != e && *it == k ? static_cast<int>(it - s.keys.begin()) : -1;
+}
 
 // Parents of each fine index along one axis with their weights (children of I are 2I-1+k,
 // k = 0..3, folded back into the range by the reflection of the basis, or dropped when free).
@@ -577,7 +612,8 @@ void Solver::Setup(const std::vector<Eigen::Vector3d>& points,
   SortSamples(&samples_);
   // The finest depth follows the sampling density. The density is estimated again at each
   // coarser depth until the depth holds: a kernel cell of the requested depth may hold a sample
-  // or two, too few for a stable estimate. The fixed point is a depth D whose own estimate gives
+  // or two, too few for a stable estimate (it fluctuates by tens of percent, and the deepest
+  // sample decides). The fixed point is a depth D whose own estimate gives
   // D, and the samples are in the order of a run at --depth D, so it gives the same bytes.
   for (int d = DataDepth(); d < depth_; d = DataDepth()) {
     const int shift = 3 * (depth_ - d);
@@ -596,12 +632,10 @@ double Solver::SplatDepth(double rho, int kernel_depth) const {
                  : static_cast<double>(d0_);
 }
 
-// The finest depth the data support, at most the current one: the depth at which the samples'
-// normals would be splatted, at the 90th percentile of the samples (rounded up). PoissonRecon keeps a
-// node only where splatted normal data reach it, so its tree stops refining where samples are
-// too sparse for the depth; this is one depth for the whole tree, and the percentile instead of
-// the maximum keeps the fluctuations of the density estimate (a kernel cell may hold one or two
-// samples at the requested depth) from deciding it.
+// The finest depth the data support, at most the current one: the deepest depth at which a
+// sample's normal is splatted (rounded up). PoissonRecon keeps a node only where splatted
+// normal data reach it, so its tree stops refining where the samples are too sparse for the
+// depth; here that is one depth for the whole tree.
 int Solver::DataDepth() const {
   const int kd = std::max(d0_, depth_ - 2);
   const DensityGrid g = SplatDensity(samples_, depth_, kd, MakeBasis(kd, opt_.boundary));
@@ -609,10 +643,8 @@ int Solver::DataDepth() const {
   core::ParallelFor(0, static_cast<std::int64_t>(samples_.size()), [&](std::int64_t t) {
     ds[static_cast<std::size_t>(t)] = SplatDepth(DensityOf(g, samples_[static_cast<std::size_t>(t)].u), kd);
   });
-  const auto q = static_cast<std::ptrdiff_t>(0.9 * static_cast<double>(ds.size() - 1));
-  std::nth_element(ds.begin(), ds.begin() + q, ds.end());
-  const int d = static_cast<int>(std::ceil(ds[static_cast<std::size_t>(q)]));
-  return std::clamp(d, d0_, depth_);
+  const double deepest = *std::max_element(ds.begin(), ds.end());
+  return std::clamp(static_cast<int>(std::ceil(deepest)), d0_, depth_);
 }
 
 // Cell key of sample s at depth d (from the finest-depth Morton code).
@@ -897,9 +929,8 @@ void Solver::Divergence() {
   const int count = static_cast<int>(levels_.size());
   for (auto& L : levels_) L.b.assign(L.size(), 0.0);
   // Fine to coarse: E_d = <grad B_d, V_{>= d}> on rings around the splatted samples.
-  std::vector<Key> fine_keys;
+  KeySet fine;  // the ring of the finer depth, and E on it
   std::vector<double> fine_E;
-  KeyMap fine_index;
   int fine_depth = -1;
   int top = count - 1;  // the finest depth with splats
   while (top >= 0 && levels_[static_cast<std::size_t>(top)].splats == 0) --top;
@@ -908,7 +939,7 @@ void Solver::Divergence() {
     // Ring: nodes within 3 of the cells of samples splatted at this depth or finer.
     std::vector<Key> cells;
     if (fine_depth >= 0) {
-      for (Key k : fine_keys) {
+      for (Key k : fine.keys) {
         int x, y, z;
         UnpackKey(k, &x, &y, &z);
         cells.push_back(PackKey(std::clamp(FloorHalf(x), L.basis.lo, L.basis.hi),
@@ -930,19 +961,19 @@ void Solver::Divergence() {
       cells.erase(std::unique(cells.begin(), cells.end()), cells.end());
     }
     if (fine_depth >= 0) cells = Dilate(cells, 1, L.basis.lo, L.basis.hi);
-    std::vector<double> E(cells.size(), 0.0);
+    KeySet ring;
+    ring.keys.swap(cells);
+    BuildRows(&ring);
+    std::vector<double> E(ring.keys.size(), 0.0);
     if (!L.V.empty()) {
-      KeySet ring;
-      ring.keys = cells;
-      BuildRows(&ring);
       SweepStencil(ring, L, [&](int a, int q, int dx, int dy, int dz, int x, int y, int z) {
         E[static_cast<std::size_t>(a)] += DivergenceOf(
             TablesAt(L.same, L.basis.lo, x, y, z, dx + 2, dy + 2, dz + 2), L.V[static_cast<std::size_t>(q)]);
       });
     }
-    core::ParallelFor(0, static_cast<std::int64_t>(cells.size()), [&](std::int64_t t) {
+    core::ParallelFor(0, static_cast<std::int64_t>(ring.keys.size()), [&](std::int64_t t) {
       int x, y, z;
-      UnpackKey(cells[static_cast<std::size_t>(t)], &x, &y, &z);
+      UnpackKey(ring.keys[static_cast<std::size_t>(t)], &x, &y, &z);
       double sum = E[static_cast<std::size_t>(t)];
       if (fine_depth >= 0) {
         // Restriction: B_{d,I} = sum_k w_k B_{d+1, 2I-1+k} (children outside the range are
@@ -978,7 +1009,7 @@ void Solver::Divergence() {
             if (wy[bb] == 0) continue;
             for (int c = 0; c < 4; ++c) {
               if (wz[c] == 0) continue;
-              const int f = fine_index.Find(PackKey(cx[a], cy[bb], cz[c]));
+              const int f = FindInRows(fine, PackKey(cx[a], cy[bb], cz[c]));
               if (f < 0) continue;
               sum += wx[a] * wy[bb] * wz[c] * fine_E[static_cast<std::size_t>(f)];
             }
@@ -987,12 +1018,11 @@ void Solver::Divergence() {
       }
       E[static_cast<std::size_t>(t)] = sum;
     });
-    fine_keys.swap(cells);
+    fine = std::move(ring);
     fine_E.swap(E);
-    fine_index.BuildFromSorted(fine_keys);
     fine_depth = L.depth;
     core::ParallelFor(0, static_cast<std::int64_t>(L.size()), [&](std::int64_t t) {
-      const int f = fine_index.Find(L.keys[static_cast<std::size_t>(t)]);
+      const int f = FindInRows(fine, L.keys[static_cast<std::size_t>(t)]);
       if (f >= 0) L.b[static_cast<std::size_t>(t)] = fine_E[static_cast<std::size_t>(f)];
     });
   }
@@ -1437,6 +1467,13 @@ PoissonResult Solver::Run() {
     if (progress_) progress_->Advance();
   }
   if (progress_) progress_->Finish();
+  {  // The finest depth's merged points are not needed after its solve (the coarser ones are
+     // freed as each finer depth is solved).
+    Level& F = levels_.back();
+    std::vector<Rep>().swap(F.reps);
+    std::vector<std::int32_t>().swap(F.node_rep_begin);
+    std::vector<std::int32_t>().swap(F.node_reps);
+  }
   // Iso-value: mean of chi over the samples ([poisson] §4.3), summed in a fixed order.
   std::vector<double> at(samples_.size());
   core::ParallelFor(0, static_cast<std::int64_t>(samples_.size()), [&](std::int64_t i) {
