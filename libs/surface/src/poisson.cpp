@@ -1375,6 +1375,7 @@ void Solver::Extract(PoissonResult* result) {
     first = false;
     wave.swap(next);
   }
+  visited = KeyMap();  // what follows holds the mesh: free what it no longer needs
   std::sort(crossing.begin(), crossing.end());
   // Loops per cube in cube order, in parallel chunks.
   constexpr std::int64_t kChunk = 4096;
@@ -1391,6 +1392,7 @@ void Solver::Extract(PoissonResult* result) {
       CubeLoops(x, y, z, v, iso, &out);
     }
   });
+  std::vector<Key>().swap(crossing);
   std::vector<std::uint64_t> edges;
   for (const auto& l : loops)
     for (auto e : l)
@@ -1421,6 +1423,19 @@ void Solver::Extract(PoissonResult* result) {
     mesh.vertices.positions[static_cast<std::size_t>(t)] = cube_min_ + cube_side_ * u;
     density.values[static_cast<std::size_t>(t)] = DensityAt(u) * density_scale_;
   });
+  corner_index = KeyMap();
+  std::vector<double>().swap(values);
+  std::vector<std::uint64_t>().swap(edges);
+  std::size_t triangles = 0;
+  for (const auto& l : loops) {
+    std::size_t start = 0;
+    for (std::size_t i = 0; i < l.size(); ++i) {
+      if (l[i] != kNoKey) continue;
+      triangles += i - start - 2;
+      start = i + 1;
+    }
+  }
+  mesh.faces.reserve(triangles);
   for (const auto& l : loops) {
     std::size_t start = 0;
     for (std::size_t i = 0; i < l.size(); ++i) {
