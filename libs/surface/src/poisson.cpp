@@ -555,6 +555,7 @@ class Solver {
   void Divergence();
   void SolveLevel(int li, PoissonLevelStats* stats);
   void ApplyOperator(const Level& L, const std::vector<double>& u, std::vector<double>* out) const;
+  void ApplyStiffness(const Level& L, const std::vector<double>& u, std::vector<double>* out) const;
   double EvaluateAt(const Eigen::Vector3d& u) const;
   double DensityAt(const Eigen::Vector3d& u) const;
   void Extract(PoissonResult* result);
@@ -1069,16 +1070,54 @@ void GatherScreening(const Level& L, const std::vector<double>& phi, double scal
   });
 }
 
-void Solver::ApplyOperator(const Level& L, const std::vector<double>& u,
-                           std::vector<double>* out) const {
+// out = the stiffness matrix of L times u. The terms of each node come in SweepStencil's order
+// (neighbour rows by dx, dy, then z), summed in a register: the same sums as a sweep into out,
+// without a store per term; the 25 neighbour rows are found once per row.
+void Solver::ApplyStiffness(const Level& L, const std::vector<double>& u,
+                            std::vector<double>* out) const {
   out->assign(L.size(), 0.0);
   const int ilo = L.basis.lo + 2, ihi = L.basis.hi - 2;
-  SweepStencil(L, L, [&](int a, int q, int dx, int dy, int dz, int x, int y, int z) {
-    const bool inner = x >= ilo && x <= ihi && y >= ilo && y <= ihi && z >= ilo && z <= ihi;
-    const double k = inner ? L.interior[static_cast<std::size_t>((dx + 2) * 25 + (dy + 2) * 5 + dz + 2)]
-                           : Kernel3(L, x, y, z, dx, dy, dz);
-    (*out)[static_cast<std::size_t>(a)] += k * u[static_cast<std::size_t>(q)];
+  auto key_z = [&](int i) { return static_cast<int>(L.keys[static_cast<std::size_t>(i)] & 0x1FFFFF) - kOff; };
+  core::ParallelFor(0, static_cast<std::int64_t>(L.row_keys.size()), [&](std::int64_t r) {
+    const Key rk = L.row_keys[static_cast<std::size_t>(r)];
+    const int x = static_cast<int>((rk >> 21) & 0x1FFFFF) - kOff;
+    const int y = static_cast<int>(rk & 0x1FFFFF) - kOff;
+    int p[25], end[25];
+    for (int j = 0; j < 25; ++j) {
+      const int dx = j / 5 - 2, dy = j % 5 - 2;
+      p[j] = end[j] = 0;
+      if (x + dx + kOff < 0 || y + dy + kOff < 0) continue;
+      const int nr = L.row_index.Find((static_cast<Key>(x + dx + kOff) << 21) | static_cast<Key>(y + dy + kOff));
+      if (nr < 0) continue;
+      p[j] = L.row_begin[static_cast<std::size_t>(nr)];
+      end[j] = L.row_begin[static_cast<std::size_t>(nr) + 1];
+    }
+    const bool row_inner = x >= ilo && x <= ihi && y >= ilo && y <= ihi;
+    const int b1 = L.row_begin[static_cast<std::size_t>(r) + 1];
+    for (int a = L.row_begin[static_cast<std::size_t>(r)]; a < b1; ++a) {
+      const int z = key_z(a);
+      const bool inner = row_inner && z >= ilo && z <= ihi;
+      double acc = 0;
+      for (int j = 0; j < 25; ++j) {
+        int q = p[j];
+        while (q < end[j] && key_z(q) < z - 2) ++q;
+        p[j] = q;
+        for (; q < end[j]; ++q) {
+          const int dz = key_z(q) - z;
+          if (dz > 2) break;
+          const double k = inner ? L.interior[static_cast<std::size_t>(j * 5 + dz + 2)]
+                                 : Kernel3(L, x, y, z, j / 5 - 2, j % 5 - 2, dz);
+          acc += k * u[static_cast<std::size_t>(q)];
+        }
+      }
+      (*out)[static_cast<std::size_t>(a)] = acc;
+    }
   });
+}
+
+void Solver::ApplyOperator(const Level& L, const std::vector<double>& u,
+                           std::vector<double>* out) const {
+  ApplyStiffness(L, u, out);
   if (L.alpha <= 0 || L.reps.empty()) return;
   std::vector<double> phi(L.reps.size());
   core::ParallelFor(0, static_cast<std::int64_t>(L.reps.size()), [&](std::int64_t r) {
