@@ -5,9 +5,9 @@
 // B-splines over an adaptive octree of the bounding cube (scaled by `scale` about the cloud's
 // centre): at every depth d the nodes are the cells within a few cells of a sample's cell, so
 // the octree is complete down to its finest depth around the samples only. The finest depth is
-// `depth` or less: the depth at which the samples' normals are splatted (below), at the 90th
-// percentile of the samples and rounded up, so the tree stops where the samples are too sparse
-// for `depth` (PoissonRecon's tree stops refining where no splatted normal reaches). chi minimises
+// `depth` or less: the deepest depth at which a sample's normal is splatted (below), rounded up,
+// so the tree stops where the samples are too sparse for `depth` (PoissonRecon's tree stops
+// refining where no splatted normal reaches). chi minimises
 //   int |grad chi - V|^2 + alpha * 2^d * (Area / N) * sum_s chi(p_s)^2            ([screened-poisson] eq. 3)
 // where V is the normal field splatted from the samples at an adaptive depth chosen from the
 // sampling density so that about `samples_per_node` samples fall in a node ([poisson] §4.3), and the
