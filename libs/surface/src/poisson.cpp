@@ -94,7 +94,7 @@ class KeyMap {
  public:
   void Reserve(std::size_t n) {
     std::size_t cap = 16;
-    while (cap < 2 * n + 2) cap <<= 1;
+    while (3 * cap < 4 * n + 4) cap <<= 1;
     keys_.assign(cap, kNoKey);
     vals_.assign(cap, -1);
     mask_ = cap - 1;
@@ -106,7 +106,7 @@ class KeyMap {
   }
   // Inserts when absent; returns the stored value.
   std::int32_t Insert(Key k, std::int32_t v) {
-    if (2 * (size_ + 1) > keys_.size()) Grow();
+    if (4 * (size_ + 1) > 3 * keys_.size()) Grow();
     std::size_t h = Mix(k) & mask_;
     while (keys_[h] != kNoKey) {
       if (keys_[h] == k) return vals_[h];
@@ -245,7 +245,43 @@ struct Sample {
   Eigen::Vector3d u;  // in the unit cube
   Eigen::Vector3d n;
   std::uint64_t morton;
+  std::uint32_t index;  // in the input: ties of equal Morton codes keep the input order
 };
+
+// Morton code of the cell of u at `bits` depth (x, y, z interleaved, x highest).
+std::uint64_t MortonCode(const Eigen::Vector3d& u, int bits) {
+  const int n = 1 << bits;
+  int c[3];
+  for (int a = 0; a < 3; ++a) c[a] = std::clamp(static_cast<int>(std::floor(u[a] * n)), 0, n - 1);
+  std::uint64_t m = 0;
+  for (int b = bits - 1; b >= 0; --b) {
+    m = (m << 3) | (static_cast<std::uint64_t>((c[0] >> b) & 1) << 2) |
+        (static_cast<std::uint64_t>((c[1] >> b) & 1) << 1) | static_cast<std::uint64_t>((c[2] >> b) & 1);
+  }
+  return m;
+}
+
+void SortSamples(std::vector<Sample>* samples) {
+  std::sort(samples->begin(), samples->end(), [](const Sample& a, const Sample& b) {
+    return a.morton != b.morton ? a.morton < b.morton : a.index < b.index;
+  });
+}
+
+// The 1D basis of depth d under the boundary condition (free: one function past each end).
+Basis1D MakeBasis(int d, BoundaryType boundary) {
+  Basis1D b;
+  b.n = 1 << d;
+  if (boundary == BoundaryType::kFree) {
+    b.lo = -1;
+    b.hi = b.n;
+    b.sign = 0;
+  } else {
+    b.lo = 0;
+    b.hi = b.n - 1;
+    b.sign = boundary == BoundaryType::kNeumann ? 1.0 : -1.0;
+  }
+  return b;
+}
 
 // Per-point basis values of the 3 nodes around the point's cell along each axis.
 struct PointBasis {
@@ -314,24 +350,48 @@ void BuildRows(L_* L) {
   L->row_index.BuildFromSorted(L->row_keys);
 }
 
-// Sorted unique keys of `cells` dilated by r along each axis (separably), clipped to [lo, hi].
+// The key with its components rotated: (x, y, z) -> (y, z, x).
+inline Key RotateKey(Key k) {
+  int x, y, z;
+  UnpackKey(k, &x, &y, &z);
+  return PackKey(y, z, x);
+}
+
+// Sorted unique `keys` dilated by r along the last component, clipped to [lo, hi]. The keys of
+// one row (the first two components) are contiguous with the last increasing, so the dilated
+// intervals of a row merge in order and the output comes out sorted, without a sort of
+// (2r + 1) times the keys.
+std::vector<Key> DilateLast(const std::vector<Key>& keys, int r, int lo, int hi) {
+  std::vector<Key> out;
+  out.reserve(keys.size() + keys.size() / 2);
+  std::size_t i = 0;
+  while (i < keys.size()) {
+    const Key row = keys[i] >> 21;
+    int a = 0, b = -1;  // the interval being merged (empty)
+    for (; i < keys.size() && (keys[i] >> 21) == row; ++i) {
+      const int z = static_cast<int>(keys[i] & 0x1FFFFF) - kOff;
+      const int a0 = std::max(lo, z - r), a1 = std::min(hi, z + r);
+      if (b >= a && a0 <= b + 1) {
+        b = std::max(b, a1);
+        continue;
+      }
+      for (int c = a; c <= b; ++c) out.push_back((row << 21) | static_cast<Key>(c + kOff));
+      a = a0;
+      b = a1;
+    }
+    for (int c = a; c <= b; ++c) out.push_back((row << 21) | static_cast<Key>(c + kOff));
+  }
+  return out;
+}
+
+// Sorted unique keys of `cells` (sorted unique, inside [lo, hi]) dilated by r along each axis
+// (separably), clipped to [lo, hi]: z, then x and y by rotating the components so that the
+// axis is the last one.
 std::vector<Key> Dilate(std::vector<Key> cells, int r, int lo, int hi) {
   for (int axis = 0; axis < 3; ++axis) {
-    std::vector<Key> out;
-    out.reserve(cells.size() * (2 * r + 1));
-    for (Key k : cells) {
-      int c[3];
-      UnpackKey(k, &c[0], &c[1], &c[2]);
-      const int a0 = std::max(lo, c[axis] - r), a1 = std::min(hi, c[axis] + r);
-      for (int a = a0; a <= a1; ++a) {
-        int d[3] = {c[0], c[1], c[2]};
-        d[axis] = a;
-        out.push_back(PackKey(d[0], d[1], d[2]));
-      }
-    }
-    std::sort(out.begin(), out.end());
-    out.erase(std::unique(out.begin(), out.end()), out.end());
-    cells.swap(out);
+    cells = DilateLast(cells, r, lo, hi);
+    for (Key& k : cells) k = RotateKey(k);
+    std::sort(cells.begin(), cells.end());
   }
   return cells;
 }
@@ -404,6 +464,25 @@ struct KeySet {
   KeyMap index;
 };
 
+struct DensityGrid {
+  Basis1D plain;  // the kernel depth's basis without reflection
+  KeyMap index;
+  std::vector<double> values;
+};
+DensityGrid SplatDensity(const std::vector<Sample>& samples, int finest, int kd, const Basis1D& basis);
+double DensityOf(const DensityGrid& g, const Eigen::Vector3d& u);
+
+// Index of key k in a KeySet with row tables, or -1: the row by its map, then a binary search
+// in the row (rows of a ring are short). Saves a map over every key of the ring.
+int FindInRows(const KeySet& s, Key k) {
+  const int r = s.row_index.Find(k >> 21);
+  if (r < 0) return -1;
+  const auto b = s.keys.begin() + s.row_begin[static_cast<std::size_t>(r)];
+  const auto e = s.keys.begin() + s.row_begin[static_cast<std::size_t>(r) + 1];
+  const auto it = std::lower_bound(b, e, k);
+  return it != e && *it == k ? static_cast<int>(it - s.keys.begin()) : -1;
+}
+
 // Parents of each fine index along one axis with their weights (children of I are 2I-1+k,
 // k = 0..3, folded back into the range by the reflection of the basis, or dropped when free).
 std::vector<std::vector<std::pair<int, double>>> ParentLists(const Basis1D& coarse,
@@ -469,11 +548,14 @@ class Solver {
   void BuildLevels();
   void BuildTables(Level* L, const Level* parent);
   void BuildReps(Level* L);
+  int DataDepth() const;
+  double SplatDepth(double rho, int kernel_depth) const;
   void EstimateDensity();
   void SplatNormals();
   void Divergence();
   void SolveLevel(int li, PoissonLevelStats* stats);
   void ApplyOperator(const Level& L, const std::vector<double>& u, std::vector<double>* out) const;
+  void ApplyStiffness(const Level& L, const std::vector<double>& u, std::vector<double>* out) const;
   double EvaluateAt(const Eigen::Vector3d& u) const;
   double DensityAt(const Eigen::Vector3d& u) const;
   void Extract(PoissonResult* result);
@@ -490,7 +572,7 @@ class Solver {
   double cube_side_ = 1;
   int d0_ = 2, depth_ = 8, kernel_depth_ = 6;
   std::vector<Level> levels_;  // levels_[d - d0_]
-  std::vector<double> density_grid_;  // on the kernel level's nodes
+  DensityGrid density_;  // the kernel-depth density splat
   double area_ = 0;
   double density_scale_ = 1, median_density_ = 0;
 };
@@ -515,8 +597,6 @@ void Solver::Setup(const std::vector<Eigen::Vector3d>& points,
   cube_min_ = 0.5 * (lo + hi) - Eigen::Vector3d::Constant(0.5 * cube_side_);
   depth_ = opt_.depth;
   d0_ = std::min(2, depth_);
-  kernel_depth_ = std::max(d0_, depth_ - 2);
-  const int bits = depth_;
   samples_.resize(points.size());
   std::size_t zero_normals = 0;
   core::ParallelFor(0, static_cast<std::int64_t>(points.size()), [&](std::int64_t i) {
@@ -525,21 +605,47 @@ void Solver::Setup(const std::vector<Eigen::Vector3d>& points,
     Eigen::Vector3d n = normals[static_cast<std::size_t>(i)].cast<double>();
     const double len = n.norm();
     s.n = len > 0 ? Eigen::Vector3d(n / len) : Eigen::Vector3d::Zero();
-    std::uint64_t m = 0;
-    const int N = 1 << bits;
-    int c[3];
-    for (int a = 0; a < 3; ++a) c[a] = std::clamp(static_cast<int>(std::floor(s.u[a] * N)), 0, N - 1);
-    for (int b = bits - 1; b >= 0; --b) {
-      m = (m << 3) | (static_cast<std::uint64_t>((c[0] >> b) & 1) << 2) |
-          (static_cast<std::uint64_t>((c[1] >> b) & 1) << 1) |
-          static_cast<std::uint64_t>((c[2] >> b) & 1);
-    }
-    s.morton = m;
+    s.morton = MortonCode(s.u, depth_);
+    s.index = static_cast<std::uint32_t>(i);
   });
   for (const auto& s : samples_) zero_normals += s.n.squaredNorm() == 0;
   if (zero_normals == samples_.size()) throw Error("every normal is zero");
-  std::stable_sort(samples_.begin(), samples_.end(),
-                   [](const Sample& a, const Sample& b) { return a.morton < b.morton; });
+  SortSamples(&samples_);
+  // The finest depth follows the sampling density. The density is estimated again at each
+  // coarser depth until the depth holds: a kernel cell of the requested depth may hold a sample
+  // or two, too few for a stable estimate (it fluctuates by tens of percent, and the deepest
+  // sample decides). The fixed point is a depth D whose own estimate gives
+  // D, and the samples are in the order of a run at --depth D, so it gives the same bytes.
+  for (int d = DataDepth(); d < depth_; d = DataDepth()) {
+    const int shift = 3 * (depth_ - d);
+    for (auto& s : samples_) s.morton >>= shift;
+    depth_ = d;
+    SortSamples(&samples_);
+  }
+  kernel_depth_ = std::max(d0_, depth_ - 2);
+}
+
+// Splat depth of a sample of kernel density rho: samples per node at depth d ~ rho /
+// 4^(d - kernel depth) on a surface, so d = kernel + log4(rho / samples_per_node)
+// ([poisson] §4.3); unclamped.
+double Solver::SplatDepth(double rho, int kernel_depth) const {
+  return rho > 0 ? kernel_depth + std::log(rho / opt_.samples_per_node) / std::log(4.0)
+                 : static_cast<double>(d0_);
+}
+
+// The finest depth the data support, at most the current one: the deepest depth at which a
+// sample's normal is splatted (rounded up). PoissonRecon keeps a node only where splatted
+// normal data reach it, so its tree stops refining where the samples are too sparse for the
+// depth; here that is one depth for the whole tree.
+int Solver::DataDepth() const {
+  const int kd = std::max(d0_, depth_ - 2);
+  const DensityGrid g = SplatDensity(samples_, depth_, kd, MakeBasis(kd, opt_.boundary));
+  std::vector<double> ds(samples_.size());
+  core::ParallelFor(0, static_cast<std::int64_t>(samples_.size()), [&](std::int64_t t) {
+    ds[static_cast<std::size_t>(t)] = SplatDepth(DensityOf(g, samples_[static_cast<std::size_t>(t)].u), kd);
+  });
+  const double deepest = *std::max_element(ds.begin(), ds.end());
+  return std::clamp(static_cast<int>(std::ceil(deepest)), d0_, depth_);
 }
 
 // Cell key of sample s at depth d (from the finest-depth Morton code).
@@ -555,6 +661,74 @@ inline void SampleCell(const Sample& s, int d, int finest, int* x, int* y, int* 
   *x = c[0];
   *y = c[1];
   *z = c[2];
+}
+
+// The kernel-depth density splat: every sample splatted with plain (unreflected) B-splines on
+// the nodes within one cell of its cell (the only nodes it reaches), clipped to the basis range.
+DensityGrid SplatDensity(const std::vector<Sample>& samples, int finest, int kd, const Basis1D& basis) {
+  DensityGrid g;
+  g.plain = basis;
+  g.plain.sign = 0;
+  // Per-cell sample ranges (Morton order keeps a cell's samples contiguous).
+  const int shift = 3 * (finest - kd);
+  std::vector<std::size_t> begin;
+  std::vector<Key> cell_keys;
+  for (std::size_t a = 0; a < samples.size(); ++a) {
+    if (a == 0 || (samples[a].morton >> shift) != (samples[a - 1].morton >> shift)) {
+      int x, y, z;
+      SampleCell(samples[a], kd, finest, &x, &y, &z);
+      begin.push_back(a);
+      cell_keys.push_back(PackKey(x, y, z));
+    }
+  }
+  begin.push_back(samples.size());
+  KeyMap cells;
+  cells.Reserve(cell_keys.size());
+  for (std::size_t c = 0; c < cell_keys.size(); ++c) cells.Insert(cell_keys[c], static_cast<std::int32_t>(c));
+  std::vector<Key> sorted = cell_keys;
+  std::sort(sorted.begin(), sorted.end());
+  const std::vector<Key> nodes = Dilate(sorted, 1, basis.lo, basis.hi);
+  g.index.BuildFromSorted(nodes);
+  g.values.assign(nodes.size(), 0.0);
+  const Basis1D& plain = g.plain;
+  core::ParallelFor(0, static_cast<std::int64_t>(nodes.size()), [&](std::int64_t t) {
+    int x, y, z;
+    UnpackKey(nodes[static_cast<std::size_t>(t)], &x, &y, &z);
+    double sum = 0;
+    for (int dx = -1; dx <= 1; ++dx)
+      for (int dy = -1; dy <= 1; ++dy)
+        for (int dz = -1; dz <= 1; ++dz) {
+          const int c = cells.Find(PackKey(x + dx, y + dy, z + dz));
+          if (c < 0) continue;
+          for (std::size_t s = begin[static_cast<std::size_t>(c)]; s < begin[static_cast<std::size_t>(c) + 1]; ++s) {
+            const auto& u = samples[s].u;
+            sum += plain.Value(x, u[0]) * plain.Value(y, u[1]) * plain.Value(z, u[2]);
+          }
+        }
+    g.values[static_cast<std::size_t>(t)] = sum;
+  });
+  return g;
+}
+
+double DensityOf(const DensityGrid& g, const Eigen::Vector3d& u) {
+  const Basis1D& plain = g.plain;
+  int c[3];
+  for (int a = 0; a < 3; ++a) c[a] = std::clamp(static_cast<int>(std::floor(u[a] * plain.n)), 0, plain.n - 1);
+  double sum = 0;
+  for (int dx = -1; dx <= 1; ++dx) {
+    const double wx = Beta(u[0] * plain.n - (c[0] + dx) - 0.5);
+    if (wx == 0) continue;
+    for (int dy = -1; dy <= 1; ++dy) {
+      const double wy = Beta(u[1] * plain.n - (c[1] + dy) - 0.5);
+      if (wy == 0) continue;
+      for (int dz = -1; dz <= 1; ++dz) {
+        const int i = g.index.Find(PackKey(c[0] + dx, c[1] + dy, c[2] + dz));
+        if (i < 0) continue;
+        sum += wx * wy * Beta(u[2] * plain.n - (c[2] + dz) - 0.5) * g.values[static_cast<std::size_t>(i)];
+      }
+    }
+  }
+  return sum;
 }
 
 void Solver::BuildTables(Level* L, const Level* parent) {
@@ -597,16 +771,7 @@ void Solver::BuildLevels() {
   for (int d = d0_; d <= depth_; ++d) {
     Level& L = levels_[static_cast<std::size_t>(d - d0_)];
     L.depth = d;
-    L.basis.n = 1 << d;
-    if (opt_.boundary == BoundaryType::kFree) {
-      L.basis.lo = -1;
-      L.basis.hi = L.basis.n;
-      L.basis.sign = 0;
-    } else {
-      L.basis.lo = 0;
-      L.basis.hi = L.basis.n - 1;
-      L.basis.sign = opt_.boundary == BoundaryType::kNeumann ? 1.0 : -1.0;
-    }
+    L.basis = MakeBasis(d, opt_.boundary);
     std::vector<Key> cells;
     cells.reserve(samples_.size());
     for (const auto& s : samples_) {
@@ -675,44 +840,9 @@ inline double NodeWeight(const PointBasis& pb, int x, int y, int z) {
 }
 
 void Solver::EstimateDensity() {
-  // Splat one per sample with the B-spline weights at the kernel depth (gathered per node), then
-  // evaluate the splatted field at each sample: ~samples per kernel node ([poisson] §4.3).
-  Level& K = levels_[static_cast<std::size_t>(kernel_depth_ - d0_)];
-  Basis1D plain = K.basis;
-  plain.sign = 0;  // a plain B-spline density, no reflection
-  // Per-cell sample ranges at the kernel depth.
-  const int shift = 3 * (depth_ - kernel_depth_);
-  std::vector<std::size_t> begin;
-  std::vector<Key> cell_keys;
-  for (std::size_t a = 0; a < samples_.size(); ++a) {
-    if (a == 0 || (samples_[a].morton >> shift) != (samples_[a - 1].morton >> shift)) {
-      int x, y, z;
-      SampleCell(samples_[a], kernel_depth_, depth_, &x, &y, &z);
-      begin.push_back(a);
-      cell_keys.push_back(PackKey(x, y, z));
-    }
-  }
-  begin.push_back(samples_.size());
-  KeyMap cells;
-  cells.Reserve(cell_keys.size());
-  for (std::size_t c = 0; c < cell_keys.size(); ++c) cells.Insert(cell_keys[c], static_cast<std::int32_t>(c));
-  density_grid_.assign(K.size(), 0.0);
-  core::ParallelFor(0, static_cast<std::int64_t>(K.size()), [&](std::int64_t t) {
-    int x, y, z;
-    UnpackKey(K.keys[static_cast<std::size_t>(t)], &x, &y, &z);
-    double sum = 0;
-    for (int dx = -1; dx <= 1; ++dx)
-      for (int dy = -1; dy <= 1; ++dy)
-        for (int dz = -1; dz <= 1; ++dz) {
-          const int c = cells.Find(PackKey(x + dx, y + dy, z + dz));
-          if (c < 0) continue;
-          for (std::size_t s = begin[static_cast<std::size_t>(c)]; s < begin[static_cast<std::size_t>(c) + 1]; ++s) {
-            const auto& u = samples_[s].u;
-            sum += plain.Value(x, u[0]) * plain.Value(y, u[1]) * plain.Value(z, u[2]);
-          }
-        }
-    density_grid_[static_cast<std::size_t>(t)] = sum;
-  });
+  // Splat one per sample with the B-spline weights at the kernel depth, then evaluate the
+  // splatted field at each sample: ~samples per kernel node ([poisson] §4.3).
+  density_ = SplatDensity(samples_, depth_, kernel_depth_, MakeBasis(kernel_depth_, opt_.boundary));
   sample_density_.resize(samples_.size());
   sample_area_.resize(samples_.size());
   // The two-step kernel sum_j B_j(p) B_j(q) integrates over a plane to ~0.55 h^2 (between 0.5
@@ -732,28 +862,7 @@ void Solver::EstimateDensity() {
   median_density_ = sorted[sorted.size() / 2] * density_scale_;
 }
 
-double Solver::DensityAt(const Eigen::Vector3d& u) const {
-  const Level& K = levels_[static_cast<std::size_t>(kernel_depth_ - d0_)];
-  Basis1D plain = K.basis;
-  plain.sign = 0;
-  int c[3];
-  for (int a = 0; a < 3; ++a) c[a] = std::clamp(static_cast<int>(std::floor(u[a] * plain.n)), 0, plain.n - 1);
-  double sum = 0;
-  for (int dx = -1; dx <= 1; ++dx) {
-    const double wx = Beta(u[0] * plain.n - (c[0] + dx) - 0.5);
-    if (wx == 0) continue;
-    for (int dy = -1; dy <= 1; ++dy) {
-      const double wy = Beta(u[1] * plain.n - (c[1] + dy) - 0.5);
-      if (wy == 0) continue;
-      for (int dz = -1; dz <= 1; ++dz) {
-        const int i = K.index.Find(PackKey(c[0] + dx, c[1] + dy, c[2] + dz));
-        if (i < 0) continue;
-        sum += wx * wy * Beta(u[2] * plain.n - (c[2] + dz) - 0.5) * density_grid_[static_cast<std::size_t>(i)];
-      }
-    }
-  }
-  return sum;
-}
+double Solver::DensityAt(const Eigen::Vector3d& u) const { return DensityOf(density_, u); }
 
 void Solver::SplatNormals() {
   // Splat depth per sample: samples per node at depth d ~ density / 4^(d - kernel depth)
@@ -762,9 +871,7 @@ void Solver::SplatNormals() {
   std::vector<int> lo_depth(samples_.size());
   std::vector<double> frac(samples_.size());
   for (std::size_t s = 0; s < samples_.size(); ++s) {
-    const double rho = sample_density_[s];
-    double ds = rho > 0 ? kernel_depth_ + std::log(rho / opt_.samples_per_node) / std::log(4.0)
-                        : static_cast<double>(d0_);
+    double ds = SplatDepth(sample_density_[s], kernel_depth_);
     ds = std::clamp(ds, static_cast<double>(d0_), static_cast<double>(depth_));
     lo_depth[s] = std::min(static_cast<int>(std::floor(ds)), depth_);
     frac[s] = lo_depth[s] == depth_ ? 0.0 : ds - lo_depth[s];
@@ -823,9 +930,8 @@ void Solver::Divergence() {
   const int count = static_cast<int>(levels_.size());
   for (auto& L : levels_) L.b.assign(L.size(), 0.0);
   // Fine to coarse: E_d = <grad B_d, V_{>= d}> on rings around the splatted samples.
-  std::vector<Key> fine_keys;
+  KeySet fine;  // the ring of the finer depth, and E on it
   std::vector<double> fine_E;
-  KeyMap fine_index;
   int fine_depth = -1;
   int top = count - 1;  // the finest depth with splats
   while (top >= 0 && levels_[static_cast<std::size_t>(top)].splats == 0) --top;
@@ -834,7 +940,7 @@ void Solver::Divergence() {
     // Ring: nodes within 3 of the cells of samples splatted at this depth or finer.
     std::vector<Key> cells;
     if (fine_depth >= 0) {
-      for (Key k : fine_keys) {
+      for (Key k : fine.keys) {
         int x, y, z;
         UnpackKey(k, &x, &y, &z);
         cells.push_back(PackKey(std::clamp(FloorHalf(x), L.basis.lo, L.basis.hi),
@@ -856,19 +962,19 @@ void Solver::Divergence() {
       cells.erase(std::unique(cells.begin(), cells.end()), cells.end());
     }
     if (fine_depth >= 0) cells = Dilate(cells, 1, L.basis.lo, L.basis.hi);
-    std::vector<double> E(cells.size(), 0.0);
+    KeySet ring;
+    ring.keys.swap(cells);
+    BuildRows(&ring);
+    std::vector<double> E(ring.keys.size(), 0.0);
     if (!L.V.empty()) {
-      KeySet ring;
-      ring.keys = cells;
-      BuildRows(&ring);
       SweepStencil(ring, L, [&](int a, int q, int dx, int dy, int dz, int x, int y, int z) {
         E[static_cast<std::size_t>(a)] += DivergenceOf(
             TablesAt(L.same, L.basis.lo, x, y, z, dx + 2, dy + 2, dz + 2), L.V[static_cast<std::size_t>(q)]);
       });
     }
-    core::ParallelFor(0, static_cast<std::int64_t>(cells.size()), [&](std::int64_t t) {
+    core::ParallelFor(0, static_cast<std::int64_t>(ring.keys.size()), [&](std::int64_t t) {
       int x, y, z;
-      UnpackKey(cells[static_cast<std::size_t>(t)], &x, &y, &z);
+      UnpackKey(ring.keys[static_cast<std::size_t>(t)], &x, &y, &z);
       double sum = E[static_cast<std::size_t>(t)];
       if (fine_depth >= 0) {
         // Restriction: B_{d,I} = sum_k w_k B_{d+1, 2I-1+k} (children outside the range are
@@ -904,7 +1010,7 @@ void Solver::Divergence() {
             if (wy[bb] == 0) continue;
             for (int c = 0; c < 4; ++c) {
               if (wz[c] == 0) continue;
-              const int f = fine_index.Find(PackKey(cx[a], cy[bb], cz[c]));
+              const int f = FindInRows(fine, PackKey(cx[a], cy[bb], cz[c]));
               if (f < 0) continue;
               sum += wx[a] * wy[bb] * wz[c] * fine_E[static_cast<std::size_t>(f)];
             }
@@ -913,12 +1019,11 @@ void Solver::Divergence() {
       }
       E[static_cast<std::size_t>(t)] = sum;
     });
-    fine_keys.swap(cells);
+    fine = std::move(ring);
     fine_E.swap(E);
-    fine_index.BuildFromSorted(fine_keys);
     fine_depth = L.depth;
     core::ParallelFor(0, static_cast<std::int64_t>(L.size()), [&](std::int64_t t) {
-      const int f = fine_index.Find(L.keys[static_cast<std::size_t>(t)]);
+      const int f = FindInRows(fine, L.keys[static_cast<std::size_t>(t)]);
       if (f >= 0) L.b[static_cast<std::size_t>(t)] = fine_E[static_cast<std::size_t>(f)];
     });
   }
@@ -965,16 +1070,54 @@ void GatherScreening(const Level& L, const std::vector<double>& phi, double scal
   });
 }
 
-void Solver::ApplyOperator(const Level& L, const std::vector<double>& u,
-                           std::vector<double>* out) const {
+// out = the stiffness matrix of L times u. The terms of each node come in SweepStencil's order
+// (neighbour rows by dx, dy, then z), summed in a register: the same sums as a sweep into out,
+// without a store per term; the 25 neighbour rows are found once per row.
+void Solver::ApplyStiffness(const Level& L, const std::vector<double>& u,
+                            std::vector<double>* out) const {
   out->assign(L.size(), 0.0);
   const int ilo = L.basis.lo + 2, ihi = L.basis.hi - 2;
-  SweepStencil(L, L, [&](int a, int q, int dx, int dy, int dz, int x, int y, int z) {
-    const bool inner = x >= ilo && x <= ihi && y >= ilo && y <= ihi && z >= ilo && z <= ihi;
-    const double k = inner ? L.interior[static_cast<std::size_t>((dx + 2) * 25 + (dy + 2) * 5 + dz + 2)]
-                           : Kernel3(L, x, y, z, dx, dy, dz);
-    (*out)[static_cast<std::size_t>(a)] += k * u[static_cast<std::size_t>(q)];
+  auto key_z = [&](int i) { return static_cast<int>(L.keys[static_cast<std::size_t>(i)] & 0x1FFFFF) - kOff; };
+  core::ParallelFor(0, static_cast<std::int64_t>(L.row_keys.size()), [&](std::int64_t r) {
+    const Key rk = L.row_keys[static_cast<std::size_t>(r)];
+    const int x = static_cast<int>((rk >> 21) & 0x1FFFFF) - kOff;
+    const int y = static_cast<int>(rk & 0x1FFFFF) - kOff;
+    int p[25], end[25];
+    for (int j = 0; j < 25; ++j) {
+      const int dx = j / 5 - 2, dy = j % 5 - 2;
+      p[j] = end[j] = 0;
+      if (x + dx + kOff < 0 || y + dy + kOff < 0) continue;
+      const int nr = L.row_index.Find((static_cast<Key>(x + dx + kOff) << 21) | static_cast<Key>(y + dy + kOff));
+      if (nr < 0) continue;
+      p[j] = L.row_begin[static_cast<std::size_t>(nr)];
+      end[j] = L.row_begin[static_cast<std::size_t>(nr) + 1];
+    }
+    const bool row_inner = x >= ilo && x <= ihi && y >= ilo && y <= ihi;
+    const int b1 = L.row_begin[static_cast<std::size_t>(r) + 1];
+    for (int a = L.row_begin[static_cast<std::size_t>(r)]; a < b1; ++a) {
+      const int z = key_z(a);
+      const bool inner = row_inner && z >= ilo && z <= ihi;
+      double acc = 0;
+      for (int j = 0; j < 25; ++j) {
+        int q = p[j];
+        while (q < end[j] && key_z(q) < z - 2) ++q;
+        p[j] = q;
+        for (; q < end[j]; ++q) {
+          const int dz = key_z(q) - z;
+          if (dz > 2) break;
+          const double k = inner ? L.interior[static_cast<std::size_t>(j * 5 + dz + 2)]
+                                 : Kernel3(L, x, y, z, j / 5 - 2, j % 5 - 2, dz);
+          acc += k * u[static_cast<std::size_t>(q)];
+        }
+      }
+      (*out)[static_cast<std::size_t>(a)] = acc;
+    }
   });
+}
+
+void Solver::ApplyOperator(const Level& L, const std::vector<double>& u,
+                           std::vector<double>* out) const {
+  ApplyStiffness(L, u, out);
   if (L.alpha <= 0 || L.reps.empty()) return;
   std::vector<double> phi(L.reps.size());
   core::ParallelFor(0, static_cast<std::int64_t>(L.reps.size()), [&](std::int64_t r) {
@@ -1271,6 +1414,7 @@ void Solver::Extract(PoissonResult* result) {
     first = false;
     wave.swap(next);
   }
+  visited = KeyMap();  // what follows holds the mesh: free what it no longer needs
   std::sort(crossing.begin(), crossing.end());
   // Loops per cube in cube order, in parallel chunks.
   constexpr std::int64_t kChunk = 4096;
@@ -1287,6 +1431,7 @@ void Solver::Extract(PoissonResult* result) {
       CubeLoops(x, y, z, v, iso, &out);
     }
   });
+  std::vector<Key>().swap(crossing);
   std::vector<std::uint64_t> edges;
   for (const auto& l : loops)
     for (auto e : l)
@@ -1317,6 +1462,19 @@ void Solver::Extract(PoissonResult* result) {
     mesh.vertices.positions[static_cast<std::size_t>(t)] = cube_min_ + cube_side_ * u;
     density.values[static_cast<std::size_t>(t)] = DensityAt(u) * density_scale_;
   });
+  corner_index = KeyMap();
+  std::vector<double>().swap(values);
+  std::vector<std::uint64_t>().swap(edges);
+  std::size_t triangles = 0;
+  for (const auto& l : loops) {
+    std::size_t start = 0;
+    for (std::size_t i = 0; i < l.size(); ++i) {
+      if (l[i] != kNoKey) continue;
+      triangles += i - start - 2;
+      start = i + 1;
+    }
+  }
+  mesh.faces.reserve(triangles);
   for (const auto& l : loops) {
     std::size_t start = 0;
     for (std::size_t i = 0; i < l.size(); ++i) {
@@ -1363,6 +1521,13 @@ PoissonResult Solver::Run() {
     if (progress_) progress_->Advance();
   }
   if (progress_) progress_->Finish();
+  {  // The finest depth's merged points are not needed after its solve (the coarser ones are
+     // freed as each finer depth is solved).
+    Level& F = levels_.back();
+    std::vector<Rep>().swap(F.reps);
+    std::vector<std::int32_t>().swap(F.node_rep_begin);
+    std::vector<std::int32_t>().swap(F.node_reps);
+  }
   // Iso-value: mean of chi over the samples ([poisson] §4.3), summed in a fixed order.
   std::vector<double> at(samples_.size());
   core::ParallelFor(0, static_cast<std::int64_t>(samples_.size()), [&](std::int64_t i) {
@@ -1383,6 +1548,7 @@ PoissonResult Solver::Run() {
   result.cube_side = cube_side_;
   result.cube_min = cube_min_;
   result.finest_cell = cube_side_ / (1 << depth_);
+  result.depth = depth_;
   result.kernel_depth = kernel_depth_;
   result.sample_density_median = median_density_;
   return result;
