@@ -10,17 +10,13 @@
 #include <utility>
 #include <vector>
 
+#include "tk/testing/random_points.hpp"
+
 namespace {
 
 using tk::geometry::PointIndex;
 
-std::vector<Eigen::Vector3d> RandomPoints(int n, unsigned seed) {
-  std::mt19937 rng(seed);
-  std::uniform_real_distribution<double> u(-1.0, 1.0);
-  std::vector<Eigen::Vector3d> p(static_cast<std::size_t>(n));
-  for (auto& q : p) q = Eigen::Vector3d(u(rng), u(rng), u(rng));
-  return p;
-}
+using tk::testing::RandomPointsInCube;
 
 std::vector<int> BruteRadius(const std::vector<Eigen::Vector3d>& p, const Eigen::Vector3d& q, double r) {
   std::vector<int> out;
@@ -33,7 +29,7 @@ std::vector<int> BruteRadius(const std::vector<Eigen::Vector3d>& p, const Eigen:
 // Every query of `index` agrees with a brute-force search over `truth`.
 void ExpectAnswersLike(const PointIndex& index, const std::vector<Eigen::Vector3d>& truth) {
   ASSERT_EQ(index.size(), truth.size());
-  const auto queries = RandomPoints(50, 99);
+  const auto queries = RandomPointsInCube(50, 99);
   std::vector<int> got, nn;
   std::vector<double> d2;
   for (const auto& q : queries) {
@@ -56,18 +52,18 @@ struct Owner {
 };
 
 TEST(PointIndex, SurvivesAMoveOfItsOwner) {
-  const auto truth = RandomPoints(2000, 1);
+  const auto truth = RandomPointsInCube(2000, 1);
   Owner a(truth);
   Owner b(std::move(a));  // a.points is now empty; b.index must use b.points' buffer
   ExpectAnswersLike(b.index, truth);
   std::vector<Owner> many;
   many.push_back(std::move(b));
-  for (int i = 0; i < 20; ++i) many.emplace_back(RandomPoints(10, static_cast<unsigned>(i + 10)));
+  for (int i = 0; i < 20; ++i) many.emplace_back(RandomPointsInCube(10, static_cast<unsigned>(i + 10)));
   ExpectAnswersLike(many.front().index, truth);  // the vector reallocated and moved its Owners
 }
 
 TEST(PointIndex, SurvivesAMoveOfTheIndex) {
-  const auto truth = RandomPoints(500, 2);
+  const auto truth = RandomPointsInCube(500, 2);
   PointIndex a(truth);
   PointIndex b(std::move(a));
   ExpectAnswersLike(b, truth);
@@ -77,7 +73,7 @@ TEST(PointIndex, SurvivesAMoveOfTheIndex) {
 }
 
 TEST(PointIndex, OwnsPointsGivenAsAnRvalue) {
-  const auto truth = RandomPoints(1000, 3);
+  const auto truth = RandomPointsInCube(1000, 3);
   auto source = std::make_unique<std::vector<Eigen::Vector3d>>(truth);
   PointIndex index(std::move(*source));
   source.reset();  // nothing outside the index is left

@@ -12,18 +12,13 @@
 
 #include "tk/core/error.hpp"
 #include "tk/core/parallel.hpp"
+#include "tk/testing/random_points.hpp"
 
 namespace {
 
 using tk::geometry::RadiusGrid;
 
-std::vector<Eigen::Vector3d> Volume(int n, unsigned seed) {
-  std::mt19937 rng(seed);
-  std::uniform_real_distribution<double> u(-1.0, 1.0);
-  std::vector<Eigen::Vector3d> p(static_cast<std::size_t>(n));
-  for (auto& q : p) q = Eigen::Vector3d(u(rng), u(rng), u(rng));
-  return p;
-}
+using tk::testing::RandomPointsInCube;
 
 // A wavy sheet with a little noise, offset to UTM-like coordinates.
 std::vector<Eigen::Vector3d> Sheet(int n, unsigned seed, const Eigen::Vector3d& offset) {
@@ -64,14 +59,14 @@ void ExpectBruteForce(const std::vector<Eigen::Vector3d>& p, double r) {
   EXPECT_GT(total, 10 * p.size());  // the test asks for real neighbourhoods, not just the point itself
 }
 
-TEST(RadiusGrid, VolumeEqualsBruteForce) { ExpectBruteForce(Volume(3000, 1), 0.2); }
+TEST(RadiusGrid, VolumeEqualsBruteForce) { ExpectBruteForce(RandomPointsInCube(3000, 1), 0.2); }
 
 TEST(RadiusGrid, SheetFarFromTheOriginEqualsBruteForce) {
   ExpectBruteForce(Sheet(4000, 2, Eigen::Vector3d(512345.0, 4123456.0, 312.0)), 0.1);
 }
 
 TEST(RadiusGrid, SortedOrderIsAPermutation) {
-  const auto p = Volume(500, 3);
+  const auto p = RandomPointsInCube(500, 3);
   const RadiusGrid grid(p, 0.3);
   std::vector<int> order = grid.order();
   for (std::size_t k = 0; k < p.size(); ++k) EXPECT_EQ(grid.sorted_points()[k], p[static_cast<std::size_t>(order[k])]);
@@ -95,8 +90,8 @@ TEST(RadiusGrid, SameListsAtAnyThreadCount) {
 }
 
 TEST(RadiusGrid, RefusesWhatItCannotIndex) {
-  EXPECT_THROW(RadiusGrid(Volume(10, 5), 0.0), tk::Error);
-  auto p = Volume(10, 6);
+  EXPECT_THROW(RadiusGrid(RandomPointsInCube(10, 5), 0.0), tk::Error);
+  auto p = RandomPointsInCube(10, 6);
   p[3].x() = std::nan("");
   EXPECT_FALSE(RadiusGrid::Fits(p, 0.1));
   EXPECT_THROW(RadiusGrid(p, 0.1), tk::Error);

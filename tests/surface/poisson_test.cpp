@@ -47,12 +47,8 @@ Errors Measure(const io::TriangleMesh& mesh, Dist dist, Keep keep) {
   return e;
 }
 
-TEST(Poisson, SphereIsAccurateClosedAndManifold) {
-  core::SetThreadCount(2);
-  const Cloud c = testing::Sphere(20000, 1);
-  PoissonOptions o;
-  o.depth = 6;
-  const PoissonResult r = ReconstructPoisson(c.points, c.normals, o, nullptr);
+// Within the error bars of its finest cell, watertight, manifold, genus 0.
+void ExpectAccurateClosedSphere(const PoissonResult& r) {
   const double h = r.finest_cell;
   const Errors e = Measure(r.mesh, testing::SphereDistance, [](const Eigen::Vector3d&) { return true; });
   EXPECT_GT(e.count, 1000u);
@@ -62,7 +58,16 @@ TEST(Poisson, SphereIsAccurateClosedAndManifold) {
   EXPECT_TRUE(m.watertight);
   EXPECT_TRUE(m.manifold);
   EXPECT_EQ(m.euler_characteristic, 2);
-  EXPECT_EQ(m.components, 1u);
+}
+
+TEST(Poisson, SphereIsAccurateClosedAndManifold) {
+  core::SetThreadCount(2);
+  const Cloud c = testing::Sphere(20000, 1);
+  PoissonOptions o;
+  o.depth = 6;
+  const PoissonResult r = ReconstructPoisson(c.points, c.normals, o, nullptr);
+  ExpectAccurateClosedSphere(r);
+  EXPECT_EQ(CheckMesh(r.mesh).components, 1u);
   // Faces counter-clockwise seen from outside: the signed volume is the ball's.
   double volume = 0;
   const auto& P = r.mesh.vertices.positions;
@@ -101,13 +106,7 @@ TEST(Poisson, FinestDepthFollowsTheSamplingDensity) {
   EXPECT_EQ(at5.depth, 5);
   ASSERT_EQ(fine.mesh.faces, at5.mesh.faces);
   ASSERT_EQ(fine.mesh.vertices.positions, at5.mesh.vertices.positions);
-  const Errors e = Measure(fine.mesh, testing::SphereDistance, [](const Eigen::Vector3d&) { return true; });
-  EXPECT_LT(e.mean, kMeanErrorCells * fine.finest_cell);
-  EXPECT_LT(e.max, kMaxErrorCells * fine.finest_cell);
-  const MeshCheck m = CheckMesh(fine.mesh);
-  EXPECT_TRUE(m.watertight);
-  EXPECT_TRUE(m.manifold);
-  EXPECT_EQ(m.euler_characteristic, 2);
+  ExpectAccurateClosedSphere(fine);
   // A depth the data support is kept: 20000 samples splat at 5.7 (6 when rounded up).
   const Cloud dense = testing::Sphere(20000, 1);
   o.depth = 6;
