@@ -92,7 +92,8 @@ void InsertRows(const std::filesystem::path& path, const std::string& text) {
     sqlite3_close(db);
     return;
   }
-  sqlite3_exec(db, "BEGIN", nullptr, nullptr, nullptr);
+  // A scratch file: no journal, no sync (the rows, not the durability, are under test).
+  sqlite3_exec(db, "PRAGMA journal_mode=OFF; PRAGMA synchronous=OFF; BEGIN", nullptr, nullptr, nullptr);
   for (const std::string& line : Split(text, '\n')) {
     if (line.size() < 2) continue;
     const std::vector<std::string> f = Split(line.substr(2), ',');
@@ -131,8 +132,14 @@ void InsertRows(const std::filesystem::path& path, const std::string& text) {
 }  // namespace
 
 void RunColmapDatabaseTarget(const std::filesystem::path& path, const std::uint8_t* data, std::size_t size) {
-  std::filesystem::remove(path);
-  { io::ColmapDatabase create(path, io::ColmapDatabaseMode::kCreate); }
+  // The empty schema is made once and copied: creating it is most of the time of a small input.
+  static const std::filesystem::path empty = [&] {
+    const std::filesystem::path p = path.parent_path() / "empty-schema.db";
+    std::filesystem::remove(p);
+    { io::ColmapDatabase create(p, io::ColmapDatabaseMode::kCreate); }
+    return p;
+  }();
+  std::filesystem::copy_file(empty, path, std::filesystem::copy_options::overwrite_existing);
   InsertRows(path, std::string(reinterpret_cast<const char*>(data), size));
   const io::ColmapDatabase db(path, io::ColmapDatabaseMode::kReadOnly);
   // Every reader, each on its own: a refusal (tk::Error) of one table leaves the others to test.
