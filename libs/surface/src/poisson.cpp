@@ -548,7 +548,7 @@ class Solver {
   void BuildLevels();
   void BuildTables(Level* L, const Level* parent);
   void BuildReps(Level* L);
-  int DataDepth() const;
+  int DataDepth();
   double SplatDepth(double rho, int kernel_depth) const;
   void EstimateDensity();
   void SplatNormals();
@@ -636,15 +636,18 @@ double Solver::SplatDepth(double rho, int kernel_depth) const {
 // The finest depth the data support, at most the current one: the deepest depth at which a
 // sample's normal is splatted (rounded up). PoissonRecon keeps a node only where splatted
 // normal data reach it, so its tree stops refining where the samples are too sparse for the
-// depth; here that is one depth for the whole tree.
-int Solver::DataDepth() const {
+// depth; here that is one depth for the whole tree. Leaves the density splat and the samples'
+// densities of the current depth in density_ and sample_density_: those of the depth kept are
+// EstimateDensity's.
+int Solver::DataDepth() {
   const int kd = std::max(d0_, depth_ - 2);
-  const DensityGrid g = SplatDensity(samples_, depth_, kd, MakeBasis(kd, opt_.boundary));
-  std::vector<double> ds(samples_.size());
+  density_ = SplatDensity(samples_, depth_, kd, MakeBasis(kd, opt_.boundary));
+  sample_density_.resize(samples_.size());
   core::ParallelFor(0, static_cast<std::int64_t>(samples_.size()), [&](std::int64_t t) {
-    ds[static_cast<std::size_t>(t)] = SplatDepth(DensityOf(g, samples_[static_cast<std::size_t>(t)].u), kd);
+    sample_density_[static_cast<std::size_t>(t)] = DensityOf(density_, samples_[static_cast<std::size_t>(t)].u);
   });
-  const double deepest = *std::max_element(ds.begin(), ds.end());
+  double deepest = -std::numeric_limits<double>::infinity();
+  for (double rho : sample_density_) deepest = std::max(deepest, SplatDepth(rho, kd));
   return std::clamp(static_cast<int>(std::ceil(deepest)), d0_, depth_);
 }
 
@@ -840,17 +843,14 @@ inline double NodeWeight(const PointBasis& pb, int x, int y, int z) {
 }
 
 void Solver::EstimateDensity() {
-  // Splat one per sample with the B-spline weights at the kernel depth, then evaluate the
-  // splatted field at each sample: ~samples per kernel node ([poisson] §4.3).
-  density_ = SplatDensity(samples_, depth_, kernel_depth_, MakeBasis(kernel_depth_, opt_.boundary));
-  sample_density_.resize(samples_.size());
+  // The samples splatted one each with the B-spline weights at the kernel depth, and the
+  // splatted field at each sample (~samples per kernel node, [poisson] §4.3): DataDepth left
+  // both for the depth kept. The two-step kernel sum_j B_j(p) B_j(q) integrates over a plane to
+  // ~0.55 h^2 (between 0.5 and 0.59 by offset), so samples per unit area ~ density / (0.55 h^2).
   sample_area_.resize(samples_.size());
-  // The two-step kernel sum_j B_j(p) B_j(q) integrates over a plane to ~0.55 h^2 (between 0.5
-  // and 0.59 by offset), so samples per unit area ~ density / (0.55 h^2).
   const double hk = 1.0 / (1 << kernel_depth_);
   core::ParallelFor(0, static_cast<std::int64_t>(samples_.size()), [&](std::int64_t t) {
-    const double rho = DensityAt(samples_[static_cast<std::size_t>(t)].u);
-    sample_density_[static_cast<std::size_t>(t)] = rho;
+    const double rho = sample_density_[static_cast<std::size_t>(t)];
     sample_area_[static_cast<std::size_t>(t)] = rho > 0 ? 0.55 * hk * hk / rho : 0.0;
   });
   area_ = 0;
