@@ -2,7 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
-#include <numeric>
+#include <optional>
 #include <string>
 
 #include "tk/core/error.hpp"
@@ -12,46 +12,53 @@ namespace tk::geometry {
 namespace {
 
 constexpr int kAxisBits = 21;
-constexpr std::int64_t kAxisCells = (std::int64_t{1} << kAxisBits) - 4;  // room for the +-2 margin
 constexpr int kReach = 2;  // cells of half the radius: 2 cells either side cover the radius
+// The widest span along an axis, in cells: a cell index, offset by kReach and looked up kReach
+// either side, stays inside kAxisBits with a spare cell at each end.
+constexpr double kMaxSpanCells = (std::int64_t{1} << kAxisBits) - 4 * kReach;
 
 std::uint64_t Pack(std::int64_t x, std::int64_t y, std::int64_t z) {
   return (static_cast<std::uint64_t>(x) << (2 * kAxisBits)) | (static_cast<std::uint64_t>(y) << kAxisBits) |
          static_cast<std::uint64_t>(z);
 }
 
-Eigen::Vector3d Lowest(const std::vector<Eigen::Vector3d>& points) {
-  Eigen::Vector3d lo = points.empty() ? Eigen::Vector3d::Zero() : points[0];
-  for (const auto& p : points) lo = lo.cwiseMin(p);
-  return lo;
+struct Box {
+  Eigen::Vector3d lo, hi;
+};
+
+// The points' bounding box; nothing when a point is not finite.
+std::optional<Box> Bounds(const std::vector<Eigen::Vector3d>& points) {
+  Box b{Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero()};
+  if (!points.empty()) b.lo = b.hi = points[0];
+  for (const auto& p : points) {
+    if (!p.allFinite()) return std::nullopt;
+    b.lo = b.lo.cwiseMin(p);
+    b.hi = b.hi.cwiseMax(p);
+  }
+  return b;
 }
 
-// Cells along the longest axis, or -1 for a point that is not finite.
-double AxisCells(const std::vector<Eigen::Vector3d>& points, double cell) {
-  Eigen::Vector3d lo = points.empty() ? Eigen::Vector3d::Zero() : points[0], hi = lo;
-  for (const auto& p : points) {
-    if (!p.allFinite()) return -1;
-    lo = lo.cwiseMin(p);
-    hi = hi.cwiseMax(p);
-  }
-  return ((hi - lo) / cell).maxCoeff();
-}
+bool PositiveRadius(double radius) { return radius > 0 && std::isfinite(radius); }
+
+bool SpanFits(const Box& b, double radius) { return ((b.hi - b.lo) / (radius / 2)).maxCoeff() < kMaxSpanCells; }
 
 }  // namespace
 
 bool RadiusGrid::Fits(const std::vector<Eigen::Vector3d>& points, double radius) {
-  if (!(radius > 0) || !std::isfinite(radius)) return false;
-  const double cells = AxisCells(points, radius / 2);
-  return cells >= 0 && cells < static_cast<double>(kAxisCells - 2 * kReach);
+  if (!PositiveRadius(radius)) return false;
+  const std::optional<Box> box = Bounds(points);
+  return box && SpanFits(*box, radius);
 }
 
 RadiusGrid::RadiusGrid(const std::vector<Eigen::Vector3d>& points, double radius)
-    : radius_(radius), cell_(radius / 2), origin_(Lowest(points)) {
-  if (!(radius > 0) || !std::isfinite(radius)) throw Error("radius grid: the radius must be positive");
-  if (!Fits(points, radius)) {
+    : radius_(radius), cell_(radius / 2) {
+  if (!PositiveRadius(radius)) throw Error("radius grid: the radius must be positive");
+  const std::optional<Box> box = Bounds(points);
+  if (!box || !SpanFits(*box, radius)) {
     throw Error("radius grid: a point is not finite, or the cloud spans more than 2^21 cells of " +
                 std::to_string(cell_) + " along an axis");
   }
+  origin_ = box->lo;
   std::vector<std::pair<std::uint64_t, int>> keyed(points.size());
   for (std::size_t i = 0; i < points.size(); ++i) keyed[i] = {KeyOf(points[i]), static_cast<int>(i)};
   std::sort(keyed.begin(), keyed.end());  // by cell, then by index: a fixed order

@@ -21,7 +21,7 @@ namespace tk::geometry {
 class RadiusGrid {
  public:
   // tk::Error when the radius is not positive or a point is not finite, or the cloud spans more
-  // than 2^20 cells along an axis (use PointIndex then).
+  // than about 2^21 cells of half the radius along an axis (use PointIndex then).
   RadiusGrid(const std::vector<Eigen::Vector3d>& points, double radius);
 
   double radius() const { return radius_; }
