@@ -9,6 +9,12 @@
 // when the nearest true vertex is on the face (an evaluation mask, as the ETH3D and DTU
 // benchmarks mask their scans), written as a `region` face field, and the indices run with
 // `--only region=0` on both meshes.
+//
+// The indices are compared twice: with the whole true face, and with its observable part, the
+// true triangles whose centre two of the true cameras see unoccluded (densify's observability
+// mask, DTU's). A fifth of the default face's area faces away from the tunnel (the undersides of
+// the pull-outs' overhangs), which no camera in the tunnel can see, and more lies behind the
+// rims; photos deliver the observable part, so that is what the reconstruction can be held to.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -23,6 +29,7 @@
 
 #include "tk/core/parallel.hpp"
 #include "tk/geometry/point_index.hpp"
+#include "tk/io/colmap_model.hpp"
 #include "tk/io/ply.hpp"
 #include "tk/mvs/metrics.hpp"
 #include "tk/testing/run_tool.hpp"
@@ -45,6 +52,12 @@ constexpr double kMaxP95VertexError = kTau;
 constexpr double kSetAngleDeg = 3.0;    // every true joint set found within 3 deg
 constexpr double kSetShare = 0.02;      // area shares within 2 points of the truth
 constexpr double kClassShare = 0.03;    // flatness shares within 3 points of the true mesh's
+// A set holding less of the observable face than structplanes' floor for a set
+// (--min-set-share, 3 %) is not asked for on the observable face.
+constexpr double kMinSetShare = 0.03;
+// The views that make a true triangle observable, and the images a dense point needs to be
+// meshed (poisson --min-images): the same two, so the mesh may hold what the mask asks for.
+constexpr int kMinViews = 2;
 // The traces bars (the same as on the true mesh): 80 % of the true length recovered, at most
 // 20 % of the extracted length false, total length and density within 15 %.
 constexpr double kMinTraceRecall = 0.80;
@@ -95,16 +108,19 @@ struct Chain {
   std::size_t mesh_vertices = 0, face_vertices = 0;
   double mean_error = 0, p95_error = 0, max_error = 0;
   bool manifold = false;
-  Indices truth, recon;
+  double overhang_share = 0;    // of the true face's area: facing away from the tunnel
+  double observable_share = 0;  // of the true face's area
+  std::vector<double> observable_set_share;  // per true set, of the observable face's area
+  Indices truth, observable, recon;
 };
 
 // curvature -> structplanes -> traces on `mesh` (faces region 0), outputs prefixed by `tag`.
-void RunIndices(Chain* c, const fs::path& mesh, const std::string& tag,
+void RunIndices(Chain* c, const fs::path& mesh, const std::string& tag, const std::string& only,
                 const std::vector<std::string>& structplanes_extra, Indices* out) {
   const fs::path& d = c->dir.path();
   const fs::path face = d / "face";
   const std::string curv = (d / (tag + "_curvature.ply")).string();
-  auto r = RunTool("curvature", {mesh.string(), "--only", "region=0", "-o", curv, "--report",
+  auto r = RunTool("curvature", {mesh.string(), "--only", only, "-o", curv, "--report",
                                  (d / (tag + "_curvature.json")).string(), "-q"});
   ASSERT_EQ(r.exit_code, 0) << tag << ": " << r.err;
   std::printf("%s curvature: %.1f s wall\n", tag.c_str(), Lap());
@@ -113,7 +129,7 @@ void RunIndices(Chain* c, const fs::path& mesh, const std::string& tag,
     out->class_shares.push_back(k["share"].get<double>());
     out->class_names.push_back(k["name"].get<std::string>());
   }
-  std::vector<std::string> sp = {mesh.string(), "--only", "region=0", "--frame", "enu",
+  std::vector<std::string> sp = {mesh.string(), "--only", only, "--frame", "enu",
                                  "--high-mask", curv, "--report",
                                  (d / (tag + "_structplanes.json")).string(), "-q"};
   sp.insert(sp.end(), structplanes_extra.begin(), structplanes_extra.end());
@@ -162,6 +178,60 @@ tk::io::TriangleMesh SubMesh(const tk::io::TriangleMesh& mesh, bool face) {
   return out;
 }
 
+double TriangleArea(const tk::io::TriangleMesh& mesh, std::size_t f) {
+  const auto& t = mesh.faces[f];
+  const auto& p = mesh.vertices.positions;
+  return 0.5 * (p[t[1]] - p[t[0]]).cross(p[t[2]] - p[t[0]]).norm();
+}
+
+// Writes `out`: the true mesh with a face field `observable`, 0 on the face triangles (region 0)
+// whose centre at least kMinViews of the true cameras see unoccluded, 1 elsewhere; and the
+// shares of the face that are observable, that face away from the tunnel (normal against the
+// tunnel's -y; the mesh is oriented out of the rock), and of each set on the observable face.
+void MarkObservable(Chain* c, const tk::io::TriangleMesh& truth, const fs::path& face,
+                    const fs::path& out) {
+  const auto model = tk::io::ReadColmapModel(face / "sparse");
+  std::vector<tk::mvs::SampleCamera> cameras;
+  for (const auto& [id, image] : model.images)
+    cameras.push_back({model.cameras.at(image.camera_id), image.cam_from_world});
+  const auto* region = truth.FindFaceField("region");
+  const auto* set_id = truth.FindFaceField("set_id");
+  ASSERT_NE(set_id, nullptr);
+  std::vector<std::size_t> on_face;
+  std::vector<Eigen::Vector3d> centres;
+  for (std::size_t f = 0; f < truth.faces.size(); ++f) {
+    if (region->values[f] != 0) continue;
+    const auto& t = truth.faces[f];
+    const auto& p = truth.vertices.positions;
+    on_face.push_back(f);
+    centres.push_back((p[t[0]] + p[t[1]] + p[t[2]]) / 3 + truth.vertices.origin);
+  }
+  const auto views = tk::mvs::CountViewsSeeing(truth, centres, cameras, 0.1 * kTau);
+  auto marked = truth;
+  auto& observable = marked.AddFaceField("observable", tk::io::ScalarType::kUInt8);
+  std::fill(observable.values.begin(), observable.values.end(), 1.0);
+  const auto sets = ReadJson(face / "joint_sets.json")["sets"];
+  c->observable_set_share.assign(sets.size(), 0.0);
+  double area = 0, seen = 0, away = 0;
+  for (std::size_t k = 0; k < on_face.size(); ++k) {
+    const std::size_t f = on_face[k];
+    const auto& t = truth.faces[f];
+    const auto& p = truth.vertices.positions;
+    const double a = TriangleArea(truth, f);
+    area += a;
+    if ((p[t[1]] - p[t[0]]).cross(p[t[2]] - p[t[0]]).y() > 0) away += a;
+    if (views[k] < kMinViews) continue;
+    observable.values[f] = 0;
+    seen += a;
+    const int s = static_cast<int>(set_id->values[f]);
+    if (s >= 1 && s <= static_cast<int>(sets.size())) c->observable_set_share[static_cast<std::size_t>(s - 1)] += a;
+  }
+  for (auto& v : c->observable_set_share) v /= seen;
+  c->observable_share = seen / area;
+  c->overhang_share = away / area;
+  tk::io::WritePlyMesh(out, marked);
+}
+
 void RunChain(Chain* c) {
   Lap();
   const fs::path& d = c->dir.path();
@@ -183,7 +253,7 @@ void RunChain(Chain* c) {
   r = RunTool("densify", {(d / "sparse").string(), "--images", (face / "images").string(), "-o",
                           (d / "dense.ply").string(), "--report", (d / "densify.json").string(),
                           "--truth-mesh", (face / "mesh.ply").string(), "--truth-only", "region=0",
-                          "--tau", "0.01", "--threads", "2", "-q"});
+                          "--tau", "0.01", "--level", "0", "--threads", "2", "-q"});
   ASSERT_EQ(r.exit_code, 0) << r.err;
   std::printf("densify: %.1f s wall\n", Lap());
   c->densify_truth = ReadJson(d / "densify.json")["results"]["truth"];
@@ -193,7 +263,7 @@ void RunChain(Chain* c) {
   r = RunTool("poisson", {(d / "dense.ply").string(), "-o", (d / "mesh.ply").string(), "--model",
                           (d / "sparse").string(), "--depth", "9", "--crop-box",
                           "-2.4,-0.7,-0.3,2.4,0.9,3.4", "--outlier-neighbours", "12",
-                          "--min-images", "3", "--trim-relative", "0.5", "--report",
+                          "--min-images", std::to_string(kMinViews), "--trim-relative", "0.5", "--report",
                           (d / "poisson.json").string(), "--threads", "2", "-q"});
   ASSERT_EQ(r.exit_code, 0) << r.err;
   std::printf("poisson: %.1f s wall\n", Lap());
@@ -250,12 +320,17 @@ void RunChain(Chain* c) {
   c->max_error = err.back();
 
   std::printf("vertex errors: %.1f s wall\n", Lap());
-  RunIndices(c, face / "mesh.ply", "true", {}, &c->truth);
+  RunIndices(c, face / "mesh.ply", "true", "region=0", {}, &c->truth);
+  if (::testing::Test::HasFatalFailure()) return;
+  MarkObservable(c, truth, face, d / "true_observable.ply");
+  if (::testing::Test::HasFatalFailure()) return;
+  std::printf("observable mask: %.1f s wall\n", Lap());
+  RunIndices(c, d / "true_observable.ply", "observable", "observable=0", {}, &c->observable);
   if (::testing::Test::HasFatalFailure()) return;
   // A mesh from photographs is not the exact mesh: 1-2 mm of noise on 9 mm triangles tilts them
   // by several degrees, so planar patches grow with the wider angle structplanes' docs give for
   // noisy meshes (15 deg) instead of the exact mesh's 5 deg.
-  RunIndices(c, d / "mesh_labelled.ply", "recon", {"--patch-angle", "15"}, &c->recon);
+  RunIndices(c, d / "mesh_labelled.ply", "recon", "region=0", {"--patch-angle", "15"}, &c->recon);
   if (::testing::Test::HasFatalFailure()) return;
 
   // All numbers, for the docs.
@@ -267,18 +342,22 @@ void RunChain(Chain* c) {
               "95th percentile %.2f mm, max %.1f mm; manifold %d\n",
               c->mesh_vertices, c->face_vertices, 1000 * c->mean_error, 1000 * c->p95_error,
               1000 * c->max_error, c->manifold ? 1 : 0);
+  std::printf("true face: %.1f %% observable (%d true cameras see it), %.1f %% facing away from the tunnel\n",
+              100 * c->observable_share, kMinViews, 100 * c->overhang_share);
   for (std::size_t k = 0; k < c->truth.class_shares.size() && k < c->recon.class_shares.size(); ++k) {
-    std::printf("flatness class %s: true mesh %.2f %%, reconstruction %.2f %%\n",
+    std::printf("flatness class %s: true mesh %.2f %%, its observable part %.2f %%, reconstruction %.2f %%\n",
                 c->truth.class_names[k].c_str(), 100 * c->truth.class_shares[k],
-                100 * c->recon.class_shares[k]);
+                100 * c->observable.class_shares[k], 100 * c->recon.class_shares[k]);
   }
   for (std::size_t k = 0; k < c->truth.sets.size(); ++k) {
     const auto& t = c->truth.sets[k];
+    const auto& o = c->observable.sets[k];
     const auto& m = c->recon.sets[k];
-    std::printf("joint set %.0f/%.0f (true share %.2f %%): true mesh %.2f deg off, share %.2f %%; "
-                "reconstruction %.2f deg off, share %.2f %%\n",
-                t.true_dip, t.true_dir, 100 * t.true_share, t.angle_deg, 100 * t.share, m.angle_deg,
-                100 * m.share);
+    std::printf("joint set %.0f/%.0f (true share %.2f %%, observable %.2f %%): true mesh %.2f deg off, "
+                "share %.2f %%; its observable part %.2f deg off, share %.2f %%; reconstruction "
+                "%.2f deg off, share %.2f %%\n",
+                t.true_dip, t.true_dir, 100 * t.true_share, 100 * c->observable_set_share[k],
+                t.angle_deg, 100 * t.share, o.angle_deg, 100 * o.share, m.angle_deg, 100 * m.share);
   }
   for (const auto* ix : {&c->truth, &c->recon}) {
     std::printf("traces on the %s: %d traces, recall %.1f %%, false %.1f %%, length ratio %.3f, "
@@ -289,14 +368,13 @@ void RunChain(Chain* c) {
   }
 }
 
-// Every bar but the mesh's (see the constants; the mesh's vertex distances are asserted in the
-// enabled test below). DISABLED, measured once (one run, loaded machine): densify 249,517
-// points, completeness 0.575 at 1 cm; sets 60/180 0.30 deg, share 6.9 % (true 10.2 %), 70/030
-// 0.25 deg, 7.0 % (11.4 %), 80/340 not found (nearest 20 deg off); flatness flat 94.2 % vs
-// 55.7 % on the true mesh, sharp feature 0.0 % vs 31.6 %. Traces (measured later, with the
-// complete truth of pull-out rims and the angle cap): recall 6.6 %, 76.8 % false on the
-// reconstruction, 44.5 %, 33.1 % on the true mesh. Enable when they hold: densify sees 57 % of
-// the face within 1 cm and the pull-out steps come out as slopes.
+// The bars against the whole true face. DISABLED: they cannot hold for any reconstruction
+// from these photos, because 38 % of the true face is seen by fewer than two cameras (a fifth
+// of it faces away from the tunnel) and that part carries most of what the bars compare: the
+// step walls that make the true mesh's sharp-feature share and 82 % of the 80/340 facets.
+// Measured (one run): MEASURED_WHOLE.
+// The traces miss their bars on the true mesh as well: with pull-outs the trace tool follows
+// the pull-out creases (docs/traces.md "Faces with pull-outs").
 TEST(FaceChain, DISABLED_PhotosToIndicesMeetTheBars) {
   Chain c;
   RunChain(&c);
@@ -317,22 +395,34 @@ TEST(FaceChain, DISABLED_PhotosToIndicesMeetTheBars) {
   EXPECT_NEAR(c.recon.trace_density_ratio, 1.0, kTraceTotals);
 }
 
-// What holds today, with the same bars: the chain runs through every binary, the mesh is an
-// oriented manifold whose face vertices lie within the mesh bars of the true face (mean < 5 mm,
-// 95th percentile < 10 mm), and the sets 60/180 and 70/030 are found within 3 deg.
-TEST(FaceChain, PhotosToIndicesWhatHolds) {
+// The same bars against the observable true face: the mesh is an oriented manifold whose face
+// vertices lie within the mesh bars of the true face (mean < 5 mm, 95th percentile < 10 mm);
+// every set that holds at least 3 % of the observable face is found within 3 deg with its
+// share of the observable face within 2 points; every flatness class within 3 points of the
+// observable face's (its curvature computed on the observable part alone, as the
+// reconstruction's is on what the photos gave). Traces are not asked for (see above).
+TEST(FaceChain, PhotosToIndicesMeetTheBarsOnTheObservableFace) {
   Chain c;
   RunChain(&c);
   if (HasFatalFailure()) return;
   EXPECT_TRUE(c.manifold);
   EXPECT_LT(c.mean_error, kMaxMeanVertexError);
   EXPECT_LT(c.p95_error, kMaxP95VertexError);
-  ASSERT_EQ(c.recon.sets.size(), 3u);
-  for (const auto& m : c.recon.sets) {
-    if (m.true_dip == 80) continue;  // 80/340: not found (DISABLED test above)
+  ASSERT_EQ(c.recon.sets.size(), c.observable_set_share.size());
+  int asked = 0;
+  for (std::size_t k = 0; k < c.recon.sets.size(); ++k) {
+    const auto& m = c.recon.sets[k];
+    if (c.observable_set_share[k] < kMinSetShare) continue;
+    ++asked;
     EXPECT_LT(m.angle_deg, kSetAngleDeg) << "set " << m.true_dip << "/" << m.true_dir;
+    EXPECT_NEAR(m.share, c.observable_set_share[k], kSetShare) << "set " << m.true_dip << "/" << m.true_dir;
   }
-  ASSERT_EQ(c.truth.class_shares.size(), c.recon.class_shares.size());
+  EXPECT_GE(asked, 2);  // 60/180 and 70/030 on the default face
+  ASSERT_EQ(c.observable.class_shares.size(), c.recon.class_shares.size());
+  for (std::size_t k = 0; k < c.observable.class_shares.size(); ++k) {
+    EXPECT_NEAR(c.recon.class_shares[k], c.observable.class_shares[k], kClassShare)
+        << "class " << c.observable.class_names[k];
+  }
 }
 
 }  // namespace
