@@ -568,6 +568,7 @@ class Solver {
   core::Progress* progress_;
   std::vector<Sample> samples_;
   std::vector<double> sample_density_, sample_area_;
+  std::vector<int> sample_finest_;  // the finest depth each sample's normal is splatted at
   Eigen::Vector3d cube_min_;
   double cube_side_ = 1;
   int d0_ = 2, depth_ = 8, kernel_depth_ = 6;
@@ -768,26 +769,59 @@ void FillInterior(Level* L) {
             Stiffness(TablesAt(L->same, L->basis.lo, mid, mid, mid, dx + 2, dy + 2, dz + 2));
 }
 
+// The tree refines each sample down to the finest depth its normal is splatted at (the splat
+// depth rounded up, see SplatNormals), as PoissonRecon's does: where the samples are sparser
+// than the finest depth supports, the finer depths have no nodes, and the function there is the
+// coarser depths' (EvaluateAt takes the finest depth complete around a point). On a uniformly
+// sampled cloud whose splat depths straddle an integer, a few samples set the finest depth D and
+// the rest stop at D - 1, so D holds nodes only around the few.
+// Per sample s of finest depth f_s, the nodes of depth d are its cell dilated by 1 at d = f_s
+// (every function it touches), by 2 at f_s - 1 and by 3 coarser: the rings that keep each depth
+// complete on the support of the finer depth's functions around s (see the top of the file).
 void Solver::BuildLevels() {
   const int count = depth_ - d0_ + 1;
   levels_.resize(static_cast<std::size_t>(count));
+  sample_finest_.resize(samples_.size());
+  for (std::size_t s = 0; s < samples_.size(); ++s) {
+    const double ds = std::clamp(SplatDepth(sample_density_[s], kernel_depth_), static_cast<double>(d0_),
+                                 static_cast<double>(depth_));
+    sample_finest_[s] = static_cast<int>(std::ceil(ds));
+  }
   for (int d = d0_; d <= depth_; ++d) {
     Level& L = levels_[static_cast<std::size_t>(d - d0_)];
     L.depth = d;
     L.basis = MakeBasis(d, opt_.boundary);
-    std::vector<Key> cells;
-    cells.reserve(samples_.size());
-    for (const auto& s : samples_) {
+    // Cells of the samples whose finest depth is d, d + 1, and d + 2 or finer.
+    std::vector<Key> cells[3];
+    for (std::size_t s = 0; s < samples_.size(); ++s) {
+      const int f = sample_finest_[s];
+      if (f < d) continue;
+      auto& c = cells[std::min(f - d, 2)];
       int x, y, z;
-      SampleCell(s, d, depth_, &x, &y, &z);
+      SampleCell(samples_[s], d, depth_, &x, &y, &z);
       const Key k = PackKey(x, y, z);
-      if (cells.empty() || cells.back() != k) cells.push_back(k);
+      if (c.empty() || c.back() != k) c.push_back(k);
     }
-    std::sort(cells.begin(), cells.end());
-    cells.erase(std::unique(cells.begin(), cells.end()), cells.end());
-    const int r = d == depth_ ? 1 : (d == depth_ - 1 ? 2 : 3);
-    L.keys = d == d0_ ? Dilate(cells, 1 << d, L.basis.lo, L.basis.hi)
-                      : Dilate(cells, r, L.basis.lo, L.basis.hi);
+    for (auto& c : cells) {
+      std::sort(c.begin(), c.end());
+      c.erase(std::unique(c.begin(), c.end()), c.end());
+    }
+    if (d == d0_) {
+      for (int r = 1; r < 3; ++r) cells[0].insert(cells[0].end(), cells[r].begin(), cells[r].end());
+      std::sort(cells[0].begin(), cells[0].end());
+      cells[0].erase(std::unique(cells[0].begin(), cells[0].end()), cells[0].end());
+      L.keys = Dilate(cells[0], 1 << d, L.basis.lo, L.basis.hi);
+    } else {
+      std::vector<Key> keys;
+      for (int r = 0; r < 3; ++r) {
+        if (cells[r].empty()) continue;
+        const auto dilated = Dilate(std::move(cells[r]), r + 1, L.basis.lo, L.basis.hi);
+        keys.insert(keys.end(), dilated.begin(), dilated.end());
+      }
+      std::sort(keys.begin(), keys.end());
+      keys.erase(std::unique(keys.begin(), keys.end()), keys.end());
+      L.keys = std::move(keys);
+    }
     L.index.BuildFromSorted(L.keys);
     BuildRows(&L);
     BuildTables(&L, d == d0_ ? nullptr : &levels_[static_cast<std::size_t>(d - d0_ - 1)]);
@@ -796,7 +830,8 @@ void Solver::BuildLevels() {
 }
 
 void Solver::BuildReps(Level* L) {
-  // Samples are in Morton order, so the samples of one cell at depth d are contiguous.
+  // Samples are in Morton order, so the samples of one cell at depth d are contiguous. Only the
+  // samples refined down to d screen at d (the others have no nodes of d around them).
   const int d = L->depth;
   const int shift = 3 * (depth_ - d);
   L->reps.clear();
@@ -805,12 +840,18 @@ void Solver::BuildReps(Level* L) {
     std::size_t e = a;
     const std::uint64_t m = samples_[a].morton >> shift;
     Eigen::Vector3d sum = Eigen::Vector3d::Zero();
-    while (e < samples_.size() && (samples_[e].morton >> shift) == m) sum += samples_[e++].u;
+    std::size_t members = 0;
+    for (; e < samples_.size() && (samples_[e].morton >> shift) == m; ++e) {
+      if (sample_finest_[e] < d) continue;
+      sum += samples_[e].u;
+      ++members;
+    }
+    a = e;
+    if (members == 0) continue;
     Rep rep{};
-    rep.weight = static_cast<double>(e - a);
+    rep.weight = static_cast<double>(members);
     rep.pos = sum / rep.weight;
     L->reps.push_back(rep);
-    a = e;
   }
   core::ParallelFor(0, static_cast<std::int64_t>(L->reps.size()), [&](std::int64_t t) {
     Rep& rep = L->reps[static_cast<std::size_t>(t)];
