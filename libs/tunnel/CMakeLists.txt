@@ -10,6 +10,7 @@ tk_library(tunnel
     src/profiles_run.cpp
     src/profiles_stream.cpp
     src/section.cpp
+    src/slab_projection.cpp
     src/spline.cpp
   PUBLIC_DEPS tk_core tk_io tk_geometry Eigen3::Eigen
   PRIVATE_DEPS tk_report nlohmann_json::nlohmann_json)

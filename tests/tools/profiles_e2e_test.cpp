@@ -264,17 +264,19 @@ TEST_F(ProfilesOnSynthTunnel, FitsMeasuresAndBreakMatchTheTruth) {
   CheckAgainstTruth(dir(), "out", kDesignWidth_m, kDesignHeight_m, 0.3, BreakAt::kOffSteps);
 }
 
-// Disabled, the bar is not met yet: on the steps (9, 12, 21 m) the 0.3 m slab spans the lookout's
-// 0.2 m ramp back to the design line; measured under-break -7 / -11 / -9 %, over-break +7 % at
-// 21 m (bar 5 %).
-TEST_F(ProfilesOnSynthTunnel, DISABLED_BreakOnTheLookoutStepsMatchesTheTruth) {
+// On the steps (9, 12, 21 m) the 0.3 m slab spans the lookout's 0.2 m ramp back to the design
+// line; profiles undoes the wall's change along the axis on each side of the plane (the hinge of
+// docs/profiles.md). Measured: over-break +0.8 / +1.3 / +1.3 %, under-break -0.4 / -2.8 / -1.0 %
+// (with --along-axis none: +4.6 / +5.0 / +7.0 % and -7.4 / -10.7 / -9.1 %).
+TEST_F(ProfilesOnSynthTunnel, BreakOnTheLookoutStepsMatchesTheTruth) {
   CheckAgainstTruth(dir(), "out", kDesignWidth_m, kDesignHeight_m, 0.3, BreakAt::kOnSteps);
 }
 
 // Disabled, the bar is not met yet: against the tunnel's own design (only roughness, lookout and
-// pockets break the line; areas of 0.01-0.5 m^2) measured between the steps over-break -7 % (7 m)
-// and under-break -7 % (7 m), +9 % (10 m); on the steps over-break +24 / +39 / +45 % and
-// under-break -66 / -28 / -41 % (9 / 12 / 21 m) (bar 5 %).
+// pockets break the line; areas of 0.01-0.5 m^2) measured between the steps over-break -7.4 %
+// (7 m) and under-break -7.2 % (7 m), +8.8 % (10 m), +7.7 % (16 m); on the steps over-break
+// +3.8 / +11.4 / +3.2 % and under-break -1.6 / -3.9 / -9.0 % (9 / 12 / 21 m) (bar 5 %). Before
+// the hinge the steps measured +24 / +39 / +45 % and -66 / -28 / -41 %, and 16 m +1.3 %.
 TEST_F(ProfilesOnSynthTunnel, DISABLED_BreakAgainstTheTunnelsOwnDesignMatchesTheTruth) {
   CheckAgainstTruth(dir(), "out_own", kWidth_m, kHeight_m, 0.01, BreakAt::kAll);
 }

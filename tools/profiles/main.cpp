@@ -10,6 +10,7 @@
 #include "tk/core/log.hpp"
 #include "tk/io/point_cloud_io.hpp"
 #include "tk/tunnel/profiles_run.hpp"
+#include "tk/tunnel/slab_projection.hpp"
 
 namespace {
 
@@ -88,6 +89,12 @@ int main(int argc, char** argv) {
     cli.add_option("--end-margin", o.sections.end_margin_m, "No sections this close to the ends [m]")->capture_default_str();
     // Fit.
     cli.add_option("--thickness", o.fit.thickness_m, "Slab thickness [m]")->capture_default_str();
+    std::string along_axis = "hinge";
+    cli.add_option("--along-axis", along_axis,
+                   "Slab points to the section plane: hinge (fit the wall's change along the tunnel on "
+                   "each side of the plane and undo it, so a step within the slab does not shift the "
+                   "profile) or none (project them as they are)")
+        ->capture_default_str();
     cli.add_option("--search-radius", o.fit.search_radius_m, "Slab candidate radius [m]")->capture_default_str();
     cli.add_option("--min-points", o.fit.min_points, "Skip sections with fewer slab points")->capture_default_str();
     cli.add_option("--profile-control-spacing", o.fit.control_spacing_m, "Profile spline control spacing [m]")
@@ -125,6 +132,7 @@ int main(int argc, char** argv) {
       throw tk::UsageError("nothing to write: give -o DIR and/or --report FILE");
     }
     o.centreline.method = CentrelineMethodFromName(method);
+    o.fit.along_axis_hinge = tk::tunnel::AlongAxisFromName(along_axis) == tk::tunnel::AlongAxis::kHinge;
     if (spacing == "adaptive") o.sections.mode = SpacingMode::kAdaptive;
     else if (spacing == "fixed") o.sections.mode = SpacingMode::kFixed;
     else if (spacing == "list") o.sections.mode = SpacingMode::kList;

@@ -14,6 +14,7 @@
 #include "tk/io/ply.hpp"
 #include "tk/io/point_cloud_io.hpp"
 #include "tk/tunnel/profiles_run.hpp"
+#include "tk/tunnel/slab_projection.hpp"
 
 namespace tk::tunnel {
 
@@ -271,11 +272,7 @@ std::vector<std::vector<Eigen::Vector2d>> SectionPoints(const detail::ChunkSourc
       kept = o.downsample == PreprocessOptions::Downsample::kVoxel ? VoxelDownsample(kept, o.voxel_m)
                                                                    : SpacingDownsample(kept, o.voxel_m);
     }
-    auto& pts = out[k];
-    for (const auto& p : kept) pts.push_back(frames[k].ToSection(p));
-    std::sort(pts.begin(), pts.end(), [](const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
-      return a.x() < b.x() || (a.x() == b.x() && a.y() < b.y());
-    });
+    out[k] = ProjectSlab(frames[k], kept, options.fit.along_axis_hinge ? AlongAxis::kHinge : AlongAxis::kNone);
   }
   return out;
 }

@@ -7,6 +7,7 @@
 
 #include "tk/core/error.hpp"
 #include "tk/geometry/point_index.hpp"
+#include "tk/tunnel/slab_projection.hpp"
 
 namespace tk::tunnel {
 
@@ -106,17 +107,15 @@ std::vector<Eigen::Vector2d> SlabPoints(const std::vector<Eigen::Vector3d>& poin
                                         const ProfileFitOptions& options) {
   std::vector<int> idx;
   index.Radius(frame.origin, options.search_radius_m, &idx);
-  std::vector<Eigen::Vector2d> out;
+  // Radius order depends on the tree; sorted by index so the slab's order is the points' own.
+  std::sort(idx.begin(), idx.end());
+  std::vector<Eigen::Vector3d> slab;
   const double half = 0.5 * options.thickness_m;
   for (int i : idx) {
-    const Eigen::Vector3d d = points[static_cast<std::size_t>(i)] - frame.origin;
-    if (std::abs(d.dot(frame.normal)) < half) out.push_back({d.dot(frame.right), d.dot(frame.up)});
+    const Eigen::Vector3d& p = points[static_cast<std::size_t>(i)];
+    if (std::abs((p - frame.origin).dot(frame.normal)) < half) slab.push_back(p);
   }
-  // Radius order depends on the tree; sort for a deterministic fit.
-  std::sort(out.begin(), out.end(), [](const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
-    return a.x() < b.x() || (a.x() == b.x() && a.y() < b.y());
-  });
-  return out;
+  return ProjectSlab(frame, slab, options.along_axis_hinge ? AlongAxis::kHinge : AlongAxis::kNone);
 }
 
 double PolarDeg(const Eigen::Vector2d& q, const Eigen::Vector2d& c) {

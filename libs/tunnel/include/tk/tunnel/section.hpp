@@ -64,6 +64,9 @@ struct ProfileFitOptions {
   double rmse_threshold_m = 0.05;  // §3.6.2: roughness vs structural backbone
   int sectors = 12;                // clock-position sectors for the sector RMSE
   int curve_samples = 720;         // samples of the fitted curve
+  // The slab's points moved to the plane along the wall's gradient (tk/tunnel/slab_projection.hpp):
+  // true = the hinge fit, false = as they are (the plain projection).
+  bool along_axis_hinge = true;
 
   bool Check(std::string* why) const;
 };

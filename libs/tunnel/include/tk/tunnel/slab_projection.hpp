@@ -1,0 +1,32 @@
+// The points of a section slab in section coordinates, as if they lay on the section plane.
+//
+// A slab of thickness t holds the wall over t along the tunnel. Where the wall changes along the
+// axis within the slab, its profile is the mean over that stretch, not the wall at the station:
+// at the lookout step that starts each drill-and-blast round (the wall comes back to the design
+// line over a few decimetres) a 0.3 m slab centred on the step sees the end of the last round
+// 1 cm outside the new one. kHinge fits, per angular sector about the slab's centre, the wall's
+// radius r against the signed distance s of each point from the plane, with one slope on each
+// side of it (r = a + b_ min(s, 0) + b+ max(s, 0)), and moves each point radially by the fitted
+// change back to s = 0. That is exact for a wall linear on either side of the station (a kink
+// there, as where a round starts on the station), the linear correction where the slopes agree,
+// and no change on a wall that does not vary along the axis.
+#pragma once
+
+#include <Eigen/Core>
+#include <string>
+#include <vector>
+
+#include "tk/tunnel/section.hpp"
+
+namespace tk::tunnel {
+
+enum class AlongAxis { kNone, kHinge };
+const char* AlongAxisName(AlongAxis a);
+AlongAxis AlongAxisFromName(const std::string& name);  // throws tk::UsageError
+
+// `points` in the frame's local coordinates (the same as frame.origin), all within the slab.
+// Returns their section coordinates (h, v), sorted (for a deterministic fit).
+std::vector<Eigen::Vector2d> ProjectSlab(const SectionFrame& frame, const std::vector<Eigen::Vector3d>& points,
+                                         AlongAxis mode);
+
+}  // namespace tk::tunnel
