@@ -48,6 +48,10 @@ using tk::testing::RunTool;
 // 0.95 at tau). Poisson's finest cell at depth 9 on the 4.6 m cube is 9 mm, about tau.
 constexpr double kTau = 0.01;
 constexpr double kMaxMeanVertexError = 0.5 * kTau;
+// densify's own bars (tests/tools/densify_face_e2e_test.cpp) on the observable face: median
+// accuracy within tau / 2, precision, completeness and F-score at tau above 0.7.
+constexpr double kMaxDenseMedian = 0.5 * kTau;
+constexpr double kMinDenseScore = 0.7;
 constexpr double kMaxP95VertexError = kTau;
 constexpr double kSetAngleDeg = 3.0;    // every true joint set found within 3 deg
 constexpr double kSetShare = 0.02;      // area shares within 2 points of the truth
@@ -104,7 +108,7 @@ struct Indices {
 
 struct Chain {
   tk::testing::TempDir dir;
-  nlohmann::json densify_truth;
+  nlohmann::json densify_truth, densify_observable;
   std::size_t mesh_vertices = 0, face_vertices = 0;
   double mean_error = 0, p95_error = 0, max_error = 0;
   bool manifold = false;
@@ -257,6 +261,7 @@ void RunChain(Chain* c) {
   ASSERT_EQ(r.exit_code, 0) << r.err;
   std::printf("densify: %.1f s wall\n", Lap());
   c->densify_truth = ReadJson(d / "densify.json")["results"]["truth"];
+  c->densify_observable = ReadJson(d / "densify.json")["results"]["truth_observable"];
   // The face in the tunnel frame (sfm's frame): the excavation 4 x 3 m with 0.4 m to spare on
   // the sides and top, from 0.7 m in front of the design face to 0.9 m behind it (protrusion
   // 0.25 m, undercut and pull-outs down to 0.45 m).
@@ -335,9 +340,12 @@ void RunChain(Chain* c) {
 
   // All numbers, for the docs.
   const auto& dt = c->densify_truth;
-  std::printf("densify: %d points, accuracy median %.2f mm, precision %.3f, completeness %.3f, F %.3f at 1 cm\n",
+  const auto& dobs = c->densify_observable;
+  std::printf("densify: %d points, accuracy median %.2f mm, precision %.3f, completeness %.3f, F %.3f at 1 cm; "
+              "observable face: completeness %.3f, F %.3f\n",
               dt["points"].get<int>(), 1000 * dt["accuracy_median"].get<double>(),
-              dt["precision"].get<double>(), dt["completeness"].get<double>(), dt["fscore"].get<double>());
+              dt["precision"].get<double>(), dt["completeness"].get<double>(), dt["fscore"].get<double>(),
+              dobs["completeness"].get<double>(), dobs["fscore"].get<double>());
   std::printf("poisson: %zu vertices, %zu on the face; vertex distance to the true face mean %.2f mm, "
               "95th percentile %.2f mm, max %.1f mm; manifold %d\n",
               c->mesh_vertices, c->face_vertices, 1000 * c->mean_error, 1000 * c->p95_error,
@@ -395,17 +403,22 @@ TEST(FaceChain, DISABLED_PhotosToIndicesMeetTheBars) {
   EXPECT_NEAR(c.recon.trace_density_ratio, 1.0, kTraceTotals);
 }
 
-// The same bars against the observable true face: the mesh is an oriented manifold whose face
-// vertices lie within the mesh bars of the true face (mean < 5 mm, 95th percentile < 10 mm);
-// every set that holds at least 3 % of the observable face is found within 3 deg with its
-// share of the observable face within 2 points; every flatness class within 3 points of the
-// observable face's (its curvature computed on the observable part alone, as the
+// The same bars against the observable true face: densify's bars there; the mesh is an oriented
+// manifold whose face vertices lie within the mesh bars of the true face (mean < 5 mm, 95th
+// percentile < 10 mm); every set that holds at least 3 % of the observable face is found within
+// 3 deg with its share of the observable face within 2 points; every flatness class within 3
+// points of the observable face's (its curvature computed on the observable part alone, as the
 // reconstruction's is on what the photos gave). Traces are not asked for (see above).
 TEST(FaceChain, PhotosToIndicesMeetTheBarsOnTheObservableFace) {
   Chain c;
   RunChain(&c);
   if (HasFatalFailure()) return;
   EXPECT_TRUE(c.manifold);
+  const auto& dense = c.densify_observable;
+  EXPECT_LT(dense["accuracy_median"].get<double>(), kMaxDenseMedian);
+  EXPECT_GT(dense["precision"].get<double>(), kMinDenseScore);
+  EXPECT_GT(dense["completeness"].get<double>(), kMinDenseScore);
+  EXPECT_GT(dense["fscore"].get<double>(), kMinDenseScore);
   EXPECT_LT(c.mean_error, kMaxMeanVertexError);
   EXPECT_LT(c.p95_error, kMaxP95VertexError);
   ASSERT_EQ(c.recon.sets.size(), c.observable_set_share.size());
