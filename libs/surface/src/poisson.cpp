@@ -568,7 +568,10 @@ class Solver {
   core::Progress* progress_;
   std::vector<Sample> samples_;
   std::vector<double> sample_density_, sample_area_;
-  std::vector<int> sample_finest_;  // the finest depth each sample's normal is splatted at
+  // Per sample: the depth its normal is splatted at (clamped to [d0, depth], split between the
+  // two neighbouring integer depths, see SplatNormals), and that depth rounded up.
+  std::vector<double> sample_splat_depth_;
+  std::vector<int> sample_finest_;
   Eigen::Vector3d cube_min_;
   double cube_side_ = 1;
   int d0_ = 2, depth_ = 8, kernel_depth_ = 6;
@@ -781,10 +784,12 @@ void FillInterior(Level* L) {
 void Solver::BuildLevels() {
   const int count = depth_ - d0_ + 1;
   levels_.resize(static_cast<std::size_t>(count));
+  sample_splat_depth_.resize(samples_.size());
   sample_finest_.resize(samples_.size());
   for (std::size_t s = 0; s < samples_.size(); ++s) {
     const double ds = std::clamp(SplatDepth(sample_density_[s], kernel_depth_), static_cast<double>(d0_),
                                  static_cast<double>(depth_));
+    sample_splat_depth_[s] = ds;
     sample_finest_[s] = static_cast<int>(std::ceil(ds));
   }
   for (int d = d0_; d <= depth_; ++d) {
@@ -906,14 +911,13 @@ void Solver::EstimateDensity() {
 double Solver::DensityAt(const Eigen::Vector3d& u) const { return DensityOf(density_, u); }
 
 void Solver::SplatNormals() {
-  // Splat depth per sample: samples per node at depth d ~ density / 4^(d - kernel depth)
-  // (a surface), so d = kernel + log4(density / samples_per_node), split between the two
-  // neighbouring integer depths by its fractional part ([poisson] §4.3).
+  // Splat depth per sample (BuildLevels): samples per node at depth d ~ density /
+  // 4^(d - kernel depth) (a surface), so d = kernel + log4(density / samples_per_node), split
+  // between the two neighbouring integer depths by its fractional part ([poisson] §4.3).
   std::vector<int> lo_depth(samples_.size());
   std::vector<double> frac(samples_.size());
   for (std::size_t s = 0; s < samples_.size(); ++s) {
-    double ds = SplatDepth(sample_density_[s], kernel_depth_);
-    ds = std::clamp(ds, static_cast<double>(d0_), static_cast<double>(depth_));
+    const double ds = sample_splat_depth_[s];
     lo_depth[s] = std::min(static_cast<int>(std::floor(ds)), depth_);
     frac[s] = lo_depth[s] == depth_ ? 0.0 : ds - lo_depth[s];
   }
