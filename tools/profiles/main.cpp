@@ -132,7 +132,7 @@ int main(int argc, char** argv) {
       throw tk::UsageError("nothing to write: give -o DIR and/or --report FILE");
     }
     o.centreline.method = CentrelineMethodFromName(method);
-    o.fit.along_axis_hinge = tk::tunnel::AlongAxisFromName(along_axis) == tk::tunnel::AlongAxis::kHinge;
+    o.fit.along_axis = tk::tunnel::AlongAxisFromName(along_axis);
     if (spacing == "adaptive") o.sections.mode = SpacingMode::kAdaptive;
     else if (spacing == "fixed") o.sections.mode = SpacingMode::kFixed;
     else if (spacing == "list") o.sections.mode = SpacingMode::kList;

@@ -272,7 +272,7 @@ std::vector<std::vector<Eigen::Vector2d>> SectionPoints(const detail::ChunkSourc
       kept = o.downsample == PreprocessOptions::Downsample::kVoxel ? VoxelDownsample(kept, o.voxel_m)
                                                                    : SpacingDownsample(kept, o.voxel_m);
     }
-    out[k] = ProjectSlab(frames[k], kept, options.fit.along_axis_hinge ? AlongAxis::kHinge : AlongAxis::kNone);
+    out[k] = ProjectSlab(frames[k], kept, options.fit.along_axis);
   }
   return out;
 }

@@ -6,6 +6,7 @@
 #include <numeric>
 
 #include "tk/core/error.hpp"
+#include "tk/core/statistics.hpp"
 #include "tk/geometry/point_index.hpp"
 #include "tk/tunnel/slab_projection.hpp"
 
@@ -115,7 +116,17 @@ std::vector<Eigen::Vector2d> SlabPoints(const std::vector<Eigen::Vector3d>& poin
     const Eigen::Vector3d& p = points[static_cast<std::size_t>(i)];
     if (std::abs((p - frame.origin).dot(frame.normal)) < half) slab.push_back(p);
   }
-  return ProjectSlab(frame, slab, options.along_axis_hinge ? AlongAxis::kHinge : AlongAxis::kNone);
+  return ProjectSlab(frame, slab, options.along_axis);
+}
+
+Eigen::Vector2d PolarCentre(const std::vector<Eigen::Vector2d>& points) {
+  std::vector<double> hs(points.size()), vs(points.size());
+  for (std::size_t i = 0; i < points.size(); ++i) {
+    hs[i] = points[i].x();
+    vs[i] = points[i].y();
+  }
+  return {0.5 * (core::Percentile(hs, 0.02) + core::Percentile(hs, 0.98)),
+          0.5 * (core::Percentile(vs, 0.02) + core::Percentile(vs, 0.98))};
 }
 
 double PolarDeg(const Eigen::Vector2d& q, const Eigen::Vector2d& c) {
@@ -189,12 +200,6 @@ double DistanceToPolyline(const std::vector<Eigen::Vector2d>& poly, bool closed,
 
 namespace {
 
-double Percentile(std::vector<double> v, double p) {
-  const std::size_t k = std::min(v.size() - 1, static_cast<std::size_t>(p * static_cast<double>(v.size() - 1)));
-  std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(k), v.end());
-  return v[k];
-}
-
 // Nearest distance of q to the sampled curve around sample `hint` (window of +-w samples), and
 // the curve parameter there (fraction of the samples).
 double WindowDistance(const std::vector<Eigen::Vector2d>& curve, bool closed, const Eigen::Vector2d& q,
@@ -235,14 +240,7 @@ Profile FitProfile(const SectionFrame& frame, const std::vector<Eigen::Vector2d>
   Profile prof;
   prof.frame = frame;
   prof.point_count = n;
-  // Robust polar centre: the middle of the 2-98 % box of the points.
-  std::vector<double> hs(points.size()), vs(points.size());
-  for (int i = 0; i < n; ++i) {
-    hs[static_cast<std::size_t>(i)] = points[static_cast<std::size_t>(i)].x();
-    vs[static_cast<std::size_t>(i)] = points[static_cast<std::size_t>(i)].y();
-  }
-  prof.centre = {0.5 * (Percentile(hs, 0.02) + Percentile(hs, 0.98)),
-                 0.5 * (Percentile(vs, 0.02) + Percentile(vs, 0.98))};
+  prof.centre = PolarCentre(points);
   // Polar sort and the widest angular gap.
   std::vector<double> ang(points.size());
   for (int i = 0; i < n; ++i) ang[static_cast<std::size_t>(i)] = PolarDeg(points[static_cast<std::size_t>(i)], prof.centre);
@@ -276,7 +274,7 @@ Profile FitProfile(const SectionFrame& frame, const std::vector<Eigen::Vector2d>
   }
   std::vector<double> radii(points.size());
   for (int i = 0; i < n; ++i) radii[static_cast<std::size_t>(i)] = (points[static_cast<std::size_t>(i)] - prof.centre).norm();
-  const double perimeter_guess = Percentile(radii, 0.5) * span * kPi / 180.0;
+  const double perimeter_guess = core::Percentile(radii, 0.5) * span * kPi / 180.0;
   const int k = std::clamp(static_cast<int>(std::ceil(perimeter_guess / options.control_spacing_m)), 8, 600) +
                 (prof.closed ? 0 : 3);
   const double lambda = options.smoothing * n;

@@ -6,6 +6,7 @@
 #include <cmath>
 
 #include "tk/core/error.hpp"
+#include "tk/core/statistics.hpp"
 
 namespace tk::tunnel {
 
@@ -29,12 +30,6 @@ constexpr double kMaxSlope = 1.0;
 // add that noise (a few millimetres per sector on a 1 cm range noise) to the profile.
 constexpr double kSignificance = 4.0;
 
-double Quantile(std::vector<double> v, double q) {
-  const auto k = static_cast<std::ptrdiff_t>(q * static_cast<double>(v.size() - 1));
-  std::nth_element(v.begin(), v.begin() + k, v.end());
-  return v[static_cast<std::size_t>(k)];
-}
-
 struct Slopes {
   double below = 0, above = 0;  // dr/ds for s < 0 and s > 0
 };
@@ -44,7 +39,7 @@ struct Slopes {
 // leak into the slopes), or with one slope b s when one side has too few points.
 Slopes FitSector(const std::vector<double>& r, const std::vector<double>& t, const std::vector<double>& s) {
   if (r.size() < static_cast<std::size_t>(2 * kMinPerSide)) return {};
-  const double med = Quantile(r, 0.5);
+  const double med = core::Percentile(r, 0.5);
   using Vec5 = Eigen::Matrix<double, 5, 1>;
   using Mat5 = Eigen::Matrix<double, 5, 5>;
   Mat5 A = Mat5::Zero();
@@ -119,11 +114,8 @@ std::vector<Eigen::Vector2d> ProjectSlab(const SectionFrame& frame, const std::v
     along[i] = d.dot(frame.normal);
   }
   if (mode == AlongAxis::kHinge && n >= static_cast<std::size_t>(2 * kMinPerSide)) {
-    // Radii and angles about the middle of the 2-98 % box (the profile fit's polar centre).
-    std::vector<double> hs(n), vs(n);
-    for (std::size_t i = 0; i < n; ++i) hs[i] = out[i].x(), vs[i] = out[i].y();
-    const Eigen::Vector2d c(0.5 * (Quantile(hs, 0.02) + Quantile(hs, 0.98)),
-                            0.5 * (Quantile(vs, 0.02) + Quantile(vs, 0.98)));
+    // Radii and angles about the profile fit's polar centre.
+    const Eigen::Vector2d c = PolarCentre(out);
     const int sectors = std::clamp(static_cast<int>(n) / kPointsPerSector, kMinSectors, kMaxSectors);
     const double width = 2 * kPi / sectors;
     std::vector<double> angle(n), radius(n);

@@ -16,4 +16,12 @@ inline double Median(std::vector<double> values) {
   return *mid;
 }
 
+// The p-quantile by selection (O(n)): element floor(p (n - 1)) in sorted order, p in [0, 1];
+// `values` must not be empty.
+inline double Percentile(std::vector<double> values, double p) {
+  const std::size_t k = std::min(values.size() - 1, static_cast<std::size_t>(p * static_cast<double>(values.size() - 1)));
+  std::nth_element(values.begin(), values.begin() + static_cast<std::ptrdiff_t>(k), values.end());
+  return values[k];
+}
+
 }  // namespace tk::core

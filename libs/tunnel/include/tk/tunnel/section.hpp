@@ -54,6 +54,10 @@ SectionFrame FrameAt(const Centreline& line, double s, double start_chainage_m);
 std::vector<SectionFrame> PlaceSections(const Centreline& line,
                                         const SectionPlacementOptions& options);
 
+// How the slab's points reach the section plane (tk/tunnel/slab_projection.hpp): moved along the
+// wall's change on each side of the plane (kHinge), or projected as they are (kNone).
+enum class AlongAxis { kNone, kHinge };
+
 struct ProfileFitOptions {
   double thickness_m = 0.3;        // slab thickness ([tunnel-pointnet] §2.3.4)
   double search_radius_m = 15.0;   // candidate radius about the section origin (§2.3.4)
@@ -64,9 +68,7 @@ struct ProfileFitOptions {
   double rmse_threshold_m = 0.05;  // §3.6.2: roughness vs structural backbone
   int sectors = 12;                // clock-position sectors for the sector RMSE
   int curve_samples = 720;         // samples of the fitted curve
-  // The slab's points moved to the plane along the wall's gradient (tk/tunnel/slab_projection.hpp):
-  // true = the hinge fit, false = as they are (the plain projection).
-  bool along_axis_hinge = true;
+  AlongAxis along_axis = AlongAxis::kHinge;  // slab points to the plane
 
   bool Check(std::string* why) const;
 };
@@ -95,6 +97,10 @@ std::vector<Eigen::Vector2d> SlabPoints(const std::vector<Eigen::Vector3d>& poin
                                         const geometry::PointIndex& index,
                                         const SectionFrame& frame,
                                         const ProfileFitOptions& options);
+
+// The profile's polar centre: the middle of the 2-98 % box of the points (robust to a few
+// points far off the wall). `points` must not be empty.
+Eigen::Vector2d PolarCentre(const std::vector<Eigen::Vector2d>& points);
 
 // Fits the profile to section points. Throws tk::Error when there are fewer than min_points.
 Profile FitProfile(const SectionFrame& frame, const std::vector<Eigen::Vector2d>& points,

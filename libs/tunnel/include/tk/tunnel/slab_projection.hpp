@@ -20,7 +20,6 @@
 
 namespace tk::tunnel {
 
-enum class AlongAxis { kNone, kHinge };
 const char* AlongAxisName(AlongAxis a);
 AlongAxis AlongAxisFromName(const std::string& name);  // throws tk::UsageError
 
