@@ -182,12 +182,6 @@ tk::io::TriangleMesh SubMesh(const tk::io::TriangleMesh& mesh, bool face) {
   return out;
 }
 
-double TriangleArea(const tk::io::TriangleMesh& mesh, std::size_t f) {
-  const auto& t = mesh.faces[f];
-  const auto& p = mesh.vertices.positions;
-  return 0.5 * (p[t[1]] - p[t[0]]).cross(p[t[2]] - p[t[0]]).norm();
-}
-
 // Writes `out`: the true mesh with a face field `observable`, 0 on the face triangles (region 0)
 // whose centre at least kMinViews of the true cameras see unoccluded, 1 elsewhere; and the
 // shares of the face that are observable, that face away from the tunnel (normal against the
@@ -221,9 +215,10 @@ void MarkObservable(Chain* c, const tk::io::TriangleMesh& truth, const fs::path&
     const std::size_t f = on_face[k];
     const auto& t = truth.faces[f];
     const auto& p = truth.vertices.positions;
-    const double a = TriangleArea(truth, f);
+    const Eigen::Vector3d normal = (p[t[1]] - p[t[0]]).cross(p[t[2]] - p[t[0]]);  // |normal| = 2 area
+    const double a = 0.5 * normal.norm();
     area += a;
-    if ((p[t[1]] - p[t[0]]).cross(p[t[2]] - p[t[0]]).y() > 0) away += a;
+    if (normal.y() > 0) away += a;
     if (views[k] < kMinViews) continue;
     observable.values[f] = 0;
     seen += a;
