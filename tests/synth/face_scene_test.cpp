@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <vector>
 
 #include "tk/core/error.hpp"
@@ -179,12 +180,16 @@ TEST(FaceSceneTest, TracesLieOnTheirJointPlanes) {
 
 // The short population's truth holds the grooves and, where pull-outs expose joint planes, the
 // boundary lines of those facets: each on its own set's plane (within the chamfer, 1.5 steps), at
-// least trace_min_m long. Without pull-outs there are none.
+// least trace_min_m long. Without pull-outs there are none. Nearly every point is the exact
+// intersection of its facet's plane with the surface across the crease (on a plane of its set to
+// 1e-6 m, where the mesh's crease points make a staircase of the grid's cells), with the angle
+// the surface bends there.
 TEST(FaceSceneTest, ShortTracesIncludeThePullOutsJointLines) {
   FaceSceneOptions o = SmallOptions();
   o.trace_population = FaceSceneOptions::TracePopulation::kShort;
   const FaceScene scene = BuildFaceScene(o);
   double total = 0.0, pullout = 0.0;
+  std::size_t points = 0, exact_points = 0, on_own_plane = 0;
   std::vector<int> per_set(scene.sets.size(), 0);
   for (const TracePolyline& line : scene.traces) {
     total += line.length_m;
@@ -194,9 +199,19 @@ TEST(FaceSceneTest, ShortTracesIncludeThePullOutsJointLines) {
     ASSERT_LE(line.set_id, static_cast<int>(scene.sets.size()));
     const JointSetTruth& set = scene.sets[line.set_id - 1];
     const double level = set.offset_m + line.plane_index * set.spec.spacing_m;
-    for (const Eigen::Vector3d& p : line.points) {
+    ASSERT_EQ(line.crease_angles_deg.size(), line.points.size());
+    for (std::size_t i = 0; i < line.points.size(); ++i) {
+      const Eigen::Vector3d& p = line.points[i];
       ASSERT_NEAR(set.normal.dot(p), level, 1.5 * o.mesh_step_m);
+      const double angle = line.crease_angles_deg[i];
+      if (angle < 0) continue;  // the mesh's crease point
+      ++exact_points;
+      const double planes = (set.normal.dot(p) - set.offset_m) / set.spec.spacing_m;
+      on_own_plane += std::abs(planes - std::round(planes)) * set.spec.spacing_m < 1e-6;
+      EXPECT_GT(angle, 1.0);
+      EXPECT_LE(angle, 180.0);
     }
+    points += line.points.size();
     EXPECT_GE(line.length_m, o.trace_min_m);
     pullout += line.length_m;
     ++per_set[line.set_id - 1];
@@ -204,6 +219,12 @@ TEST(FaceSceneTest, ShortTracesIncludeThePullOutsJointLines) {
   EXPECT_NEAR(total, scene.trace_length_m, 1e-9);
   EXPECT_GT(pullout, 1.0);
   for (std::size_t k = 0; k < per_set.size(); ++k) EXPECT_GT(per_set[k], 0) << "set " << k + 1;
+  std::printf("pull-out truth: %zu points, %zu exact, %zu of those on their set's plane\n", points,
+              exact_points, on_own_plane);
+  EXPECT_EQ(exact_points, scene.pullout_truth_exact);
+  EXPECT_EQ(points - exact_points, scene.pullout_truth_fallback);
+  EXPECT_GE(exact_points, 0.9 * points);
+  EXPECT_GE(on_own_plane, 0.95 * exact_points);
   o.pullout_probability = 0.0;
   for (const TracePolyline& line : BuildFaceScene(o).traces) EXPECT_EQ(line.kind, "groove");
 }

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <fstream>
 #include <set>
 #include <nlohmann/json.hpp>
@@ -71,6 +72,28 @@ TEST(TracesTool, RecoversTheTrueTracesOfASynthFace) {
   const std::string dxf_text((std::istreambuf_iterator<char>(dxf)), {});
   EXPECT_NE(dxf_text.find("POLYLINE"), std::string::npos);
   EXPECT_NE(dxf_text.find("EOF"), std::string::npos);
+}
+
+// The same bars on the default face, whose pull-outs leave the strongest creases (their lines are
+// in the truth, on the exact crease). Disabled: not met. Measured (seed 1, no markers): recall
+// 62.6 %, false 28.7 %, length ratio 0.625; with the default four markers 62.5 %, 29.7 %, 0.631,
+// and by the true crease's angle 20-40 deg creases 47.7 %, 40-90 deg 77.1 %, the grooves 51.1 %
+// (docs/traces.md "Faces with pull-outs").
+TEST(TracesTool, DISABLED_RecoversTheTrueTracesOfAFaceWithPullOuts) {
+  TempDir dir;
+  MakeFace(dir / "face", {"--seed", "1"});
+  const auto res = RunTool("traces", {(dir / "face/mesh.ply").string(), "--only", "region=0",
+                                      "--truth", (dir / "face/traces.json").string(), "--report",
+                                      (dir / "r.json").string(), "-q"});
+  ASSERT_EQ(res.exit_code, 0) << res.err;
+  const nlohmann::json truth = ReadJson(dir / "r.json")["results"]["truth"];
+  std::printf("pull-out face: recall %.1f %%, false %.1f %%, length ratio %.3f\n",
+              100 * truth["recall"].get<double>(), 100 * truth["false_share"].get<double>(),
+              truth["length_ratio"].get<double>());
+  EXPECT_GE(truth["recall"].get<double>(), kMinRecall);
+  EXPECT_LE(truth["false_share"].get<double>(), kMaxFalseShare);
+  EXPECT_NEAR(truth["length_ratio"].get<double>(), 1.0, kTotalsTolRel);
+  EXPECT_NEAR(truth["density_ratio"].get<double>(), 1.0, kTotalsTolRel);
 }
 
 TEST(TracesTool, BadInputsGiveExitOneNamingTheFile) {

@@ -1,8 +1,10 @@
 #include "face_model.hpp"
 
+#include <Eigen/LU>
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <vector>
 
 #include "noise.hpp"
 
@@ -210,6 +212,97 @@ double FaceModel::TermValue(std::int64_t term, const Eigen::Vector3d& p, double 
   const int k = TermSet(term);
   const double d = (PlaneCoordinate(k, p) - static_cast<double>(TermPlane(term))) * spacing_[k];
   return TermAbove(term) ? d : -d;
+}
+
+double FaceModel::TermAt(std::int64_t term, const Eigen::Vector3d& x) const {
+  const TunnelFrame& frame = scene_.frame;
+  return TermValue(term, x, x.dot(frame.r), x.dot(frame.t), x.dot(frame.u));
+}
+
+Eigen::Vector3d FaceModel::TermGradient(std::int64_t term, const Eigen::Vector3d& x) const {
+  // Central differences at 0.1 mm: the plane terms are linear, F is C2 (roughness octaves of at
+  // least four mesh steps), so the gradient is exact to far below the solve's tolerance.
+  constexpr double kStep = 1e-4;
+  Eigen::Vector3d g;
+  for (int c = 0; c < 3; ++c) {
+    Eigen::Vector3d e = Eigen::Vector3d::Zero();
+    e[c] = kStep;
+    g[c] = (TermAt(term, x + e) - TermAt(term, x - e)) / (2 * kStep);
+  }
+  return g;
+}
+
+double FaceModel::CreaseAngleDeg(std::int64_t term1, std::int64_t term2,
+                                 const Eigen::Vector3d& p, const Eigen::Vector3d& side1,
+                                 const Eigen::Vector3d& side2) const {
+  Eigen::Vector3d g1 = TermGradient(term1, p), g2 = TermGradient(term2, p);
+  if (g1.dot(side1) < 0) g1 = -g1;
+  if (g2.dot(side2) < 0) g2 = -g2;
+  const double c = g1.dot(g2) / std::max(g1.norm() * g2.norm(), 1e-300);
+  return std::acos(std::clamp(c, -1.0, 1.0)) * 180.0 / M_PI;
+}
+
+bool FaceModel::NearestOnCrease(std::int64_t term1, std::int64_t term2, const Eigen::Vector3d& p,
+                                Eigen::Vector3d* on_crease) const {
+  if (term1 == kTermMarker || term2 == kTermMarker || term1 == term2) return false;
+  auto value = [&](std::int64_t term, const Eigen::Vector3d& x) { return TermAt(term, x); };
+  auto gradient = [&](std::int64_t term, const Eigen::Vector3d& x) { return TermGradient(term, x); };
+  Eigen::Vector3d x = p;
+  for (int iteration = 0; iteration < 20; ++iteration) {
+    const Eigen::Vector2d r(value(term1, x), value(term2, x));
+    Eigen::Matrix<double, 2, 3> j;
+    j.row(0) = gradient(term1, x).transpose();
+    j.row(1) = gradient(term2, x).transpose();
+    const Eigen::Matrix2d jjt = j * j.transpose();
+    if (std::abs(jjt.determinant()) < 1e-12 * jjt.trace() * jjt.trace()) return false;  // parallel
+    const Eigen::Vector3d step = j.transpose() * jjt.inverse() * r;
+    x -= step;
+    if (step.norm() < 1e-7) {
+      *on_crease = x;
+      return true;
+    }
+  }
+  return false;
+}
+
+bool FaceModel::CreasePointWith(std::int64_t plane_term, std::int64_t partner,
+                                const Eigen::Vector3d& p, double max_move,
+                                Eigen::Vector3d* on_crease) const {
+  Eigen::Vector3d q;
+  if (!NearestOnCrease(plane_term, partner, p, &q) || (q - p).norm() > max_move) return false;
+  // Phi's own tolerance: a crease point solved to 1e-7 m lies on the surface to about that.
+  constexpr double kOnSurfaceM = 1e-6;
+  const TunnelFrame& frame = scene_.frame;
+  const double a = q.dot(frame.r), s = q.dot(frame.t), h = q.dot(frame.u);
+  const double phi = Phi(q, s, Fracture(a, h), MarkerClearance(a, h), 2 * max_move).value;
+  if (std::abs(phi) > kOnSurfaceM) return false;
+  *on_crease = q;
+  return true;
+}
+
+bool FaceModel::NearestCreasePoint(std::int64_t plane_term, const Eigen::Vector3d& p,
+                                   double max_move, Eigen::Vector3d* on_crease,
+                                   std::int64_t* partner) const {
+  if (!IsPlaneTerm(plane_term)) return false;
+  const int own_set = TermSet(plane_term);
+  std::vector<std::int64_t> partners{kTermFront, kTermBottom};
+  for (int k = 0; k < num_sets_; ++k) {
+    if (k == own_set) continue;  // planes of one set are parallel
+    const auto below = static_cast<std::int64_t>(std::floor(PlaneCoordinate(k, p)));
+    partners.push_back(PlaneTerm(k, below, true));
+    partners.push_back(PlaneTerm(k, below + 1, true));
+  }
+  bool found = false;
+  double best = max_move;
+  for (std::int64_t candidate : partners) {
+    Eigen::Vector3d q;
+    if (!CreasePointWith(plane_term, candidate, p, best, &q)) continue;
+    best = (q - p).norm();
+    *on_crease = q;
+    *partner = candidate;
+    found = true;
+  }
+  return found;
 }
 
 SurfaceSample FaceModel::Surface(double a, double h, std::vector<std::uint64_t>* visited) const {

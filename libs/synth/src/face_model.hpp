@@ -80,6 +80,26 @@ class FaceModel {
   // The value of one term at p (tunnel coordinates a, s, h; p = World(a, s, h)).
   double TermValue(std::int64_t term, const Eigen::Vector3d& p, double a, double s,
                    double h) const;
+  // The point nearest `p` where both terms vanish (the crease between two surfaces of the solid:
+  // a joint plane and the fracture, the pull-out bottom or another joint plane), by Gauss-Newton
+  // steps of least norm; false when it does not converge to 1e-7 m within 20 steps (the marker
+  // rim has no gradient and never converges).
+  bool NearestOnCrease(std::int64_t term1, std::int64_t term2, const Eigen::Vector3d& p,
+                       Eigen::Vector3d* on_crease) const;
+  // The point of the crease of joint plane term `plane_term` with term `partner` nearest `p`, if it
+  // lies at most `max_move` away and the solid's surface really runs there (Phi = 0).
+  bool CreasePointWith(std::int64_t plane_term, std::int64_t partner, const Eigen::Vector3d& p,
+                       double max_move, Eigen::Vector3d* on_crease) const;
+  // How far the surface bends at crease point p [deg]: the angle between the two surfaces' normals
+  // (0 = no crease, 90 = a right-angled step, toward 180 = a knife edge). Each term's gradient is
+  // turned toward `side1` / `side2`, rough normals of either surface toward the air (e.g. the
+  // mesh's): a term's own sign does not say which side is air outside the block it bounds.
+  double CreaseAngleDeg(std::int64_t term1, std::int64_t term2, const Eigen::Vector3d& p,
+                        const Eigen::Vector3d& side1, const Eigen::Vector3d& side2) const;
+  // The nearest such point over the partners a facet of `plane_term` can meet: the fracture, the
+  // pull-out bottom and the nearest two planes of every other set; false when there is none.
+  bool NearestCreasePoint(std::int64_t plane_term, const Eigen::Vector3d& p, double max_move,
+                          Eigen::Vector3d* on_crease, std::int64_t* partner) const;
   double pullout_depth_m() const;
   std::array<std::int64_t, kMaxSets> Cell(const Eigen::Vector3d& p) const;
   bool Removed(const std::array<std::int64_t, kMaxSets>& cell) const;
@@ -104,6 +124,8 @@ class FaceModel {
 
  private:
   double FractureUnmarked(double a, double h) const;
+  double TermAt(std::int64_t term, const Eigen::Vector3d& x) const;  // TermValue at world x
+  Eigen::Vector3d TermGradient(std::int64_t term, const Eigen::Vector3d& x) const;
 
   const FaceScene& scene_;
   int num_sets_ = 0;

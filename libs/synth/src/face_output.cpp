@@ -198,11 +198,13 @@ FaceRunSummary RunFace(const FaceRunOptions& options, const std::filesystem::pat
   for (const TracePolyline& line : scene.traces) {
     json points = json::array();
     for (const Eigen::Vector3d& p : line.points) points.push_back(Vec(p));
-    lines.push_back({{"set_id", line.set_id},
-                     {"kind", line.kind},
-                     {"plane_index", line.plane_index},
-                     {"length_m", line.length_m},
-                     {"points", points}});
+    json entry = {{"set_id", line.set_id},
+                  {"kind", line.kind},
+                  {"plane_index", line.plane_index},
+                  {"length_m", line.length_m},
+                  {"points", points}};
+    if (!line.crease_angles_deg.empty()) entry["crease_angles_deg"] = line.crease_angles_deg;
+    lines.push_back(std::move(entry));
     per_set[line.set_id - 1] += line.length_m;
     per_set_count[line.set_id - 1] += 1;
   }
@@ -222,6 +224,8 @@ FaceRunSummary RunFace(const FaceRunOptions& options, const std::filesystem::pat
              {"total_length_m", scene.trace_length_m},
              {"face_area_m2", scene.face_area_m2},
              {"density_m_per_m2", density},
+             {"pullout_points_exact", scene.pullout_truth_exact},
+             {"pullout_points_mesh", scene.pullout_truth_fallback},
              {"sets", trace_sets},
              {"traces", lines}});
 

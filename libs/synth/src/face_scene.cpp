@@ -232,6 +232,7 @@ void ShortTraceTruth(FaceScene& scene, const FaceModel& model, const Contour& co
 // line (the two planes' intersection) is written once, for the lower set id. Pieces shorter than
 // trace_min_m are left out, as they are from the short population.
 void PulloutTraceTruth(FaceScene& scene, const FaceModel& model, const std::vector<int>& face_set,
+                       const std::vector<std::int64_t>& vertex_term,
                        const std::vector<int>& face_region, std::size_t face_faces) {
   const tk::io::TriangleMesh& mesh = scene.mesh;
   const auto& positions = mesh.vertices.positions;
@@ -263,13 +264,26 @@ void PulloutTraceTruth(FaceScene& scene, const FaceModel& model, const std::vect
     const std::int64_t key = edge_faces[i].key;
     boundary[k - 1].emplace_back(static_cast<int>(key / nvert), static_cast<int>(key % nvert));
   }
-  // The crease itself lies across the one-cell chamfer marching tetrahedra cut along it: each
-  // boundary vertex moves half-way to the mean of its neighbours off the facet.
+  // The crease itself lies across the one-cell chamfer marching tetrahedra cut along it: the
+  // truth point is the nearest point of the exact intersection of the facet's plane (the one its
+  // boundary vertex lies on) with the surface across the chamfer. Mesh points alone (a boundary
+  // vertex moved half-way to its neighbours off the facet) make a staircase of the grid's cells
+  // where the line runs across the grid; they stay the fallback where no intersection is found.
   std::vector<std::vector<int>> vertex_faces(positions.size());
   for (std::size_t f = 0; f < face_faces; ++f) {
     if (face_region[f] != kRegionFace) continue;
     for (int c = 0; c < 3; ++c) vertex_faces[mesh.faces[f][c]].push_back(static_cast<int>(f));
   }
+  // A truth point may move up to two grid cells: a crease between surfaces a few degrees apart
+  // lies that far across the chamfer from the last vertex on the facet.
+  const double max_move = 4 * scene.options.mesh_step_m;
+  struct CreasePoint {
+    Eigen::Vector3d mesh, exact;
+    Eigen::Vector3d facet_side = Eigen::Vector3d::Zero(), other_side = Eigen::Vector3d::Zero();
+    std::int64_t term = 0, partner = 0;
+    bool on_crease = false;
+    const Eigen::Vector3d& best() const { return on_crease ? exact : mesh; }
+  };
   auto crease_point = [&](int v, int k) {
     auto on_facet = [&](int u) {
       for (int f : vertex_faces[u]) {
@@ -289,7 +303,29 @@ void PulloutTraceTruth(FaceScene& scene, const FaceModel& model, const std::vect
         }
       }
     }
-    return n > 0 ? Eigen::Vector3d(0.5 * (positions[v] + sum / n)) : positions[v];
+    // The mesh's normals on either side: the facet's own faces, and the faces beyond its edge
+    // (the chamfer's and the other surface's: their mean leans to the other surface's side).
+    auto face_normal = [&](int f) {
+      const Eigen::Vector3i& t = mesh.faces[f];
+      const Eigen::Vector3d e1 = positions[t[1]] - positions[t[0]];
+      return Eigen::Vector3d(e1.cross(positions[t[2]] - positions[t[0]]));
+    };
+    CreasePoint out;
+    for (int f : vertex_faces[v]) {
+      if (face_set[f] == k) out.facet_side += face_normal(f);
+      for (int c = 0; c < 3; ++c) {
+        const int u = mesh.faces[f][c];
+        if (face_set[f] == k || u == v || on_facet(u)) continue;
+        for (int g : vertex_faces[u]) {
+          if (face_set[g] != k) out.other_side += face_normal(g);
+        }
+      }
+    }
+    out.mesh = n > 0 ? Eigen::Vector3d(0.5 * (positions[v] + sum / n)) : positions[v];
+    out.term = vertex_term[v];
+    out.on_crease =
+        model.NearestCreasePoint(out.term, out.mesh, max_move, &out.exact, &out.partner);
+    return out;
   };
   // A facet's boundary across the chamfer from an earlier set's facet is that set's line.
   const double near = scene.options.mesh_step_m;
@@ -304,12 +340,12 @@ void PulloutTraceTruth(FaceScene& scene, const FaceModel& model, const std::vect
   };
   for (std::size_t k = 0; k < boundary.size(); ++k) {
     std::vector<Eigen::Vector2i> edges;
-    std::map<int, Eigen::Vector3d> point;  // boundary vertex -> crease point
+    std::map<int, CreasePoint> point;  // boundary vertex -> crease point
     for (const Eigen::Vector2i& e : boundary[k]) {
       for (int c = 0; c < 2; ++c) {
         if (!point.count(e[c])) point[e[c]] = crease_point(e[c], static_cast<int>(k) + 1);
       }
-      if (!near_kept(0.5 * (point[e[0]] + point[e[1]]))) edges.push_back(e);
+      if (!near_kept(0.5 * (point[e[0]].best() + point[e[1]].best()))) edges.push_back(e);
     }
     // Chains: from vertices where the boundary ends or branches, then closed loops.
     std::map<int, std::vector<int>> at;  // vertex -> edge ids
@@ -335,16 +371,45 @@ void PulloutTraceTruth(FaceScene& scene, const FaceModel& model, const std::vect
       TracePolyline line;
       line.set_id = static_cast<int>(k) + 1;
       line.kind = "pullout";
+      // One crease along a run of the chain: a point whose nearest crease is not the one most of
+      // its four chain neighbours and itself lie on (a corner's other line, one cell away) moves
+      // to that one where it can.
+      const int m = static_cast<int>(chain.size());
+      std::size_t exact_points = 0;
       double coordinate = 0.0;
-      for (int c : chain) {
-        line.points.push_back(point[c]);
-        coordinate += model.PlaneCoordinate(static_cast<int>(k), positions[c]);
+      for (int i = 0; i < m; ++i) {
+        std::map<std::int64_t, int> votes;
+        for (int j = std::max(0, i - 2); j <= std::min(m - 1, i + 2); ++j) {
+          if (point[chain[j]].on_crease) ++votes[point[chain[j]].partner];
+        }
+        const CreasePoint& here = point[chain[i]];
+        Eigen::Vector3d p = here.best();
+        std::int64_t partner = here.on_crease ? here.partner : 0;
+        bool exact = here.on_crease;
+        for (const auto& [other, count] : votes) {
+          if (count >= 3 && (!here.on_crease || other != here.partner)) {
+            Eigen::Vector3d q;
+            if (model.CreasePointWith(here.term, other, here.mesh, max_move, &q)) {
+              p = q;
+              partner = other;
+              exact = true;
+            }
+          }
+        }
+        exact_points += exact;
+        line.points.push_back(p);
+        line.crease_angles_deg.push_back(
+            exact ? model.CreaseAngleDeg(here.term, partner, p, here.facet_side, here.other_side)
+                  : -1.0);
+        coordinate += model.PlaneCoordinate(static_cast<int>(k), positions[chain[i]]);
       }
       line.plane_index = std::llround(coordinate / static_cast<double>(chain.size()));
       for (std::size_t i = 1; i < line.points.size(); ++i) {
         line.length_m += (line.points[i] - line.points[i - 1]).norm();
       }
       if (line.length_m >= scene.options.trace_min_m) {
+        scene.pullout_truth_exact += exact_points;
+        scene.pullout_truth_fallback += line.points.size() - exact_points;
         scene.trace_length_m += line.length_m;
         scene.traces.push_back(std::move(line));
       }
@@ -357,7 +422,9 @@ void PulloutTraceTruth(FaceScene& scene, const FaceModel& model, const std::vect
         }
       }
     }
-    for (const Eigen::Vector2i& e : edges) kept.emplace_back(point[e[0]], point[e[1]]);
+    for (const Eigen::Vector2i& e : edges) {
+      kept.emplace_back(point[e[0]].best(), point[e[1]].best());
+    }
   }
 }
 
@@ -664,6 +731,7 @@ FaceScene BuildFaceScene(const FaceSceneOptions& options, tk::core::Progress& pr
   const std::vector<std::array<std::int64_t, detail::kMaxSets>> vertex_cell =
       std::move(solid.vertex_cell);
   face_set = std::move(solid.face_set);
+  const std::vector<std::int64_t> vertex_term = std::move(solid.vertex_term);
   const int face_vertices = static_cast<int>(positions.size());
   for (const Eigen::Vector3i& tri : mesh.faces) {
     // Region 0 inside the design contour (by the centroid), 3 for the hidden fringe.
@@ -802,7 +870,7 @@ FaceScene BuildFaceScene(const FaceSceneOptions& options, tk::core::Progress& pr
   if (options.trace_population == FaceSceneOptions::TracePopulation::kShort) {
     model.UsePulledBlocks(&scene.pulled_blocks);
     ShortTraceTruth(scene, model, contour);
-    PulloutTraceTruth(scene, model, face_set, face_region, face_faces);
+    PulloutTraceTruth(scene, model, face_set, vertex_term, face_region, face_faces);
     return scene;
   }
   // ---- Traces: iso-lines of each joint set's plane coordinate on the face (region 0), where the

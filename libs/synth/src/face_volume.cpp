@@ -263,6 +263,7 @@ FaceSurfaceMesh MeshFaceSolid(FaceModel& model, const TunnelFrame& frame, const 
     const Eigen::Vector3d inward = len > 0 ? Eigen::Vector3d(-normal_sum[v] / len) : frame.t;
     out.vertex_cell[v] = model.Cell(out.positions[v] + kBehindM * inward);
   });
+  out.vertex_term = std::move(vertex_term);
   return out;
 }
 

@@ -29,6 +29,7 @@ struct FaceSurfaceMesh {
   std::vector<double> curvature;       // per vertex, signed mean curvature (1/m)
   std::vector<float> vertex_open;      // 1 next to pulled-out blocks
   std::vector<std::array<std::int64_t, kMaxSets>> vertex_cell;  // block behind each vertex
+  std::vector<std::int64_t> vertex_term;  // the FaceModel::Phi term that is zero at each vertex
 };
 
 // Collects the pulled-out blocks reachable from the fracture surface (the blocks the ray march

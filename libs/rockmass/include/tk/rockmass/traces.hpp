@@ -71,8 +71,10 @@ struct TraceOptions {
   // A path's end vertices with a response below this share of the path's median response are
   // trimmed (the end cap of a groove: its rim is high-response but lies beyond the crease's end).
   double end_trim = 0.9;            // 0 = no trimming
-  int max_branches = 12;            // skeleton branches per region
-  double min_branch_m = 0.2;        // a skeleton branch reaches at least this far from the rest
+  // Skeleton branches per region: the crease network of a pull-out is one region with dozens.
+  int max_branches = 100;
+  // A skeleton branch reaches at least this far from the rest (the shortest trace counted).
+  double min_branch_m = 0.15;
   // Half-window of the moving average along a path before its length is measured: a path on
   // mesh edges zigzags around the true line and is up to ~1.3x longer (0 = raw edges).
   int smooth_half_window = 4;

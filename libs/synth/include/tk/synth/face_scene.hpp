@@ -129,6 +129,9 @@ struct TracePolyline {
   // a pull-out exposes, see FaceScene::traces)
   std::string kind = "plane";
   std::vector<Eigen::Vector3d> points;
+  // "pullout": per point, the angle between the normals of the two surfaces that meet there (how
+  // sharp the crease is: 0 = none); -1 where the point is the mesh's crease, not the exact one.
+  std::vector<double> crease_angles_deg;
   double length_m = 0.0;
 };
 
@@ -197,6 +200,9 @@ struct FaceScene {
   ShortTraceField short_traces;    // kShort only
   double face_area_m2 = 0.0;       // region 0
   double trace_length_m = 0.0;
+  // kShort: pull-out truth points placed on the exact intersection of the two surfaces, and those
+  // left at the mesh's crease (where that solve fails).
+  std::size_t pullout_truth_exact = 0, pullout_truth_fallback = 0;
   double open_threshold = 0.0;     // persistence noise level above which a joint is open
   // The pulled-out blocks (hashes of their plane indices, sorted): the blocks the fracture
   // surface cuts that fell out, and those behind them along t, down to pullout_depth_m.
