@@ -76,8 +76,8 @@ TEST(TracesTool, RecoversTheTrueTracesOfASynthFace) {
 
 // The same bars on the default face, whose pull-outs leave the strongest creases (their lines are
 // in the truth, on the exact crease). Disabled: not met. Measured (seed 1, no markers): recall
-// 62.6 %, false 28.7 %, length ratio 0.625; with the default four markers 62.5 %, 29.7 %, 0.631,
-// and by the true crease's angle 20-40 deg creases 47.7 %, 40-90 deg 77.1 %, the grooves 51.1 %
+// 66.3 %, false 30.6 %, length ratio 0.704; with the default four markers 66.6 %, 31.3 %, 0.711,
+// and by the true crease's angle 20-40 deg creases 58.3 %, 40-90 deg 79.9 %, the grooves 59.2 %
 // (docs/traces.md "Faces with pull-outs").
 TEST(TracesTool, DISABLED_RecoversTheTrueTracesOfAFaceWithPullOuts) {
   TempDir dir;

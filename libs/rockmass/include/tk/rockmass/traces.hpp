@@ -60,7 +60,7 @@ struct TraceOptions {
   // Most span of the angle normalisation (0 = none): a break of this many degrees counts in full,
   // so the 90 deg steps of a pull-out do not push the 20-30 deg creases of other joints below the
   // threshold.
-  double max_angle_span_deg = 30.0;
+  double max_angle_span_deg = 25.0;
   double response_threshold = 0.6;  // high-response region: r >= this
   // Hysteresis: vertices with r >= this joined to a high-response region belong to it (0 or >=
   // the threshold: none)
