@@ -75,10 +75,10 @@ TEST(TracesTool, RecoversTheTrueTracesOfASynthFace) {
 }
 
 // The same bars on the default face, whose pull-outs leave the strongest creases (their lines are
-// in the truth, on the exact crease). Disabled: not met. Measured (seed 1, no markers): recall
-// 66.3 %, false 30.6 %, length ratio 0.704; with the default four markers 66.6 %, 31.3 %, 0.711,
-// and by the true crease's angle 20-40 deg creases 58.3 %, 40-90 deg 79.9 %, the grooves 59.2 %
-// (docs/traces.md "Faces with pull-outs").
+// in the truth, on the exact crease). Disabled: recall and length not met. Measured (seed 1, no
+// markers): recall 66.7 %, false 18.8 %, length ratio 0.600; with the default four markers
+// 66.5 %, 20.6 %, 0.611, and by the true crease's angle 20-40 deg creases 60.9 %, 40-90 deg
+// 78.2 %, the grooves 59.9 % (docs/traces.md "Faces with pull-outs").
 TEST(TracesTool, DISABLED_RecoversTheTrueTracesOfAFaceWithPullOuts) {
   TempDir dir;
   MakeFace(dir / "face", {"--seed", "1"});

@@ -111,16 +111,32 @@ double FaceModel::Fracture(double a, double h) const {
   return s;
 }
 
-double FaceModel::FractureMeanCurvature(double a, double h) const {
+double FaceModel::Bottom(double a, double h) const {
+  return std::max(FractureBase(a, h) + scene_.options.pullout_depth_m, Fracture(a, h));
+}
+
+namespace {
+// Mean curvature of the depth map s = depth(a, h) by central differences.
+template <typename Depth>
+double MeanCurvatureOfDepthAt(const Depth& depth, double a, double h) {
   const double e = kCurvatureStepM;
-  const double f0 = Fracture(a, h);
-  const double fa1 = Fracture(a + e, h), fa0 = Fracture(a - e, h);
-  const double fh1 = Fracture(a, h + e), fh0 = Fracture(a, h - e);
-  const double fpp = Fracture(a + e, h + e), fpm = Fracture(a + e, h - e);
-  const double fmp = Fracture(a - e, h + e), fmm = Fracture(a - e, h - e);
+  const double f0 = depth(a, h);
+  const double fa1 = depth(a + e, h), fa0 = depth(a - e, h);
+  const double fh1 = depth(a, h + e), fh0 = depth(a, h - e);
+  const double fpp = depth(a + e, h + e), fpm = depth(a + e, h - e);
+  const double fmp = depth(a - e, h + e), fmm = depth(a - e, h - e);
   return MeanCurvatureOfDepth((fa1 - fa0) / (2 * e), (fh1 - fh0) / (2 * e),
                               (fa1 - 2 * f0 + fa0) / (e * e), (fh1 - 2 * f0 + fh0) / (e * e),
                               (fpp - fpm - fmp + fmm) / (4 * e * e));
+}
+}  // namespace
+
+double FaceModel::FractureMeanCurvature(double a, double h) const {
+  return MeanCurvatureOfDepthAt([this](double x, double y) { return Fracture(x, y); }, a, h);
+}
+
+double FaceModel::BottomMeanCurvature(double a, double h) const {
+  return MeanCurvatureOfDepthAt([this](double x, double y) { return Bottom(x, y); }, a, h);
 }
 
 std::array<std::int64_t, kMaxSets> FaceModel::Cell(const Eigen::Vector3d& p) const {
@@ -158,12 +174,10 @@ double FaceModel::MarkerClearance(double a, double h) const {
   return clearance;
 }
 
-double FaceModel::pullout_depth_m() const { return scene_.options.pullout_depth_m; }
-
 FaceModel::PhiValue FaceModel::Phi(const Eigen::Vector3d& p, double s, double fracture,
-                                   double clearance, double band_m) const {
+                                   double bottom, double clearance, double band_m) const {
   PhiValue best{fracture - s, kTermFront};
-  const double cap = fracture + scene_.options.pullout_depth_m - s;
+  const double cap = bottom - s;
   if (num_sets_ == 0) return best;
   // Candidate blocks: the one holding p and its neighbours across planes nearer than the band.
   std::array<double, kMaxSets> coord{};
@@ -207,7 +221,7 @@ FaceModel::PhiValue FaceModel::Phi(const Eigen::Vector3d& p, double s, double fr
 double FaceModel::TermValue(std::int64_t term, const Eigen::Vector3d& p, double a, double s,
                             double h) const {
   if (term == kTermFront) return Fracture(a, h) - s;
-  if (term == kTermBottom) return Fracture(a, h) + scene_.options.pullout_depth_m - s;
+  if (term == kTermBottom) return Bottom(a, h) - s;
   if (term == kTermMarker) return MarkerClearance(a, h);
   const int k = TermSet(term);
   const double d = (PlaneCoordinate(k, p) - static_cast<double>(TermPlane(term))) * spacing_[k];
@@ -274,7 +288,8 @@ bool FaceModel::CreasePointWith(std::int64_t plane_term, std::int64_t partner,
   constexpr double kOnSurfaceM = 1e-6;
   const TunnelFrame& frame = scene_.frame;
   const double a = q.dot(frame.r), s = q.dot(frame.t), h = q.dot(frame.u);
-  const double phi = Phi(q, s, Fracture(a, h), MarkerClearance(a, h), 2 * max_move).value;
+  const double phi =
+      Phi(q, s, Fracture(a, h), Bottom(a, h), MarkerClearance(a, h), 2 * max_move).value;
   if (std::abs(phi) > kOnSurfaceM) return false;
   *on_crease = q;
   return true;
@@ -314,7 +329,7 @@ SurfaceSample FaceModel::Surface(double a, double h, std::vector<std::uint64_t>*
   if (!Pulled(out.cell)) return out;
   if (MarkerClearance(a, h) < 0.0) return out;  // markers sit on intact rock
   if (visited) visited->push_back(CellHash(out.cell));
-  const double s_max = s0 + scene_.options.pullout_depth_m;
+  const double s_max = Bottom(a, h);
   std::array<double, kMaxSets> coord{};
   for (int k = 0; k < num_sets_; ++k) coord[k] = PlaneCoordinate(k, p0);
   double s = s0;

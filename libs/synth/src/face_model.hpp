@@ -39,9 +39,14 @@ class FaceModel {
 
   // Fracture surface depth F(a, h) (zones + roughness, flattened under the markers).
   double Fracture(double a, double h) const;
-  // Signed mean curvature of s = F(a, h) (1/m), positive where it bulges toward the tunnel:
-  // central differences of the C2 surface at 1 mm.
+  // Depth of the pull-out bottom B(a, h) = F0(a, h) + pull-out depth, F0 = FractureBase: a fresh
+  // fracture as rough as F, without F's grooves (an open joint meets the bottom elsewhere, if at
+  // all) and markers (never on a pull-out). Never in front of F.
+  double Bottom(double a, double h) const;
+  // Signed mean curvature of s = F(a, h) and of s = B(a, h) (1/m), positive where it bulges toward
+  // the tunnel: central differences of the C2 surfaces at 1 mm.
   double FractureMeanCurvature(double a, double h) const;
+  double BottomMeanCurvature(double a, double h) const;
   // The exposed surface at (a, h): march from F along t through pulled-out blocks. Blocks count
   // as pulled out when Removed and, once UsePulledBlocks was called, listed there; `visited`
   // (when given) receives the hashes of the pulled-out blocks the march passes.
@@ -55,7 +60,7 @@ class FaceModel {
   double MarkerClearance(double a, double h) const;
 
   // ---- The solid as an implicit function (docs/synth.md "face", "Face mesh").
-  // Phi(p) = max(F - s, max over pulled blocks C of min(g_C(p), F + D - s, marker clearance)),
+  // Phi(p) = max(F - s, max over pulled blocks C of min(g_C(p), B - s, marker clearance)),
   // g_C the least distance from p to the planes bounding C (> 0 inside). Phi > 0 in the air,
   // <= 0 in the rock; each term is linear in p on its plane (exactly so for the joint planes).
   // Term identifiers: kTermFront, kTermBottom, kTermMarker or a joint plane (PlaneTerm).
@@ -73,10 +78,11 @@ class FaceModel {
   static int TermSet(std::int64_t term) { return static_cast<int>(term & 7); }
   static bool TermAbove(std::int64_t term) { return (term & 8) != 0; }
   static std::int64_t TermPlane(std::int64_t term) { return (term >> 4) - (std::int64_t{1} << 40); }
-  // `fracture` = F(a, h) and `clearance` = MarkerClearance(a, h) of p's column (a, s, h); `band_m`:
-  // blocks farther than this from p do not enter the max (their terms are < -band_m).
-  PhiValue Phi(const Eigen::Vector3d& p, double s, double fracture, double clearance,
-               double band_m) const;
+  // `fracture` = F(a, h), `bottom` = B(a, h) and `clearance` = MarkerClearance(a, h) of p's
+  // column (a, s, h); `band_m`: blocks farther than this from p do not enter the max (their terms
+  // are < -band_m).
+  PhiValue Phi(const Eigen::Vector3d& p, double s, double fracture, double bottom,
+               double clearance, double band_m) const;
   // The value of one term at p (tunnel coordinates a, s, h; p = World(a, s, h)).
   double TermValue(std::int64_t term, const Eigen::Vector3d& p, double a, double s,
                    double h) const;
@@ -100,7 +106,6 @@ class FaceModel {
   // pull-out bottom and the nearest two planes of every other set; false when there is none.
   bool NearestCreasePoint(std::int64_t plane_term, const Eigen::Vector3d& p, double max_move,
                           Eigen::Vector3d* on_crease, std::int64_t* partner) const;
-  double pullout_depth_m() const;
   std::array<std::int64_t, kMaxSets> Cell(const Eigen::Vector3d& p) const;
   bool Removed(const std::array<std::int64_t, kMaxSets>& cell) const;
   std::uint64_t CellHash(const std::array<std::int64_t, kMaxSets>& cell) const;

@@ -557,7 +557,9 @@ bool FaceScene::InRock(const Eigen::Vector3d& p) const {
   model.UsePulledBlocks(&pulled_blocks);
   const double a = p.dot(frame.r), s = p.dot(frame.t), h = p.dot(frame.u);
   const double band = 0.0;  // only the block holding p decides the sign
-  return model.Phi(p, s, model.Fracture(a, h), model.MarkerClearance(a, h), band).value <= 0.0;
+  return model.Phi(p, s, model.Fracture(a, h), model.Bottom(a, h), model.MarkerClearance(a, h),
+                   band)
+             .value <= 0.0;
 }
 
 std::uint64_t FaceScene::BlockHash(const Eigen::Vector3d& p) const {

@@ -38,7 +38,7 @@ FaceSurfaceMesh MeshFaceSolid(FaceModel& model, const TunnelFrame& frame, const 
 
   // ---- Columns: fracture depth, marker clearance, and the pulled-out blocks the ray march
   // reaches from each column.
-  std::vector<double> fracture(ncol, 0.0), clearance(ncol, 0.0);
+  std::vector<double> fracture(ncol, 0.0), bottom(ncol, 0.0), clearance(ncol, 0.0);
   std::vector<std::vector<std::uint64_t>> visited(nh);
   model.UsePulledBlocks(nullptr);
   progress.Start("face columns", static_cast<std::uint64_t>(nh));
@@ -48,6 +48,7 @@ FaceSurfaceMesh MeshFaceSolid(FaceModel& model, const TunnelFrame& frame, const 
       if (!g.column_active[column(i, j)]) continue;
       const double a = g.a_min + i * step, h = g.h_min + j * step;
       fracture[column(i, j)] = model.Fracture(a, h);
+      bottom[column(i, j)] = model.Bottom(a, h);
       clearance[column(i, j)] = model.MarkerClearance(a, h);
       model.Surface(a, h, &visited[j]);
     }
@@ -65,7 +66,7 @@ FaceSurfaceMesh MeshFaceSolid(FaceModel& model, const TunnelFrame& frame, const 
   for (std::size_t c = 0; c < ncol; ++c) {
     if (!g.column_active[c]) continue;
     s_lo = std::min(s_lo, fracture[c]);
-    s_hi = std::max(s_hi, fracture[c] + model.pullout_depth_m());
+    s_hi = std::max(s_hi, bottom[c]);
   }
   FaceSurfaceMesh out;
   if (s_lo > s_hi) return out;
@@ -84,7 +85,7 @@ FaceSurfaceMesh MeshFaceSolid(FaceModel& model, const TunnelFrame& frame, const 
         const std::size_t c = column(i, j);
         if (!g.column_active[c]) continue;
         const Eigen::Vector3d p = frame.World(g.a_min + i * step, s, g.h_min + j * step);
-        values[c] = model.Phi(p, s, fracture[c], clearance[c], band);
+        values[c] = model.Phi(p, s, fracture[c], bottom[c], clearance[c], band);
       }
     });
   };
@@ -252,8 +253,10 @@ FaceSurfaceMesh MeshFaceSolid(FaceModel& model, const TunnelFrame& frame, const 
   tk::core::ParallelFor(0, static_cast<std::int64_t>(nv), [&](std::int64_t vv) {
     const std::size_t v = static_cast<std::size_t>(vv);
     const std::int64_t term = vertex_term[v];
-    if (term == FaceModel::kTermFront || term == FaceModel::kTermBottom) {
+    if (term == FaceModel::kTermFront) {
       out.curvature[v] = model.FractureMeanCurvature(vertex_ash[v].x(), vertex_ash[v].z());
+    } else if (term == FaceModel::kTermBottom) {
+      out.curvature[v] = model.BottomMeanCurvature(vertex_ash[v].x(), vertex_ash[v].z());
     } else if (FaceModel::IsPlaneTerm(term)) {
       out.curvature[v] = 0.0;
     } else if (vertex_area[v] > 0.0) {
