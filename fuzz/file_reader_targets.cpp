@@ -194,7 +194,7 @@ void RunFileReaderTarget(const std::string& target, const std::uint8_t* data, st
   if (target == "traces") {
     const fs::path path = ScratchDir() / "traces.json";
     WriteFile(path, data, size);
-    tk::rockmass::ReadTracePolylines(path, Eigen::Vector3d(1.0, 2.0, 3.0));
+    tk::rockmass::ReadTraceTruth(path, Eigen::Vector3d(1.0, 2.0, 3.0));
     return;
   }
   if (target == "sfm_markers") {

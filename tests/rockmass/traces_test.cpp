@@ -133,6 +133,24 @@ TEST(Traces, StatisticsFollowEquations8And9) {
   EXPECT_EQ(st.histogram[15], 1u);
 }
 
+// Recall by class: a true line of two 1 m segments of different classes, an extracted trace
+// along the first only; a class without segments has no length.
+TEST(Traces, RecallByClassSplitsTheTrueLengthBySegment) {
+  const std::vector<std::vector<Eigen::Vector3d>> truth = {
+      {{0, 0, 0}, {1, 0, 0}, {2, 0, 0}}};
+  const std::vector<std::vector<Eigen::Vector3d>> extracted = {{{0, 0.005, 0}, {1, 0.005, 0}}};
+  const auto by = RecallByClass(extracted, truth, {{0, 1}}, {"sharp", "gentle", "none"}, 0.01);
+  ASSERT_EQ(by.size(), 3u);
+  EXPECT_EQ(by[0].name, "sharp");
+  EXPECT_NEAR(by[0].true_length_m, 1.0, 1e-12);
+  EXPECT_NEAR(by[0].recall, 1.0, 0.01);
+  EXPECT_NEAR(by[1].true_length_m, 1.0, 1e-12);
+  EXPECT_NEAR(by[1].recall, 0.0, 0.01);
+  EXPECT_EQ(by[2].true_length_m, 0.0);
+  EXPECT_THROW(RecallByClass(extracted, truth, {{0}}, {"a"}, 0.01), Error);      // one short
+  EXPECT_THROW(RecallByClass(extracted, truth, {{0, 3}}, {"a"}, 0.01), Error);   // out of range
+}
+
 TEST(Traces, RejectsBadOptionsAndEmptyMeshes) {
   TraceOptions o;
   std::string why;

@@ -56,6 +56,12 @@ TEST(TracesTool, RecoversTheTrueTracesOfASynthFace) {
   EXPECT_LE(truth["false_share"].get<double>(), kMaxFalseShare);
   EXPECT_NEAR(truth["length_ratio"].get<double>(), 1.0, kTotalsTolRel);
   EXPECT_NEAR(truth["density_ratio"].get<double>(), 1.0, kTotalsTolRel);
+  // Without pull-outs the truth is grooves only: one class, the whole true length.
+  ASSERT_EQ(truth["by_class"].size(), 1u);
+  EXPECT_EQ(truth["by_class"][0]["class"], "groove");
+  EXPECT_NEAR(truth["by_class"][0]["true_length_m"].get<double>(),
+              truth["true_length_m"].get<double>(), 1e-9);
+  EXPECT_NEAR(truth["by_class"][0]["recall"].get<double>(), truth["recall"].get<double>(), 1e-9);
   // The truth looks like the paper's Table 3: most traces 0.1-0.9 m, few over 1 m.
   const auto true_doc = ReadJson(dir / "face/traces.json");
   EXPECT_EQ(true_doc["population"], "short");
@@ -90,6 +96,10 @@ TEST(TracesTool, DISABLED_RecoversTheTrueTracesOfAFaceWithPullOuts) {
   std::printf("pull-out face: recall %.1f %%, false %.1f %%, length ratio %.3f\n",
               100 * truth["recall"].get<double>(), 100 * truth["false_share"].get<double>(),
               truth["length_ratio"].get<double>());
+  for (const auto& c : truth["by_class"]) {
+    std::printf("  %s: %.2f m, recall %.1f %%\n", c["class"].get<std::string>().c_str(),
+                c["true_length_m"].get<double>(), 100 * c["recall"].get<double>());
+  }
   EXPECT_GE(truth["recall"].get<double>(), kMinRecall);
   EXPECT_LE(truth["false_share"].get<double>(), kMaxFalseShare);
   EXPECT_NEAR(truth["length_ratio"].get<double>(), 1.0, kTotalsTolRel);
@@ -108,6 +118,17 @@ TEST(TracesTool, BadInputsGiveExitOneNamingTheFile) {
     EXPECT_NE(res.err.find(name), std::string::npos) << res.err;
     EXPECT_FALSE(std::filesystem::exists(dir / "o.json"));
   }
+  // A truth file whose crease angles do not match its points is refused, naming the field.
+  MakeFace(dir / "face", {"--pullout", "0", "--seed", "9"});
+  tk::testing::WriteBytes(dir / "truth.json",
+                          R"({"traces": [{"kind": "pullout", "points": [[0, 0, 0], [1, 0, 0]],)"
+                          R"( "crease_angles_deg": [30]}]})");
+  const auto bad_truth = RunTool("traces", {(dir / "face/mesh.ply").string(), "--only", "region=0",
+                                            "--truth", (dir / "truth.json").string(), "-o",
+                                            (dir / "o.json").string()});
+  EXPECT_EQ(bad_truth.exit_code, 1);
+  EXPECT_NE(bad_truth.err.find("traces[0].crease_angles_deg"), std::string::npos) << bad_truth.err;
+  EXPECT_FALSE(std::filesystem::exists(dir / "o.json"));
   const auto usage = RunTool("traces", {(dir / "cloud.ply").string(), "--cost", "cubic", "-o",
                                         (dir / "o.json").string()});
   EXPECT_EQ(usage.exit_code, 2);

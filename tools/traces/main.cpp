@@ -185,12 +185,14 @@ int main(int argc, char** argv) {
     }
     nlohmann::json results = tk::rockmass::TraceResultsJson(mesh, result, options, false);
     if (!truth.empty()) {
-      const auto true_lines = tk::rockmass::ReadTracePolylines(truth, mesh.vertices.origin);
+      const auto true_traces = tk::rockmass::ReadTraceTruth(truth, mesh.vertices.origin);
       const double tol =
           truth_tolerance_m > 0 ? truth_tolerance_m : 2.0 * result.mean_edge_length_m;
-      const auto cmp = tk::rockmass::CompareWithTruth(
-          mesh, tk::rockmass::TracePolylines(mesh, result), true_lines, tol);
-      results["truth"] = tk::rockmass::TraceComparisonJson(cmp);
+      const auto extracted = tk::rockmass::TracePolylines(mesh, result);
+      const auto cmp = tk::rockmass::CompareWithTruth(mesh, extracted, true_traces.lines, tol);
+      results["truth"] = tk::rockmass::TraceComparisonJson(
+          cmp, tk::rockmass::RecallByClass(extracted, true_traces.lines, true_traces.segment_class,
+                                           true_traces.class_names, tol));
       app.report().AddInput(truth);
       char line[200];
       std::snprintf(line, sizeof line,

@@ -237,22 +237,28 @@ class SegmentGrid {
   std::unordered_map<std::int64_t, std::vector<int>> cells_;
 };
 
+// Length of segment a-b within `tol` of `other`, sampled every tol / 4.
+double LengthNear(const Eigen::Vector3d& a, const Eigen::Vector3d& b, const SegmentGrid& other,
+                  double tol) {
+  const Eigen::Vector3d ab = b - a;
+  const double len = ab.norm();
+  const int n = std::max(1, static_cast<int>(std::ceil(len / (tol / 4))));
+  double near = 0;
+  for (int s = 0; s < n; ++s) {
+    if (other.Near(a + ((s + 0.5) / n) * ab, tol)) near += len / n;
+  }
+  return near;
+}
+
 // Share of the length of `lines` within `tol` of `other`.
 double ShareNear(const std::vector<std::vector<Eigen::Vector3d>>& lines, const SegmentGrid& other,
                  double tol, double* total) {
   double near = 0;
   *total = 0;
-  const double step = tol / 4;
   for (const auto& line : lines) {
     for (std::size_t i = 1; i < line.size(); ++i) {
-      const Eigen::Vector3d ab = line[i] - line[i - 1];
-      const double len = ab.norm();
-      const int n = std::max(1, static_cast<int>(std::ceil(len / step)));
-      for (int s = 0; s < n; ++s) {
-        const Eigen::Vector3d p = line[i - 1] + ((s + 0.5) / n) * ab;
-        if (other.Near(p, tol)) near += len / n;
-      }
-      *total += len;
+      near += LengthNear(line[i - 1], line[i], other, tol);
+      *total += (line[i] - line[i - 1]).norm();
     }
   }
   return *total > 0 ? near / *total : 0.0;
@@ -643,6 +649,35 @@ TraceTruthComparison CompareWithTruth(const io::TriangleMesh& mesh,
   c.density_ratio = st.density_per_m > 0 ? se.density_per_m / st.density_per_m : 0;
   if (extracted.empty()) c.precision = 0;
   return c;
+}
+
+std::vector<TraceRecallClass> RecallByClass(
+    const std::vector<std::vector<Eigen::Vector3d>>& extracted,
+    const std::vector<std::vector<Eigen::Vector3d>>& truth,
+    const std::vector<std::vector<int>>& segment_class, const std::vector<std::string>& names,
+    double tolerance_m) {
+  if (!(tolerance_m > 0)) throw UsageError("the truth tolerance must be > 0");
+  if (segment_class.size() != truth.size()) throw Error("one class list per true line expected");
+  std::vector<TraceRecallClass> out(names.size());
+  std::vector<double> near(names.size(), 0.0);
+  for (std::size_t c = 0; c < names.size(); ++c) out[c].name = names[c];
+  const SegmentGrid grid(extracted, tolerance_m);
+  for (std::size_t l = 0; l < truth.size(); ++l) {
+    const auto& line = truth[l];
+    if (segment_class[l].size() + 1 != std::max<std::size_t>(line.size(), 1)) {
+      throw Error("true line " + std::to_string(l) + ": one class per segment expected");
+    }
+    for (std::size_t i = 1; i < line.size(); ++i) {
+      const int c = segment_class[l][i - 1];
+      if (c < 0 || c >= static_cast<int>(names.size())) throw Error("segment class out of range");
+      out[c].true_length_m += (line[i] - line[i - 1]).norm();
+      near[c] += LengthNear(line[i - 1], line[i], grid, tolerance_m);
+    }
+  }
+  for (std::size_t c = 0; c < names.size(); ++c) {
+    out[c].recall = out[c].true_length_m > 0 ? near[c] / out[c].true_length_m : 0.0;
+  }
+  return out;
 }
 
 }  // namespace tk::rockmass

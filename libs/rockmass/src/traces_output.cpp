@@ -1,5 +1,6 @@
 #include "tk/rockmass/traces_output.hpp"
 
+#include <algorithm>
 #include <cstdio>
 #include <cstring>
 #include <fstream>
@@ -101,12 +102,22 @@ json TraceResultsJson(const io::TriangleMesh& mesh, const TraceResult& result,
       {"traces", traces}};
 }
 
-json TraceComparisonJson(const TraceTruthComparison& c) {
-  return {{"tolerance_m", c.tolerance_m},       {"true_length_m", c.true_length_m},
-          {"extracted_length_m", c.extracted_length_m}, {"recall", c.recall},
-          {"precision", c.precision},           {"false_share", 1.0 - c.precision},
-          {"length_ratio", c.length_ratio},     {"density_ratio", c.density_ratio},
-          {"true_count", c.true_count},         {"extracted_count", c.extracted_count}};
+json TraceComparisonJson(const TraceTruthComparison& c,
+                         const std::vector<TraceRecallClass>& by_class) {
+  json out = {{"tolerance_m", c.tolerance_m},       {"true_length_m", c.true_length_m},
+              {"extracted_length_m", c.extracted_length_m}, {"recall", c.recall},
+              {"precision", c.precision},           {"false_share", 1.0 - c.precision},
+              {"length_ratio", c.length_ratio},     {"density_ratio", c.density_ratio},
+              {"true_count", c.true_count},         {"extracted_count", c.extracted_count}};
+  if (!by_class.empty()) {
+    json classes = json::array();
+    for (const TraceRecallClass& k : by_class) {
+      classes.push_back(
+          {{"class", k.name}, {"true_length_m", k.true_length_m}, {"recall", k.recall}});
+    }
+    out["by_class"] = std::move(classes);
+  }
+  return out;
 }
 
 void WriteTracesCsv(const std::filesystem::path& path, const io::TriangleMesh& mesh,
@@ -205,8 +216,19 @@ void WriteTracesDxf(const std::filesystem::path& path, const io::TriangleMesh& m
   });
 }
 
-std::vector<std::vector<Eigen::Vector3d>> ReadTracePolylines(const std::filesystem::path& path,
-                                                             const Eigen::Vector3d& origin) {
+namespace {
+
+const char* CreaseAngleBin(double smaller_end_angle_deg) {
+  if (smaller_end_angle_deg < 0) return "no angle";
+  if (smaller_end_angle_deg < 20) return "<20 deg";
+  if (smaller_end_angle_deg < 40) return "20-40 deg";
+  if (smaller_end_angle_deg < 90) return "40-90 deg";
+  return ">=90 deg";
+}
+
+}  // namespace
+
+TraceTruth ReadTraceTruth(const std::filesystem::path& path, const Eigen::Vector3d& origin) {
   std::ifstream in(path);
   if (!in) throw Error("cannot open '" + path.string() + "'");
   json doc;
@@ -220,26 +242,59 @@ std::vector<std::vector<Eigen::Vector3d>> ReadTracePolylines(const std::filesyst
   if (!traces && doc.contains("results") && doc["results"].contains("traces")) {
     traces = &doc["results"]["traces"];
   }
-  if (!traces) throw Error(path.string() + ": no \"traces\" array");
-  std::vector<std::vector<Eigen::Vector3d>> lines;
+  if (!traces || !traces->is_array()) throw Error(path.string() + ": no \"traces\" array");
+  TraceTruth truth;
+  auto class_index = [&](const std::string& name) {
+    const auto it = std::find(truth.class_names.begin(), truth.class_names.end(), name);
+    if (it != truth.class_names.end()) return static_cast<int>(it - truth.class_names.begin());
+    truth.class_names.push_back(name);
+    return static_cast<int>(truth.class_names.size()) - 1;
+  };
   for (std::size_t i = 0; i < traces->size(); ++i) {
     const json& t = (*traces)[i];
-    if (!t.contains("points") || !t["points"].is_array()) {
-      throw Error(path.string() + ": traces[" + std::to_string(i) + "].points is missing");
+    const std::string field = path.string() + ": traces[" + std::to_string(i) + "]";
+    if (!t.is_object() || !t.contains("points") || !t["points"].is_array()) {
+      throw Error(field + ".points is missing");
     }
     std::vector<Eigen::Vector3d> line;
     for (const json& p : t["points"]) {
       if (!p.is_array() || p.size() != 3 || !p[0].is_number() || !p[1].is_number() ||
           !p[2].is_number()) {
-        throw Error(path.string() + ": traces[" + std::to_string(i) +
-                    "].points holds a point that is not [x, y, z]");
+        throw Error(field + ".points holds a point that is not [x, y, z]");
       }
       line.emplace_back(Eigen::Vector3d(p[0].get<double>(), p[1].get<double>(), p[2].get<double>()) -
                         origin);
     }
-    lines.push_back(std::move(line));
+    std::string kind = "trace";
+    if (t.contains("kind")) {
+      if (!t["kind"].is_string()) throw Error(field + ".kind is not a string");
+      kind = t["kind"].get<std::string>();
+    }
+    std::vector<double> angles;
+    if (t.contains("crease_angles_deg")) {
+      const json& a = t["crease_angles_deg"];
+      if (!a.is_array() || a.size() != line.size()) {
+        throw Error(field + ".crease_angles_deg is not one number per point");
+      }
+      for (const json& x : a) {
+        if (!x.is_number()) throw Error(field + ".crease_angles_deg holds a value that is not a number");
+        angles.push_back(x.get<double>());
+      }
+    }
+    std::vector<int> classes;
+    for (std::size_t s = 1; s < line.size(); ++s) {
+      if (angles.empty()) {
+        classes.push_back(class_index(kind));
+      } else {
+        const double a0 = angles[s - 1], a1 = angles[s];
+        const double smaller = a0 < 0 || a1 < 0 ? -1.0 : std::min(a0, a1);
+        classes.push_back(class_index(kind + " " + CreaseAngleBin(smaller)));
+      }
+    }
+    truth.lines.push_back(std::move(line));
+    truth.segment_class.push_back(std::move(classes));
   }
-  return lines;
+  return truth;
 }
 
 }  // namespace tk::rockmass

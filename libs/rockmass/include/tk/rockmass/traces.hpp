@@ -146,4 +146,17 @@ TraceTruthComparison CompareWithTruth(const io::TriangleMesh& mesh,
                                       const std::vector<std::vector<Eigen::Vector3d>>& truth,
                                       double tolerance_m);
 
+// Recall by class of true segment: segment i (points i to i + 1) of true line l has class
+// segment_class[l][i], an index into `names` (e.g. by kind and by how sharp the true crease is).
+// Each class: its true length and the share of it within `tolerance_m` of an extracted trace.
+struct TraceRecallClass {
+  std::string name;
+  double true_length_m = 0, recall = 0;
+};
+std::vector<TraceRecallClass> RecallByClass(
+    const std::vector<std::vector<Eigen::Vector3d>>& extracted,
+    const std::vector<std::vector<Eigen::Vector3d>>& truth,
+    const std::vector<std::vector<int>>& segment_class, const std::vector<std::string>& names,
+    double tolerance_m);
+
 }  // namespace tk::rockmass

@@ -5,6 +5,7 @@
 
 #include <filesystem>
 #include <nlohmann/json_fwd.hpp>
+#include <string>
 #include <vector>
 
 #include "tk/io/point_cloud.hpp"
@@ -17,7 +18,9 @@ namespace tk::rockmass {
 // `with_points`).
 nlohmann::json TraceResultsJson(const io::TriangleMesh& mesh, const TraceResult& result,
                                 const TraceOptions& options, bool with_points);
-nlohmann::json TraceComparisonJson(const TraceTruthComparison& comparison);
+// The `truth` object: the comparison, and `by_class` (name, true length, recall) when given.
+nlohmann::json TraceComparisonJson(const TraceTruthComparison& comparison,
+                                   const std::vector<TraceRecallClass>& by_class = {});
 
 void WriteTracesCsv(const std::filesystem::path& path, const io::TriangleMesh& mesh,
                     const TraceResult& result);
@@ -28,9 +31,17 @@ void WriteTracesObj(const std::filesystem::path& path, const io::TriangleMesh& m
 void WriteTracesDxf(const std::filesystem::path& path, const io::TriangleMesh& mesh,
                     const TraceResult& result);
 
-// Polylines from a traces JSON (`traces[].points`, as `synth face` and this tool write them), in
-// the mesh-local frame of `origin` (subtracted). Throws tk::Error naming the file and the field.
-std::vector<std::vector<Eigen::Vector3d>> ReadTracePolylines(const std::filesystem::path& path,
-                                                             const Eigen::Vector3d& origin);
+// True traces from a traces JSON (`traces[].points`, as `synth face` and this tool write them),
+// in the mesh-local frame of `origin` (subtracted), with a class per segment for the recall
+// breakdown: the trace's `kind` ("trace" without one), and where it gives `crease_angles_deg` (one
+// per point, as synth face's pull-out lines) the bin of the sharper-of-two-ends' smaller angle:
+// "<20 deg", "20-40 deg", "40-90 deg", ">=90 deg", or "no angle" (a negative angle). Throws
+// tk::Error naming the file and the field.
+struct TraceTruth {
+  std::vector<std::vector<Eigen::Vector3d>> lines;
+  std::vector<std::vector<int>> segment_class;  // per line, per segment: index into class_names
+  std::vector<std::string> class_names;         // in order of first appearance
+};
+TraceTruth ReadTraceTruth(const std::filesystem::path& path, const Eigen::Vector3d& origin);
 
 }  // namespace tk::rockmass
