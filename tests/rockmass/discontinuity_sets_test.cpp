@@ -5,6 +5,8 @@
 #include <Eigen/Geometry>
 #include <cmath>
 
+#include "tk/rockmass/planar_patches.hpp"
+
 namespace tk::rockmass {
 namespace {
 
@@ -82,6 +84,38 @@ TEST(DiscontinuitySets, SawtoothGivesTwoSetsWithExactSharesAndOrientations) {
           .normalized();
   EXPECT_LT(std::acos(std::min(1.0, r.out_direction_model.normalized().dot(expected_out))) / d2r, 0.01)
       << r.out_direction_model.transpose() << " vs " << expected_out.transpose();
+}
+
+// Ten elements in a chain on the plane z = 0, 1 cm apart, except the last 5 cm off it; 7 and 8
+// have normals tilted 40 deg (a rim's PCA normals), so growth stops at 6. Each rim ring takes the
+// next tilted element on the plane into the patch; the one off the plane never joins.
+TEST(PlanarPatches, RimRingsTakeTiltedElementsOnThePlane) {
+  MeshMeasures m;
+  std::vector<std::vector<int>> neighbours(10);
+  const Eigen::Vector3d tilted(std::sin(40 * M_PI / 180), 0, std::cos(40 * M_PI / 180));
+  for (int i = 0; i < 10; ++i) {
+    m.face_centroids.emplace_back(0.01 * i, 0, i == 9 ? 0.05 : 0.0);
+    m.face_normals.push_back(i == 7 || i == 8 ? tilted : Eigen::Vector3d::UnitZ());
+    m.face_areas.push_back(0.01);
+    if (i > 0) neighbours[i].push_back(i - 1);
+    if (i < 9) neighbours[i].push_back(i + 1);
+  }
+  m.total_area = 0.1;
+  PlanarPatchOptions o;
+  o.min_area_m2 = 0.03;
+  for (int rings = 0; rings <= 3; ++rings) {
+    o.rim_rings = rings;
+    const PlanarPatches p = GrowPlanarPatches(neighbours, m, o, true);
+    ASSERT_EQ(p.patches.size(), 1u) << rings;
+    const int taken = std::min(rings, 2);
+    EXPECT_EQ(p.patches[0].faces.size(), 7u + taken) << rings;
+    EXPECT_NEAR(p.patches[0].area_m2, 0.07 + 0.01 * taken, 1e-12) << rings;
+    EXPECT_NEAR(p.small_patch_area_m2, 0.03 - 0.01 * taken, 1e-12) << rings;
+    EXPECT_EQ(p.face_patch[7], rings >= 1 ? 0 : -1);
+    EXPECT_EQ(p.face_patch[8], rings >= 2 ? 0 : -1);
+    EXPECT_EQ(p.face_patch[9], -1);
+    EXPECT_TRUE(p.patches[0].normal.isApprox(Eigen::Vector3d::UnitZ()));  // the grown part's
+  }
 }
 
 TEST(DiscontinuitySets, OrientationColourIsHsv) {

@@ -71,6 +71,7 @@ void RunOnCloud(const std::string& input, const tk::io::PointCloud& cloud,
                       {"noise_m", el.noise_m},
                       {"normal_noise_deg", el.normal_noise_deg},
                       {"patch_angle_deg", options.patches.max_angle_deg},
+                      {"rim_rings", options.patches.rim_rings},
                       {"patch_angle_from_noise", !patch_angle_given}};
   app.report().results() = results;
   tk::core::LogInfo("point spacing " + std::to_string(el.spacing_m) + " m, normal radius " +
@@ -154,6 +155,11 @@ int main(int argc, char** argv) {
         ->capture_default_str();
     cli.add_option("--min-patch-area", options.patches.min_area_m2,
                    "patches: smaller patches are noise [m^2]")
+        ->capture_default_str();
+    cli.add_option("--rim-rings", options.patches.rim_rings,
+                   "patches: then elements left out join the neighbouring patch whose plane they "
+                   "lie on, whatever their normal, for this many rings (a cloud's PCA normals "
+                   "tilt at every rim; 0 = none)")
         ->capture_default_str();
     cli.add_option("--method", method, "isodata | kmeans | density")->capture_default_str();
     cli.add_option("--initial-sets", co.initial_clusters, "ISODATA start / k-means k")

@@ -18,6 +18,11 @@ struct PlanarPatchOptions {
   double max_angle_deg = 5.0;    // a face joins when its normal is this close to the patch normal
   double max_distance_m = 0.01;  // ... and its centroid this close to the patch plane
   double min_area_m2 = 0.01;     // smaller patches are not structural planes
+  // After growing, elements left outside every kept patch join the neighbouring patch they lie
+  // on (within max_distance_m of its plane through their neighbour in it, whatever their normal),
+  // ring by ring, this many rings (0 = none). A cloud's PCA normals tilt within a neighbourhood
+  // radius of every edge, so its rims fail the angle test though their points lie on the plane.
+  int rim_rings = 0;
   bool Check(std::string* why) const;
 };
 
@@ -44,5 +49,9 @@ std::vector<std::vector<int>> FaceNeighbours(const io::TriangleMesh& mesh);
 // edge-on may point either way).
 PlanarPatches GrowPlanarPatches(const std::vector<std::vector<int>>& neighbours, const MeshMeasures& measures,
                                 const PlanarPatchOptions& options, bool unsigned_normals);
+// The rim step of the growth (options.rim_rings rings; the patches' normals and centroids stay
+// those of their grown part).
+void AbsorbRims(const std::vector<std::vector<int>>& neighbours, const MeshMeasures& measures,
+                const PlanarPatchOptions& options, PlanarPatches* patches);
 
 }  // namespace tk::rockmass
