@@ -350,6 +350,26 @@ TEST(SynthFaceSets, DISABLED_ScannedCloudSharesMatchTheTruthAndTheMeshPath) {
   }
 }
 
+// Every true set on scans of the same face with other noise seeds, within the bar. Disabled: the
+// 80/340 set (20 deg from the fresh fracture) merges into the fracture on the scans of seeds 3, 7
+// and 11 (found 0.5-1.2 deg off on 1, 2 and 5, the scan the tests above use); with
+// `--rim-rings 1` on all but seed 2 (docs/structplanes.md "Point clouds").
+TEST(SynthFaceSets, DISABLED_ScannedCloudFindsTheTrueSetsOnEveryScan) {
+  const auto& s = DefaultScene();
+  for (const std::uint64_t seed : {1, 2, 3, 5, 7, 11}) {
+    double sampled_area = 0;
+    CloudElements elements;
+    const auto r = AnalyseCloud(ScannedCloud(s.face, seed, &sampled_area), &elements);
+    for (const auto& t : s.scene.sets) {
+      SCOPED_TRACE("scan seed " + std::to_string(seed) + ", true set " + std::to_string(t.spec.dip_deg) +
+                   "/" + std::to_string(t.spec.dip_direction_deg) + "; cloud" + Describe(r));
+      double angle = 0;
+      ASSERT_NE(Nearest(r, t.normal, &angle), nullptr);
+      EXPECT_LT(angle, kOrientationToleranceDeg);
+    }
+  }
+}
+
 TEST(CloudElements, BadCloudsAreClearErrors) {
   std::vector<Eigen::Vector3d> line;
   for (int i = 0; i < 100; ++i) line.emplace_back(0.01 * i, 0.02 * i, 0.0);
