@@ -52,6 +52,46 @@ bool PlanarPatchOptions::Check(std::string* why) const {
   return true;
 }
 
+namespace {
+
+// After growing: elements outside every kept patch join the neighbouring patch whose plane they
+// lie on, ring by ring (options.rim_rings); the patches keep their grown part's normal.
+void AbsorbRims(const std::vector<std::vector<int>>& neighbours, const MeshMeasures& measures,
+                const PlanarPatchOptions& options, PlanarPatches* patches) {
+  const std::size_t nf = measures.face_areas.size();
+  for (int ring = 0; ring < options.rim_rings; ++ring) {
+    // Decided on the state at the start of the ring, so the order of the elements does not matter.
+    std::vector<std::pair<int, int>> joins;  // element, patch
+    for (std::size_t f = 0; f < nf; ++f) {
+      if (patches->face_patch[f] >= 0 || measures.face_areas[f] <= 0) continue;
+      int best = -1;
+      double best_distance = options.max_distance_m;
+      for (int g : neighbours[f]) {
+        const int p = patches->face_patch[g];
+        if (p < 0) continue;
+        const double d = std::abs((measures.face_centroids[f] - measures.face_centroids[g])
+                                      .dot(patches->patches[static_cast<std::size_t>(p)].normal));
+        // The nearest plane; of equally near ones the patch grown first.
+        if (d < best_distance || (d == best_distance && (best < 0 || p < best))) {
+          best = p;
+          best_distance = d;
+        }
+      }
+      if (best >= 0) joins.emplace_back(static_cast<int>(f), best);
+    }
+    if (joins.empty()) break;
+    for (const auto& [f, p] : joins) {
+      PlanarPatch& patch = patches->patches[static_cast<std::size_t>(p)];
+      patches->face_patch[static_cast<std::size_t>(f)] = p;
+      patch.faces.push_back(f);
+      patch.area_m2 += measures.face_areas[static_cast<std::size_t>(f)];
+      patches->small_patch_area_m2 -= measures.face_areas[static_cast<std::size_t>(f)];
+    }
+  }
+}
+
+}  // namespace
+
 PlanarPatches GrowPlanarPatches(const io::TriangleMesh& mesh, const MeshMeasures& measures,
                                 const PlanarPatchOptions& options) {
   return GrowPlanarPatches(FaceNeighbours(mesh), measures, options, false);
@@ -111,39 +151,6 @@ PlanarPatches GrowPlanarPatches(const std::vector<std::vector<int>>& neighbours,
   }
   AbsorbRims(neighbours, measures, options, &out);
   return out;
-}
-
-void AbsorbRims(const std::vector<std::vector<int>>& neighbours, const MeshMeasures& measures,
-                const PlanarPatchOptions& options, PlanarPatches* patches) {
-  const std::size_t nf = measures.face_areas.size();
-  for (int ring = 0; ring < options.rim_rings; ++ring) {
-    // Decided on the state at the start of the ring, so the order of the elements does not matter.
-    std::vector<std::pair<int, int>> joins;  // element, patch
-    for (std::size_t f = 0; f < nf; ++f) {
-      if (patches->face_patch[f] >= 0 || measures.face_areas[f] <= 0) continue;
-      int best = -1;
-      double best_distance = options.max_distance_m;
-      for (int g : neighbours[f]) {
-        const int p = patches->face_patch[g];
-        if (p < 0) continue;
-        const double d = std::abs((measures.face_centroids[f] - measures.face_centroids[g])
-                                      .dot(patches->patches[static_cast<std::size_t>(p)].normal));
-        if (d <= best_distance && (best < 0 || d < best_distance || p < best)) {
-          best = p;
-          best_distance = d;
-        }
-      }
-      if (best >= 0) joins.emplace_back(static_cast<int>(f), best);
-    }
-    if (joins.empty()) break;
-    for (const auto& [f, p] : joins) {
-      PlanarPatch& patch = patches->patches[static_cast<std::size_t>(p)];
-      patches->face_patch[static_cast<std::size_t>(f)] = p;
-      patch.faces.push_back(f);
-      patch.area_m2 += measures.face_areas[static_cast<std::size_t>(f)];
-      patches->small_patch_area_m2 -= measures.face_areas[static_cast<std::size_t>(f)];
-    }
-  }
 }
 
 }  // namespace tk::rockmass

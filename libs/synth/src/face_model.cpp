@@ -51,8 +51,7 @@ FaceModel::FaceModel(const FaceScene& scene) : scene_(scene) {
   }
 }
 
-double FaceModel::FractureUnmarked(double a, double h) const {
-  const double base = FractureBase(a, h);
+double FaceModel::FractureOnBase(double a, double h, double base) const {
   if (scene_.short_traces.traces.empty()) return base;
   return base + GrooveDepth(a, h, base);
 }
@@ -100,7 +99,10 @@ double FaceModel::FractureBase(double a, double h) const {
 }
 
 double FaceModel::Fracture(double a, double h) const {
-  const double s = FractureUnmarked(a, h);
+  return Marked(a, h, FractureOnBase(a, h, FractureBase(a, h)));
+}
+
+double FaceModel::Marked(double a, double h, double s) const {
   for (const MarkerDisc& m : markers_) {
     const double rho = std::hypot(a - m.a, h - m.h);
     if (rho >= m.outer) continue;
@@ -112,7 +114,8 @@ double FaceModel::Fracture(double a, double h) const {
 }
 
 double FaceModel::Bottom(double a, double h) const {
-  return std::max(FractureBase(a, h) + scene_.options.pullout_depth_m, Fracture(a, h));
+  const double base = FractureBase(a, h);
+  return std::max(base + scene_.options.pullout_depth_m, Marked(a, h, FractureOnBase(a, h, base)));
 }
 
 namespace {
@@ -259,14 +262,12 @@ double FaceModel::CreaseAngleDeg(std::int64_t term1, std::int64_t term2,
 bool FaceModel::NearestOnCrease(std::int64_t term1, std::int64_t term2, const Eigen::Vector3d& p,
                                 Eigen::Vector3d* on_crease) const {
   if (term1 == kTermMarker || term2 == kTermMarker || term1 == term2) return false;
-  auto value = [&](std::int64_t term, const Eigen::Vector3d& x) { return TermAt(term, x); };
-  auto gradient = [&](std::int64_t term, const Eigen::Vector3d& x) { return TermGradient(term, x); };
   Eigen::Vector3d x = p;
   for (int iteration = 0; iteration < 20; ++iteration) {
-    const Eigen::Vector2d r(value(term1, x), value(term2, x));
+    const Eigen::Vector2d r(TermAt(term1, x), TermAt(term2, x));
     Eigen::Matrix<double, 2, 3> j;
-    j.row(0) = gradient(term1, x).transpose();
-    j.row(1) = gradient(term2, x).transpose();
+    j.row(0) = TermGradient(term1, x).transpose();
+    j.row(1) = TermGradient(term2, x).transpose();
     const Eigen::Matrix2d jjt = j * j.transpose();
     if (std::abs(jjt.determinant()) < 1e-12 * jjt.trace() * jjt.trace()) return false;  // parallel
     const Eigen::Vector3d step = j.transpose() * jjt.inverse() * r;

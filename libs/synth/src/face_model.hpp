@@ -128,7 +128,9 @@ class FaceModel {
   double SetRate(int k) const { return rate_[k]; }
 
  private:
-  double FractureUnmarked(double a, double h) const;
+  // F from its base F0 = FractureBase(a, h): the grooves carved into it, then the marker discs.
+  double FractureOnBase(double a, double h, double base) const;
+  double Marked(double a, double h, double unmarked) const;
   double TermAt(std::int64_t term, const Eigen::Vector3d& x) const;  // TermValue at world x
   Eigen::Vector3d TermGradient(std::int64_t term, const Eigen::Vector3d& x) const;
 

@@ -49,9 +49,5 @@ std::vector<std::vector<int>> FaceNeighbours(const io::TriangleMesh& mesh);
 // edge-on may point either way).
 PlanarPatches GrowPlanarPatches(const std::vector<std::vector<int>>& neighbours, const MeshMeasures& measures,
                                 const PlanarPatchOptions& options, bool unsigned_normals);
-// The rim step of the growth (options.rim_rings rings; the patches' normals and centroids stay
-// those of their grown part).
-void AbsorbRims(const std::vector<std::vector<int>>& neighbours, const MeshMeasures& measures,
-                const PlanarPatchOptions& options, PlanarPatches* patches);
 
 }  // namespace tk::rockmass
