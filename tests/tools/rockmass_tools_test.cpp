@@ -204,6 +204,9 @@ TEST(StructplanesTool, BadInputs) {
   EXPECT_EQ(res.exit_code, 2);
   res = RunTool("structplanes", {(dir / "saw.ply").string(), "--frame", "enu", "--tunnel-azimuth", "3"});
   EXPECT_EQ(res.exit_code, 2);
+  res = RunTool("structplanes", {(dir / "saw.ply").string(), "--frame", "enu", "--rim-rings", "11"});
+  EXPECT_EQ(res.exit_code, 2);
+  EXPECT_NE(res.err.find("--rim-rings"), std::string::npos) << res.err;
 }
 
 // Defects a mesh from another program may carry: a face repeating a vertex, a zero-area

@@ -46,7 +46,7 @@ bool PlanarPatchOptions::Check(std::string* why) const {
     return false;
   }
   if (rim_rings < 0 || rim_rings > 10) {
-    *why = "the rim rings must lie in [0, 10]";
+    *why = "--rim-rings must lie in [0, 10]";
     return false;
   }
   return true;
