@@ -7,6 +7,7 @@ tk_library(geometry
   SOURCES
     src/camera.cpp
     src/estimators_opencv.cpp
+    src/nearest_on_triangles.cpp
     src/orientation.cpp
     src/point_index.cpp
     src/principal_axes.cpp

@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "tk/core/error.hpp"
+#include "tk/geometry/nearest_on_triangles.hpp"
 #include "tk/geometry/orientation.hpp"
 
 namespace tk::synth {
@@ -180,15 +181,23 @@ TEST(FaceSceneTest, TracesLieOnTheirJointPlanes) {
 
 // The short population's truth holds the grooves and, where pull-outs expose joint planes, the
 // boundary lines of those facets: each on its own set's plane (within the chamfer, 1.5 steps), at
-// least trace_min_m long. Without pull-outs there are none. Nearly every point is the exact
-// intersection of its facet's plane with the surface across the crease (on a plane of its set to
-// 1e-6 m, where the mesh's crease points make a staircase of the grid's cells), with the angle
-// the surface bends there.
+// least trace_min_m long. Without pull-outs there are none. Nearly every point comes from the
+// exact intersection of its facet's plane with the surface across the crease (on a plane of its
+// set to 1e-6 m, where the mesh's crease points make a staircase of the grid's cells), with the
+// angle the surface bends there, and is that crease point's nearest point on the face mesh (the
+// true surface, which cuts the crease off): on the mesh, and at most the solve's 4 steps away.
 TEST(FaceSceneTest, ShortTracesIncludeThePullOutsJointLines) {
   FaceSceneOptions o = SmallOptions();
   o.trace_population = FaceSceneOptions::TracePopulation::kShort;
   const FaceScene scene = BuildFaceScene(o);
-  double total = 0.0, pullout = 0.0;
+  std::vector<Eigen::Vector3i> face_triangles;
+  const auto* region = scene.mesh.FindFaceField("region");
+  ASSERT_NE(region, nullptr);
+  for (std::size_t f = 0; f < scene.mesh.faces.size(); ++f) {
+    if (region->values[f] == 0) face_triangles.push_back(scene.mesh.faces[f]);
+  }
+  const tk::geometry::NearestOnTriangles face(scene.mesh.vertices.positions, face_triangles);
+  double total = 0.0, pullout = 0.0, moved = 0.0;
   std::size_t points = 0, exact_points = 0, on_own_plane = 0;
   std::vector<int> per_set(scene.sets.size(), 0);
   for (const TracePolyline& line : scene.traces) {
@@ -200,9 +209,14 @@ TEST(FaceSceneTest, ShortTracesIncludeThePullOutsJointLines) {
     const JointSetTruth& set = scene.sets[line.set_id - 1];
     const double level = set.offset_m + line.plane_index * set.spec.spacing_m;
     ASSERT_EQ(line.crease_angles_deg.size(), line.points.size());
+    ASSERT_EQ(line.crease_points.size(), line.points.size());
     for (std::size_t i = 0; i < line.points.size(); ++i) {
-      const Eigen::Vector3d& p = line.points[i];
+      const Eigen::Vector3d& p = line.crease_points[i];
       ASSERT_NEAR(set.normal.dot(p), level, 1.5 * o.mesh_step_m);
+      const Eigen::Vector3d& q = line.points[i];
+      ASSERT_LE((q - face.Nearest(q)).norm(), 1e-9);
+      ASSERT_LE((q - p).norm(), 4 * o.mesh_step_m + 1e-9);
+      moved = std::max(moved, (q - p).norm());
       const double angle = line.crease_angles_deg[i];
       if (angle < 0) continue;  // the mesh's crease point
       ++exact_points;
@@ -225,6 +239,8 @@ TEST(FaceSceneTest, ShortTracesIncludeThePullOutsJointLines) {
   EXPECT_EQ(points - exact_points, scene.pullout_truth_fallback);
   EXPECT_GE(exact_points, 0.9 * points);
   EXPECT_GE(on_own_plane, 0.95 * exact_points);
+  EXPECT_NEAR(moved, scene.pullout_onto_mesh_max_m, 1e-12);
+  EXPECT_LE(scene.pullout_onto_mesh_mean_m, scene.pullout_onto_mesh_p95_m);
   o.pullout_probability = 0.0;
   for (const TracePolyline& line : BuildFaceScene(o).traces) EXPECT_EQ(line.kind, "groove");
 }

@@ -7,34 +7,11 @@
 #include "tk/core/error.hpp"
 #include "tk/core/parallel.hpp"
 #include "tk/core/random.hpp"
+#include "tk/geometry/nearest_on_triangles.hpp"
 #include "tk/geometry/point_index.hpp"
 
 namespace tk::mvs {
 namespace {
-
-// Closest point on triangle abc to p (Ericson, Real-Time Collision Detection, 5.1.5).
-Eigen::Vector3d ClosestOnTriangle(const Eigen::Vector3d& p, const Eigen::Vector3d& a,
-                                  const Eigen::Vector3d& b, const Eigen::Vector3d& c) {
-  const Eigen::Vector3d ab = b - a, ac = c - a, ap = p - a;
-  const double d1 = ab.dot(ap), d2 = ac.dot(ap);
-  if (d1 <= 0 && d2 <= 0) return a;
-  const Eigen::Vector3d bp = p - b;
-  const double d3 = ab.dot(bp), d4 = ac.dot(bp);
-  if (d3 >= 0 && d4 <= d3) return b;
-  const double vc = d1 * d4 - d3 * d2;
-  if (vc <= 0 && d1 >= 0 && d3 <= 0) return a + (d1 / (d1 - d3)) * ab;
-  const Eigen::Vector3d cp = p - c;
-  const double d5 = ab.dot(cp), d6 = ac.dot(cp);
-  if (d6 >= 0 && d5 <= d6) return c;
-  const double vb = d5 * d2 - d1 * d6;
-  if (vb <= 0 && d2 >= 0 && d6 <= 0) return a + (d2 / (d2 - d6)) * ac;
-  const double va = d3 * d6 - d5 * d4;
-  if (va <= 0 && (d4 - d3) >= 0 && (d5 - d6) >= 0) {
-    return b + ((d4 - d3) / ((d4 - d3) + (d5 - d6))) * (c - b);
-  }
-  const double denom = 1.0 / (va + vb + vc);
-  return a + ab * (vb * denom) + ac * (vc * denom);
-}
 
 // Moller-Trumbore: the parameter t of the segment origin + t * dir where it crosses triangle abc,
 // or -1 when it does not.
@@ -137,50 +114,19 @@ std::vector<Eigen::Vector3d> ObservableSamples(const std::vector<Eigen::Vector3d
 }
 
 struct MeshDistance::Impl {
-  std::vector<Eigen::Vector3d> vertices;
-  std::vector<Eigen::Vector3i> faces;
-  std::vector<Eigen::Vector3d> centers;
-  double max_radius = 0.0;
-  std::unique_ptr<geometry::PointIndex> index;
-
-  double ToFace(const Eigen::Vector3d& p, int f) const {
-    const auto& t = faces[static_cast<std::size_t>(f)];
-    return (p - ClosestOnTriangle(p, vertices[static_cast<std::size_t>(t[0])],
-                                  vertices[static_cast<std::size_t>(t[1])],
-                                  vertices[static_cast<std::size_t>(t[2])]))
-        .norm();
-  }
+  explicit Impl(const io::TriangleMesh& mesh) : nearest(mesh.vertices.positions, mesh.faces) {}
+  geometry::NearestOnTriangles nearest;
 };
 
-MeshDistance::MeshDistance(const io::TriangleMesh& mesh) : impl_(std::make_unique<Impl>()) {
+MeshDistance::MeshDistance(const io::TriangleMesh& mesh) {
   if (mesh.faces.empty()) throw Error("metrics: the true mesh has no faces");
-  impl_->vertices = mesh.vertices.positions;
-  impl_->faces = mesh.faces;
-  for (const auto& f : mesh.faces) {
-    const Eigen::Vector3d c = (impl_->vertices[static_cast<std::size_t>(f[0])] +
-                               impl_->vertices[static_cast<std::size_t>(f[1])] +
-                               impl_->vertices[static_cast<std::size_t>(f[2])]) /
-                              3.0;
-    impl_->centers.push_back(c);
-    for (int k = 0; k < 3; ++k) {
-      impl_->max_radius =
-          std::max(impl_->max_radius, (impl_->vertices[static_cast<std::size_t>(f[k])] - c).norm());
-    }
-  }
-  impl_->index = std::make_unique<geometry::PointIndex>(impl_->centers);
+  impl_ = std::make_unique<Impl>(mesh);
 }
 
 MeshDistance::~MeshDistance() = default;
 
 double MeshDistance::Distance(const Eigen::Vector3d& point) const {
-  std::vector<int> idx;
-  std::vector<double> d2;
-  impl_->index->Nearest(point, 4, &idx, &d2);
-  double best = 1e300;
-  for (int f : idx) best = std::min(best, impl_->ToFace(point, f));
-  impl_->index->Radius(point, best + impl_->max_radius, &idx, geometry::PointIndex::Order::kAny);
-  for (int f : idx) best = std::min(best, impl_->ToFace(point, f));
-  return best;
+  return (point - impl_->nearest.Nearest(point)).norm();
 }
 
 std::vector<Eigen::Vector3d> SampleMeshSurface(const io::TriangleMesh& mesh, double per_m2,

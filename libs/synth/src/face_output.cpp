@@ -226,6 +226,10 @@ FaceRunSummary RunFace(const FaceRunOptions& options, const std::filesystem::pat
              {"density_m_per_m2", density},
              {"pullout_points_exact", scene.pullout_truth_exact},
              {"pullout_points_mesh", scene.pullout_truth_fallback},
+             {"pullout_onto_mesh_m",
+              {{"mean", scene.pullout_onto_mesh_mean_m},
+               {"p95", scene.pullout_onto_mesh_p95_m},
+               {"max", scene.pullout_onto_mesh_max_m}}},
              {"sets", trace_sets},
              {"traces", lines}});
 

@@ -14,6 +14,7 @@
 #include "tk/core/error.hpp"
 #include "tk/core/parallel.hpp"
 #include "tk/core/random.hpp"
+#include "tk/geometry/nearest_on_triangles.hpp"
 #include "tk/geometry/orientation.hpp"
 #include "tk/io/aruco_dictionary.hpp"
 
@@ -230,12 +231,20 @@ void ShortTraceTruth(FaceScene& scene, const FaceModel& model, const Contour& co
 // its set: the rim where the facet meets the fracture, the corners where it meets another facet
 // or the pull-out bottom. Two facets of different sets meet across the one-cell chamfer: that
 // line (the two planes' intersection) is written once, for the lower set id. Pieces shorter than
-// trace_min_m are left out, as they are from the short population.
+// trace_min_m are left out, as they are from the short population. The points written are the
+// nearest points of the mesh to the exact crease: the mesh is the true surface every other tool
+// sees (and the photos show), and it cuts a sharp crease off by up to a few cells.
 void PulloutTraceTruth(FaceScene& scene, const FaceModel& model, const std::vector<int>& face_set,
                        const std::vector<std::int64_t>& vertex_term,
                        const std::vector<int>& face_region, std::size_t face_faces) {
   const tk::io::TriangleMesh& mesh = scene.mesh;
   const auto& positions = mesh.vertices.positions;
+  std::vector<Eigen::Vector3i> face_triangles;
+  for (std::size_t f = 0; f < face_faces; ++f) {
+    if (face_region[f] == kRegionFace) face_triangles.push_back(mesh.faces[f]);
+  }
+  const tk::geometry::NearestOnTriangles onto_mesh(positions, face_triangles);
+  std::vector<double> moved;
   // Mesh edges of the face region with the faces on either side.
   struct EdgeFace {
     std::int64_t key;
@@ -376,6 +385,7 @@ void PulloutTraceTruth(FaceScene& scene, const FaceModel& model, const std::vect
       // to that one where it can.
       const int m = static_cast<int>(chain.size());
       std::size_t exact_points = 0;
+      std::vector<double> line_moved;
       double coordinate = 0.0;
       for (int i = 0; i < m; ++i) {
         std::map<std::int64_t, int> votes;
@@ -397,10 +407,13 @@ void PulloutTraceTruth(FaceScene& scene, const FaceModel& model, const std::vect
           }
         }
         exact_points += exact;
-        line.points.push_back(p);
         line.crease_angles_deg.push_back(
             exact ? model.CreaseAngleDeg(here.term, partner, p, here.facet_side, here.other_side)
                   : -1.0);
+        const Eigen::Vector3d on_mesh = onto_mesh.Nearest(p);
+        line_moved.push_back((on_mesh - p).norm());
+        line.points.push_back(on_mesh);
+        line.crease_points.push_back(p);
         coordinate += model.PlaneCoordinate(static_cast<int>(k), positions[chain[i]]);
       }
       line.plane_index = std::llround(coordinate / static_cast<double>(chain.size()));
@@ -410,6 +423,7 @@ void PulloutTraceTruth(FaceScene& scene, const FaceModel& model, const std::vect
       if (line.length_m >= scene.options.trace_min_m) {
         scene.pullout_truth_exact += exact_points;
         scene.pullout_truth_fallback += line.points.size() - exact_points;
+        moved.insert(moved.end(), line_moved.begin(), line_moved.end());
         scene.trace_length_m += line.length_m;
         scene.traces.push_back(std::move(line));
       }
@@ -425,6 +439,15 @@ void PulloutTraceTruth(FaceScene& scene, const FaceModel& model, const std::vect
     for (const Eigen::Vector2i& e : edges) {
       kept.emplace_back(point[e[0]].best(), point[e[1]].best());
     }
+  }
+  if (!moved.empty()) {
+    double sum = 0;
+    for (double d : moved) sum += d;
+    scene.pullout_onto_mesh_mean_m = sum / static_cast<double>(moved.size());
+    const std::size_t k95 = (moved.size() - 1) * 95 / 100;
+    std::nth_element(moved.begin(), moved.begin() + static_cast<std::ptrdiff_t>(k95), moved.end());
+    scene.pullout_onto_mesh_p95_m = moved[k95];
+    scene.pullout_onto_mesh_max_m = *std::max_element(moved.begin(), moved.end());
   }
 }
 

@@ -132,6 +132,9 @@ struct TracePolyline {
   // "pullout": per point, the angle between the normals of the two surfaces that meet there (how
   // sharp the crease is: 0 = none); -1 where the point is the mesh's crease, not the exact one.
   std::vector<double> crease_angles_deg;
+  // "pullout": per point, the crease point `points` holds the nearest mesh point of (the exact
+  // crease, or the mesh's crease point where the angle is -1); not written to traces.json.
+  std::vector<Eigen::Vector3d> crease_points;
   double length_m = 0.0;
 };
 
@@ -203,6 +206,10 @@ struct FaceScene {
   // kShort: pull-out truth points placed on the exact intersection of the two surfaces, and those
   // left at the mesh's crease (where that solve fails).
   std::size_t pullout_truth_exact = 0, pullout_truth_fallback = 0;
+  // How far the pull-out truth points moved onto the mesh (the nearest point of its face
+  // triangles): the mesh cuts a sharp crease off by up to a few cells. Mean, 95th percentile, max.
+  double pullout_onto_mesh_mean_m = 0.0, pullout_onto_mesh_p95_m = 0.0,
+         pullout_onto_mesh_max_m = 0.0;
   double open_threshold = 0.0;     // persistence noise level above which a joint is open
   // The pulled-out blocks (hashes of their plane indices, sorted): the blocks the fracture
   // surface cuts that fell out, and those behind them along t, down to pullout_depth_m.
