@@ -240,6 +240,39 @@ TEST(FaceSceneTest, ShortTracesIncludeThePullOutsJointLines) {
   EXPECT_GE(exact_points, 0.9 * points);
   EXPECT_GE(on_own_plane, 0.95 * exact_points);
   EXPECT_NEAR(moved, scene.pullout_onto_mesh_max_m, 1e-12);
+  // No two lines run within half a grid cell of each other, nor a line along its own course
+  // farther on (the two sides of a facet narrower than a cell are one crease on the mesh): away
+  // from the lines' ends, where a line that stayed meets one that was cut.
+  std::vector<const TracePolyline*> lines;
+  for (const TracePolyline& line : scene.traces) {
+    if (line.kind == "pullout") lines.push_back(&line);
+  }
+  std::vector<std::vector<double>> along(lines.size());
+  for (std::size_t l = 0; l < lines.size(); ++l) {
+    along[l].push_back(0.0);
+    for (std::size_t i = 1; i < lines[l]->points.size(); ++i) {
+      along[l].push_back(along[l].back() + (lines[l]->points[i] - lines[l]->points[i - 1]).norm());
+    }
+  }
+  const double step = o.mesh_step_m;
+  std::size_t inner = 0, doubled = 0;
+  for (std::size_t l = 0; l < lines.size(); ++l) {
+    for (std::size_t i = 0; i < lines[l]->points.size(); ++i) {
+      if (along[l][i] < 2 * step || along[l].back() - along[l][i] < 2 * step) continue;
+      ++inner;
+      bool near = false;
+      for (std::size_t m = 0; m < lines.size() && !near; ++m) {
+        for (std::size_t j = 0; j < lines[m]->points.size() && !near; ++j) {
+          if (m == l && std::abs(along[m][j] - along[l][i]) <= 4 * step) continue;
+          near = (lines[m]->points[j] - lines[l]->points[i]).norm() < 0.5 * step;
+        }
+      }
+      doubled += near;
+    }
+  }
+  std::printf("pull-out truth: %zu of %zu inner points within half a cell of another line\n",
+              doubled, inner);
+  EXPECT_LE(doubled, inner / 100);
   EXPECT_LE(scene.pullout_onto_mesh_mean_m, scene.pullout_onto_mesh_p95_m);
   o.pullout_probability = 0.0;
   for (const TracePolyline& line : BuildFaceScene(o).traces) EXPECT_EQ(line.kind, "groove");

@@ -2,6 +2,7 @@
 
 #include <Eigen/Geometry>
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <functional>
 #include <map>
@@ -226,6 +227,86 @@ void ShortTraceTruth(FaceScene& scene, const FaceModel& model, const Contour& co
   }
 }
 
+// Pull-out lines closer than `near` to a longer one (or to their own course farther along) are
+// the two sides of a facet narrower than a grid cell, or a line folding back across one: the mesh
+// holds one crease there, so only the longer line's points stay. Each run of a line's points
+// that remain is a line, where it is at least `min_length` long.
+std::vector<TracePolyline> MergeCoincidentLines(std::vector<TracePolyline> lines, double near,
+                                                double min_length) {
+  std::stable_sort(lines.begin(), lines.end(), [](const TracePolyline& a, const TracePolyline& b) {
+    return a.length_m > b.length_m;
+  });
+  struct Kept {
+    Eigen::Vector3d a, b;
+    std::size_t line;
+    double along;  // arc length of b along its line
+  };
+  std::vector<Kept> kept;
+  std::map<std::array<std::int64_t, 3>, std::vector<std::size_t>> grid;  // cell -> kept ids
+  auto cell = [&](const Eigen::Vector3d& p) {
+    return std::array<std::int64_t, 3>{std::llround(std::floor(p.x() / near)),
+                                       std::llround(std::floor(p.y() / near)),
+                                       std::llround(std::floor(p.z() / near))};
+  };
+  const double own_reach = 4 * near;  // a line's own points nearer than this along it are its course
+  auto covered = [&](const Eigen::Vector3d& p, std::size_t line, double along) {
+    const auto c = cell(p);
+    // A kept segment is filed under its midpoint's cell and is shorter than a cell.
+    for (std::int64_t dx = -2; dx <= 2; ++dx) {
+      for (std::int64_t dy = -2; dy <= 2; ++dy) {
+        for (std::int64_t dz = -2; dz <= 2; ++dz) {
+          const auto it = grid.find({c[0] + dx, c[1] + dy, c[2] + dz});
+          if (it == grid.end()) continue;
+          for (std::size_t id : it->second) {
+            const Kept& k = kept[id];
+            if (k.line == line && std::abs(k.along - along) < own_reach) continue;
+            const Eigen::Vector3d ab = k.b - k.a;
+            const double t =
+                std::clamp((p - k.a).dot(ab) / std::max(ab.squaredNorm(), 1e-18), 0.0, 1.0);
+            if ((k.a + t * ab - p).squaredNorm() < near * near) return true;
+          }
+        }
+      }
+    }
+    return false;
+  };
+  std::vector<TracePolyline> out;
+  for (std::size_t l = 0; l < lines.size(); ++l) {
+    const TracePolyline& line = lines[l];
+    TracePolyline run;
+    run.set_id = line.set_id;
+    run.plane_index = line.plane_index;
+    run.kind = line.kind;
+    auto flush = [&]() {
+      run.length_m = 0;
+      for (std::size_t i = 1; i < run.points.size(); ++i) {
+        run.length_m += (run.points[i] - run.points[i - 1]).norm();
+      }
+      if (run.points.size() >= 2 && run.length_m >= min_length) out.push_back(run);
+      run.points.clear();
+      run.crease_angles_deg.clear();
+      run.crease_points.clear();
+    };
+    double along = 0;
+    for (std::size_t i = 0; i < line.points.size(); ++i) {
+      if (i > 0) along += (line.points[i] - line.points[i - 1]).norm();
+      if (covered(line.points[i], l, along)) {
+        flush();
+        continue;
+      }
+      if (!run.points.empty()) {
+        kept.push_back({run.points.back(), line.points[i], l, along});
+        grid[cell(0.5 * (run.points.back() + line.points[i]))].push_back(kept.size() - 1);
+      }
+      run.points.push_back(line.points[i]);
+      run.crease_angles_deg.push_back(line.crease_angles_deg[i]);
+      run.crease_points.push_back(line.crease_points[i]);
+    }
+    flush();
+  }
+  return out;
+}
+
 // The truth at the pull-outs (kShort): a pull-out exposes joint planes as facets, and each
 // boundary line of an exposed facet is where its plane meets the exposed surface, i.e. a trace of
 // its set: the rim where the facet meets the fracture, the corners where it meets another facet
@@ -244,7 +325,7 @@ void PulloutTraceTruth(FaceScene& scene, const FaceModel& model, const std::vect
     if (face_region[f] == kRegionFace) face_triangles.push_back(mesh.faces[f]);
   }
   const tk::geometry::NearestOnTriangles onto_mesh(positions, face_triangles);
-  std::vector<double> moved;
+  std::vector<TracePolyline> found;
   // Mesh edges of the face region with the faces on either side.
   struct EdgeFace {
     std::int64_t key;
@@ -384,8 +465,6 @@ void PulloutTraceTruth(FaceScene& scene, const FaceModel& model, const std::vect
       // its four chain neighbours and itself lie on (a corner's other line, one cell away) moves
       // to that one where it can.
       const int m = static_cast<int>(chain.size());
-      std::size_t exact_points = 0;
-      std::vector<double> line_moved;
       double coordinate = 0.0;
       for (int i = 0; i < m; ++i) {
         std::map<std::int64_t, int> votes;
@@ -406,13 +485,10 @@ void PulloutTraceTruth(FaceScene& scene, const FaceModel& model, const std::vect
             }
           }
         }
-        exact_points += exact;
         line.crease_angles_deg.push_back(
             exact ? model.CreaseAngleDeg(here.term, partner, p, here.facet_side, here.other_side)
                   : -1.0);
-        const Eigen::Vector3d on_mesh = onto_mesh.Nearest(p);
-        line_moved.push_back((on_mesh - p).norm());
-        line.points.push_back(on_mesh);
+        line.points.push_back(onto_mesh.Nearest(p));
         line.crease_points.push_back(p);
         coordinate += model.PlaneCoordinate(static_cast<int>(k), positions[chain[i]]);
       }
@@ -420,13 +496,7 @@ void PulloutTraceTruth(FaceScene& scene, const FaceModel& model, const std::vect
       for (std::size_t i = 1; i < line.points.size(); ++i) {
         line.length_m += (line.points[i] - line.points[i - 1]).norm();
       }
-      if (line.length_m >= scene.options.trace_min_m) {
-        scene.pullout_truth_exact += exact_points;
-        scene.pullout_truth_fallback += line.points.size() - exact_points;
-        moved.insert(moved.end(), line_moved.begin(), line_moved.end());
-        scene.trace_length_m += line.length_m;
-        scene.traces.push_back(std::move(line));
-      }
+      if (line.length_m >= scene.options.trace_min_m) found.push_back(std::move(line));
     };
     for (int pass = 0; pass < 2; ++pass) {
       for (const auto& [v, ids] : at) {
@@ -439,6 +509,15 @@ void PulloutTraceTruth(FaceScene& scene, const FaceModel& model, const std::vect
     for (const Eigen::Vector2i& e : edges) {
       kept.emplace_back(point[e[0]].best(), point[e[1]].best());
     }
+  }
+  std::vector<double> moved;
+  for (TracePolyline& line : MergeCoincidentLines(std::move(found), near, scene.options.trace_min_m)) {
+    for (std::size_t i = 0; i < line.points.size(); ++i) {
+      ++(line.crease_angles_deg[i] >= 0 ? scene.pullout_truth_exact : scene.pullout_truth_fallback);
+      moved.push_back((line.points[i] - line.crease_points[i]).norm());
+    }
+    scene.trace_length_m += line.length_m;
+    scene.traces.push_back(std::move(line));
   }
   if (!moved.empty()) {
     double sum = 0;
