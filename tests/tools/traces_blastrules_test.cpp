@@ -81,10 +81,10 @@ TEST(TracesTool, RecoversTheTrueTracesOfASynthFace) {
 }
 
 // The same bars on the default face, whose pull-outs leave the strongest creases (their lines are
-// in the truth, on the exact crease). Disabled: recall and length not met. Measured (seed 1, no
-// markers): recall 66.7 %, false 18.8 %, length ratio 0.600; with the default four markers
-// 66.5 %, 20.6 %, 0.611, and by the true crease's angle 20-40 deg creases 60.9 %, 40-90 deg
-// 78.2 %, the grooves 59.9 % (docs/traces.md "Faces with pull-outs").
+// in the truth, on the mesh next to the exact crease). Disabled: recall and length not met.
+// Measured (seed 1, no markers): recall 76.8 %, false 16.9 %, length ratio 0.839; with the
+// default four markers 75.6 %, 19.1 %, 0.845, and by the true crease's angle 20-40 deg creases
+// 69.5 %, 40-90 deg 84.2 %, the grooves 60.3 % (docs/traces.md "Faces with pull-outs").
 TEST(TracesTool, DISABLED_RecoversTheTrueTracesOfAFaceWithPullOuts) {
   TempDir dir;
   MakeFace(dir / "face", {"--seed", "1"});
