@@ -93,6 +93,21 @@ TEST(Traces, FindsPlantedCreasesOnAnAnalyticMesh) {
   EXPECT_LT(result.traces[0].plunge_deg, 5.0);
 }
 
+// Two V-grooves meeting at a right angle make one L-shaped region; its paths run inside it, and
+// one trace rounds the corner along both grooves. Measured: 1 trace, recall 1.000, precision
+// 1.000, length ratio 1.001 (the same with --free-paths).
+TEST(Traces, OneTraceRoundsTheCornerOfAnLShapedRegion) {
+  const std::vector<Crease> creases = {{{-0.6, -0.4}, {0.2, -0.4}}, {{0.2, -0.4}, {0.2, 0.5}}};
+  const io::TriangleMesh mesh = CreasedPlane(creases, 0.03, 0.06);
+  const TraceResult result = ExtractTraces(mesh, TraceOptions{});
+  const auto cmp = CompareWithTruth(mesh, TracePolylines(mesh, result),
+                                    CreaseLines(mesh, creases, 0.03), 2 * result.mean_edge_length_m);
+  EXPECT_EQ(result.traces.size(), 1u);
+  EXPECT_GE(cmp.recall, kMinRecall);
+  EXPECT_GE(cmp.precision, kMinPrecision);
+  EXPECT_NEAR(cmp.length_ratio, 1.0, kLengthTolRel);
+}
+
 TEST(Traces, SmoothSurfaceWithoutCreasesGivesNoLongTraces) {
   const io::TriangleMesh mesh = CreasedPlane({}, 0.0, 0.03);
   const TraceResult result = ExtractTraces(mesh, TraceOptions{});
@@ -159,6 +174,14 @@ TEST(Traces, RejectsBadOptionsAndEmptyMeshes) {
   o = TraceOptions{};
   o.weight_curvature = 2.0;  // the product form needs weights <= 1
   EXPECT_FALSE(o.Check(&why));
+  o = TraceOptions{};
+  o.duplicate_m = -0.01;
+  EXPECT_FALSE(o.Check(&why));
+  EXPECT_NE(why.find("--duplicate-m"), std::string::npos) << why;
+  o = TraceOptions{};
+  o.path_angle_span_deg = 200;
+  EXPECT_FALSE(o.Check(&why));
+  EXPECT_NE(why.find("--path-angle-span-deg"), std::string::npos) << why;
   io::TriangleMesh empty;
   EXPECT_THROW(ExtractTraces(empty, TraceOptions{}), tk::Error);
 }

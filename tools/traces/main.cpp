@@ -101,6 +101,10 @@ int main(int argc, char** argv) {
                    "Most Theta_max - Theta_min of the normalisation [deg]: a break this large "
                    "counts in full (0 = no cap)")
         ->capture_default_str();
+    cli.add_option("--path-angle-span-deg", options.path_angle_span_deg,
+                   "The same cap for the edge costs the paths follow inside a region [deg]: "
+                   "wider keeps a path on a crease's sharpest edges (0 = no cap)")
+        ->capture_default_str();
     cli.add_option("--threshold", options.response_threshold,
                    "High-response region: combined response >= this (0..1)")
         ->capture_default_str();
@@ -110,12 +114,21 @@ int main(int argc, char** argv) {
         ->capture_default_str();
     cli.add_option("--min-length-m", options.min_length_m, "Shorter paths are removed [m]")
         ->capture_default_str();
+    cli.add_flag("--free-paths", options.free_paths,
+                 "Let the min-cost paths leave their high-response region (eq. 7 on the whole "
+                 "mesh; --min-support then drops those mostly outside it)");
     cli.add_option("--min-support", options.min_support,
-                   "Least share of a path's vertices in the high-response region")
+                   "With --free-paths: least share of a path's vertices in the high-response "
+                   "region")
         ->capture_default_str();
     cli.add_option("--duplicate-share", options.duplicate_share,
-                   "A path with more than this share of vertices next to a longer one is a "
-                   "duplicate")
+                   "A path with more than this share of its vertices within --duplicate-m of a "
+                   "longer trace is a duplicate")
+        ->capture_default_str();
+    cli.add_option("--duplicate-m", options.duplicate_m,
+                   "Distance along the mesh from a longer trace within which a path's vertices "
+                   "count as its duplicate [m] (a groove's responding shoulder lies ~4 cm off "
+                   "its bottom)")
         ->capture_default_str();
     cli.add_option("--end-trim", options.end_trim,
                    "Trim a path's end vertices whose response is below this share of the path's "

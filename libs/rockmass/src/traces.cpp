@@ -180,6 +180,39 @@ class PathSearch {
   std::vector<int> touched_;
 };
 
+// The vertices within `reach` metres (straight-line) of an accepted trace's vertex, flooded over
+// the mesh from the trace, grown trace by trace.
+class NearTraces {
+ public:
+  NearTraces(const Graph& g, const std::vector<Eigen::Vector3d>& pos, double reach)
+      : g_(g), pos_(pos), reach_(reach), dist_(pos.size(), kInf) {}
+  bool Near(int v) const { return dist_[v] <= reach_; }
+  void Add(const std::vector<int>& vertices) {
+    std::vector<std::pair<int, int>> queue;  // vertex, the trace vertex it was reached from
+    for (int v : vertices) {
+      dist_[v] = 0;
+      queue.emplace_back(v, v);
+    }
+    for (std::size_t q = 0; q < queue.size(); ++q) {
+      const auto [v, from] = queue[q];
+      for (int i = g_.start[v]; i < g_.start[v + 1]; ++i) {
+        const int u = g_.to[i];
+        const double d = (pos_[u] - pos_[from]).norm();
+        if (d <= reach_ && d < dist_[u]) {
+          dist_[u] = d;
+          queue.emplace_back(u, from);
+        }
+      }
+    }
+  }
+
+ private:
+  const Graph& g_;
+  const std::vector<Eigen::Vector3d>& pos_;
+  double reach_;
+  std::vector<double> dist_;
+};
+
 double PolylineLength(const std::vector<Eigen::Vector3d>& line) {
   double len = 0;
   for (std::size_t i = 1; i < line.size(); ++i) len += (line[i] - line[i - 1]).norm();
@@ -303,12 +336,16 @@ bool TraceOptions::Check(std::string* why) const {
   if (!(max_angle_span_deg >= 0 && max_angle_span_deg <= 180)) {
     return fail("--max-angle-span-deg must be in [0, 180] (0 = no cap)");
   }
+  if (!(path_angle_span_deg >= 0 && path_angle_span_deg <= 180)) {
+    return fail("--path-angle-span-deg must be in [0, 180] (0 = no cap)");
+  }
   if (!(response_threshold > 0 && response_threshold < 1)) {
     return fail("--threshold must be in (0, 1)");
   }
   if (!(min_length_m >= 0)) return fail("--min-length-m must be >= 0");
   if (!(min_branch_m >= 0)) return fail("--min-branch-m must be >= 0");
   if (!(min_support >= 0 && min_support <= 1)) return fail("--min-support must be in [0, 1]");
+  if (!(duplicate_m >= 0 && duplicate_m <= 10)) return fail("--duplicate-m must be in [0, 10]");
   if (!(duplicate_share > 0 && duplicate_share <= 1)) {
     return fail("--duplicate-share must be in (0, 1]");
   }
@@ -408,6 +445,9 @@ TraceResult ExtractTraces(const io::TriangleMesh& mesh, const TraceOptions& opti
   const std::vector<double> tn =
       Normalise(theta, options, options.min_angle_span_deg * M_PI / 180.0,
                 options.max_angle_span_deg * M_PI / 180.0);
+  const std::vector<double> tn_path =
+      Normalise(theta, options, options.min_angle_span_deg * M_PI / 180.0,
+                options.path_angle_span_deg * M_PI / 180.0);
   const double a = options.weight_curvature, b = options.weight_normal;
   std::vector<double> cost(g.edges.size());
   double edge_sum = 0;
@@ -416,8 +456,8 @@ TraceResult ExtractTraces(const io::TriangleMesh& mesh, const TraceOptions& opti
     const double d = g.length[e];
     edge_sum += d;
     cost[e] = options.cost == TraceCostForm::kProduct
-                  ? d * (options.epsilon + (1 - a * k) * (1 - b * tn[e]))
-                  : d / (options.epsilon + a * k + b * tn[e]);
+                  ? d * (options.epsilon + (1 - a * k) * (1 - b * tn_path[e]))
+                  : d / (options.epsilon + a * k + b * tn_path[e]);
   }
   result.mean_edge_length_m = g.edges.empty() ? 0 : edge_sum / g.edges.size();
 
@@ -474,6 +514,7 @@ TraceResult ExtractTraces(const io::TriangleMesh& mesh, const TraceOptions& opti
   progress.Start("traces: paths", regions.size());
   PathSearch search(g, cost);
   std::vector<char> allowed(nv, 0), target(nv, 0);
+  const std::vector<char>* within = options.free_paths ? nullptr : &allowed;
   std::vector<std::vector<int>> paths;
   for (const std::vector<int>& members : regions) {
     progress.Advance();
@@ -484,7 +525,7 @@ TraceResult ExtractTraces(const io::TriangleMesh& mesh, const TraceOptions& opti
     const int end_b = search.Farthest({end_a}, allowed, &extent);
     if (extent >= options.min_length_m) {
       target[end_b] = 1;
-      std::vector<int> path = search.Run(end_a, target);
+      std::vector<int> path = search.Run(end_a, target, within);
       target[end_b] = 0;
       std::vector<int> skeleton = path;
       if (!path.empty()) paths.push_back(std::move(path));
@@ -493,7 +534,7 @@ TraceResult ExtractTraces(const io::TriangleMesh& mesh, const TraceOptions& opti
         const int tip = search.Farthest(skeleton, allowed, &reach);
         if (reach < options.min_branch_m) break;
         for (int v : skeleton) target[v] = 1;
-        std::vector<int> arm = search.Run(tip, target);
+        std::vector<int> arm = search.Run(tip, target, within);
         for (int v : skeleton) target[v] = 0;
         if (arm.empty()) break;
         skeleton.insert(skeleton.end(), arm.begin(), arm.end());
@@ -515,6 +556,7 @@ TraceResult ExtractTraces(const io::TriangleMesh& mesh, const TraceOptions& opti
   for (std::size_t i = 0; i < paths.size(); ++i) order.emplace_back(-path_length(paths[i]), i);
   std::sort(order.begin(), order.end());
   std::vector<char> covered(nv, 0);
+  NearTraces near_traces(g, pos, options.duplicate_m);
   for (const auto& [neg_len, i] : order) {
     const std::vector<int>& p = paths[i];
     const double len = -neg_len;
@@ -525,7 +567,7 @@ TraceResult ExtractTraces(const io::TriangleMesh& mesh, const TraceOptions& opti
     std::size_t support = 0, dup = 0;
     for (int v : p) {
       support += high[v];
-      dup += covered[v];
+      dup += near_traces.Near(v);
     }
     if (support < options.min_support * p.size()) {
       ++result.removed_unsupported;
@@ -568,6 +610,7 @@ TraceResult ExtractTraces(const io::TriangleMesh& mesh, const TraceOptions& opti
       covered[v] = 1;
       for (int k = g.start[v]; k < g.start[v + 1]; ++k) covered[g.to[k]] = 1;
     }
+    near_traces.Add(t.vertices);
     // Best-fit line (PCA) and its trend / plunge, pointing down.
     Eigen::Vector3d c = Eigen::Vector3d::Zero();
     for (int v : t.vertices) c += pos[v];

@@ -61,13 +61,24 @@ struct TraceOptions {
   // so the 90 deg steps of a pull-out do not push the 20-30 deg creases of other joints below the
   // threshold.
   double max_angle_span_deg = 25.0;
+  // The same cap for the edge costs the paths follow (0 = none): inside a high-response region,
+  // where the response of a pull-out's crease is 1 all across its chamfer, a wider span keeps the
+  // path on the sharpest edges instead of the shortest way through the band.
+  double path_angle_span_deg = 40.0;
   double response_threshold = 0.6;  // high-response region: r >= this
   // Hysteresis: vertices with r >= this joined to a high-response region belong to it (0 or >=
   // the threshold: none)
   double grow_threshold = 0.55;
   double min_length_m = 0.1;        // shorter paths are removed (Table 3 starts at 0.1 m)
+  // The min-cost paths run inside their high-response region; with free_paths they may leave it
+  // (eq. 7 on the whole mesh), and min_support then drops those mostly outside it.
+  bool free_paths = false;
   double min_support = 0.6;         // share of a path's vertices in the high-response region
-  double duplicate_share = 0.5;     // a path with more of its length near a longer one is dropped
+  // A path with more than duplicate_share of its vertices within duplicate_m (straight-line) of a
+  // longer trace is dropped: a second line along one crease, or along a groove's shoulder, whose
+  // convex rim about 1.7 groove half-widths off its bottom also responds.
+  double duplicate_share = 0.5;
+  double duplicate_m = 0.075;
   // A path's end vertices with a response below this share of the path's median response are
   // trimmed (the end cap of a groove: its rim is high-response but lies beyond the crease's end).
   double end_trim = 0.9;            // 0 = no trimming
