@@ -126,7 +126,7 @@ int main(int argc, char** argv) {
                    "longer trace is a duplicate")
         ->capture_default_str();
     cli.add_option("--duplicate-m", options.duplicate_m,
-                   "Distance along the mesh from a longer trace within which a path's vertices "
+                   "Straight-line distance from a longer trace within which a path's vertices "
                    "count as its duplicate [m] (a groove's responding shoulder lies ~4 cm off "
                    "its bottom)")
         ->capture_default_str();
