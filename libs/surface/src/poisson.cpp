@@ -6,11 +6,13 @@
 // the nodes of one (x, y) "row" are contiguous with increasing z, which is how the 5x5x5
 // operator stencil is swept without per-node neighbour tables.
 //
-// Node sets. N_D = sample cells dilated by 1 (every function that a sample touches); N_{D-1} =
-// dilated by 2, coarser depths by 3. These radii are what the coarse-to-fine coupling needs: a
-// node of N_d overlaps only parents within that ring, so the solution of the coarser depths,
-// kept as coefficients T_{d-1} on N_{d-1}, is exact on every function of N_d (the prolongation
-// of quadratic B-splines is exact: B(x) = (B(2x+1.5) + 3B(2x+.5) + 3B(2x-.5) + B(2x-1.5)) / 4).
+// Node sets. N_D = sample cells dilated by 1 (every function that a sample touches), with the
+// cells of the two points kNormalReach finest cells along each sample's normal counted as sample
+// cells at every depth; N_{D-1} = dilated by 2, coarser depths by 3. These radii are what the
+// coarse-to-fine coupling needs: a node of N_d overlaps only parents within that ring, so the
+// solution of the coarser depths, kept as coefficients T_{d-1} on N_{d-1}, is exact on every
+// function of N_d (the prolongation of quadratic B-splines is exact:
+// B(x) = (B(2x+1.5) + 3B(2x+.5) + 3B(2x-.5) + B(2x-1.5)) / 4).
 //
 // Per depth d, coarse to fine: rhs b_d = <grad B_d, V> - A_{d,d-1} T_{d-1}, CG on A_dd x_d = rhs,
 // T_d = P T_{d-1} + x_d. The divergence <grad B_d, V> of the normals splatted at finer depths
@@ -217,6 +219,14 @@ Integrals Integrate(const Basis1D& bf, int i, const Basis1D& bg, int j, bool who
   return r;
 }
 
+// How far along its normal (in cells of its finest depth) a sample also claims nodes: the nodes
+// of its finest depth are the functions nonzero at the sample and at the two points this far
+// along the normal on either side. The functions that touch only the samples' cells stop the
+// finest depth's correction a cell and a half from the samples, inside the band where chi still
+// changes, and where the surface runs parallel to the grid planes that cut-off depends on the
+// surface's offset from the planes (the rings of the sphere's max error, docs/poisson.md).
+constexpr double kNormalReach = 0.75;
+
 // Restriction/prolongation weights of a parent I to its children 2I-1+k, k = 0..3.
 constexpr double kChildW[4] = {0.25, 0.75, 0.75, 0.25};
 
@@ -311,7 +321,6 @@ struct Level {
   int depth = 0;
   Basis1D basis;
   std::vector<Key> keys;  // sorted
-  KeyMap index;
   std::vector<Key> row_keys;             // (x, y) << 21 ... as key >> 21
   std::vector<std::int32_t> row_begin;   // size rows + 1
   KeyMap row_index;
@@ -327,12 +336,26 @@ struct Level {
   std::size_t splats = 0;
 
   std::size_t size() const { return keys.size(); }
-  int Find(int x, int y, int z) const {
-    if (x < basis.lo || x > basis.hi || y < basis.lo || y > basis.hi || z < basis.lo ||
-        z > basis.hi)
-      return -1;
-    return index.Find(PackKey(x, y, z));
+  // Nodes are found by their row's map, then a binary search in the row (rows are short): no
+  // map over every node, which at the finest depth was the largest single table. Row(x, y) is
+  // the row's node range (empty when absent), FindIn the node of a z in it.
+  struct Range {
+    int b = 0, e = 0;
+  };
+  Range Row(int x, int y) const {
+    if (x < basis.lo || x > basis.hi || y < basis.lo || y > basis.hi) return {};
+    const int r = row_index.Find((static_cast<Key>(x + kOff) << 21) | static_cast<Key>(y + kOff));
+    if (r < 0) return {};
+    return {row_begin[static_cast<std::size_t>(r)], row_begin[static_cast<std::size_t>(r) + 1]};
   }
+  int FindIn(Range row, int x, int y, int z) const {
+    if (row.b == row.e || z < basis.lo || z > basis.hi) return -1;
+    const Key k = PackKey(x, y, z);
+    const auto b = keys.begin() + row.b, e = keys.begin() + row.e;
+    const auto it = std::lower_bound(b, e, k);
+    return it != e && *it == k ? static_cast<int>(it - keys.begin()) : -1;
+  }
+  int Find(int x, int y, int z) const { return FindIn(Row(x, y), x, y, z); }
 };
 
 template <typename L_>
@@ -523,11 +546,14 @@ void Prolongate(const Level& C, const std::vector<T>& in, Level* F, std::vector<
     const auto& lz = lists[static_cast<std::size_t>(z - F->basis.lo)];
     T sum = zero;
     for (const auto& [X, wx] : lx)
-      for (const auto& [Y, wy] : ly)
+      for (const auto& [Y, wy] : ly) {
+        const Level::Range row = C.Row(X, Y);
+        if (row.b == row.e) continue;
         for (const auto& [Z, wz] : lz) {
-          const int j = C.Find(X, Y, Z);
+          const int j = C.FindIn(row, X, Y, Z);
           if (j >= 0) sum += (wx * wy * wz) * in[static_cast<std::size_t>(j)];
         }
+      }
     (*out)[static_cast<std::size_t>(t)] = sum;
   });
 }
@@ -781,6 +807,8 @@ void FillInterior(Level* L) {
 // Per sample s of finest depth f_s, the nodes of depth d are its cell dilated by 1 at d = f_s
 // (every function it touches), by 2 at f_s - 1 and by 3 coarser: the rings that keep each depth
 // complete on the support of the finer depth's functions around s (see the top of the file).
+// The two points kNormalReach cells of depth f_s along the normal from s count as samples of
+// s's depths too (their cells, mostly s's own or a neighbour, get the same rings).
 void Solver::BuildLevels() {
   const int count = depth_ - d0_ + 1;
   levels_.resize(static_cast<std::size_t>(count));
@@ -806,6 +834,20 @@ void Solver::BuildLevels() {
       SampleCell(samples_[s], d, depth_, &x, &y, &z);
       const Key k = PackKey(x, y, z);
       if (c.empty() || c.back() != k) c.push_back(k);
+      // The points a share of a finest cell along the normal on either side: their cells join
+      // the sample's (at every depth, with the same rings, so the coupling stays exact). See
+      // kNormalReach.
+      if (samples_[s].n.squaredNorm() > 0) {
+        const double step = kNormalReach / (1 << f);
+        for (int side = -1; side <= 1; side += 2) {
+          const Eigen::Vector3d q = samples_[s].u + (side * step) * samples_[s].n;
+          int cq[3];
+          for (int ax = 0; ax < 3; ++ax)
+            cq[ax] = std::clamp(static_cast<int>(std::floor(q[ax] * L.basis.n)), 0, L.basis.n - 1);
+          const Key kq = PackKey(cq[0], cq[1], cq[2]);
+          if (kq != k) c.push_back(kq);
+        }
+      }
     }
     for (auto& c : cells) {
       std::sort(c.begin(), c.end());
@@ -827,7 +869,6 @@ void Solver::BuildLevels() {
       keys.erase(std::unique(keys.begin(), keys.end()), keys.end());
       L.keys = std::move(keys);
     }
-    L.index.BuildFromSorted(L.keys);
     BuildRows(&L);
     BuildTables(&L, d == d0_ ? nullptr : &levels_[static_cast<std::size_t>(d - d0_ - 1)]);
     FillInterior(&L);
@@ -863,10 +904,12 @@ void Solver::BuildReps(Level* L) {
     EvalPointBasis(L->basis, rep.pos, &rep.pb);
     int q = 0;
     for (int ox = 0; ox < 3; ++ox)
-      for (int oy = 0; oy < 3; ++oy)
+      for (int oy = 0; oy < 3; ++oy) {
+        const int x = rep.pb.c[0] - 1 + ox, y = rep.pb.c[1] - 1 + oy;
+        const Level::Range row = L->Row(x, y);
         for (int oz = 0; oz < 3; ++oz)
-          rep.nodes[static_cast<std::size_t>(q++)] =
-              L->Find(rep.pb.c[0] - 1 + ox, rep.pb.c[1] - 1 + oy, rep.pb.c[2] - 1 + oz);
+          rep.nodes[static_cast<std::size_t>(q++)] = L->FindIn(row, x, y, rep.pb.c[2] - 1 + oz);
+      }
   });
   // Transpose: the reps touching each node, in rep order (deterministic gathers).
   std::vector<std::int32_t> count(L->size() + 1, 0);
@@ -1139,23 +1182,52 @@ void Solver::ApplyStiffness(const Level& L, const std::vector<double>& u,
     }
     const bool row_inner = x >= ilo && x <= ihi && y >= ilo && y <= ihi;
     const int b1 = L.row_begin[static_cast<std::size_t>(r) + 1];
-    for (int a = L.row_begin[static_cast<std::size_t>(r)]; a < b1; ++a) {
-      const int z = key_z(a);
-      const bool inner = row_inner && z >= ilo && z <= ihi;
-      double acc = 0;
-      for (int j = 0; j < 25; ++j) {
-        int q = p[j];
-        while (q < end[j] && key_z(q) < z - 2) ++q;
-        p[j] = q;
-        for (; q < end[j]; ++q) {
-          const int dz = key_z(q) - z;
-          if (dz > 2) break;
-          const double k = inner ? L.interior[static_cast<std::size_t>(j * 5 + dz + 2)]
-                                 : Kernel3(L, x, y, z, j / 5 - 2, j % 5 - 2, dz);
-          acc += k * u[static_cast<std::size_t>(q)];
+    // The row in segments of nodes less than 5 apart in z, spanning less than kSpan. Per segment,
+    // the neighbour rows' values on a dense band of z (zero where a row has no node), so that its
+    // inner nodes take their 125 terms without searching: the same terms in the same order (the
+    // missing nodes add exact zeros); the nodes near the cube's faces take the per-node kernels.
+    // The band lives on the stack (no allocation in the worker threads).
+    constexpr int kSpan = 64;
+    std::array<double, 25 * (kSpan + 4)> band;
+    for (int s0 = L.row_begin[static_cast<std::size_t>(r)]; s0 < b1;) {
+      int s1 = s0 + 1;
+      while (s1 < b1 && key_z(s1) - key_z(s1 - 1) <= 4 && key_z(s1) - key_z(s0) < kSpan) ++s1;
+      const int zlo = key_z(s0) - 2, len = key_z(s1 - 1) + 2 - zlo + 1;
+      if (row_inner) {
+        std::fill(band.begin(), band.begin() + 25 * len, 0.0);
+        for (int j = 0; j < 25; ++j) {
+          int q = p[j];
+          while (q < end[j] && key_z(q) < zlo) ++q;
+          p[j] = q;
+          for (; q < end[j]; ++q) {
+            const int zq = key_z(q);
+            if (zq >= zlo + len) break;
+            band[static_cast<std::size_t>(j * len + zq - zlo)] = u[static_cast<std::size_t>(q)];
+          }
         }
       }
-      (*out)[static_cast<std::size_t>(a)] = acc;
+      for (int a = s0; a < s1; ++a) {
+        const int z = key_z(a);
+        double acc = 0;
+        if (row_inner && z >= ilo && z <= ihi) {
+          const double* w = band.data() + (z - 2 - zlo);
+          for (int j = 0; j < 25; ++j, w += len)
+            for (int t = 0; t < 5; ++t) acc += L.interior[static_cast<std::size_t>(j * 5 + t)] * w[t];
+        } else {
+          for (int j = 0; j < 25; ++j) {
+            int q = p[j];
+            while (q < end[j] && key_z(q) < z - 2) ++q;
+            p[j] = q;
+            for (; q < end[j]; ++q) {
+              const int dz = key_z(q) - z;
+              if (dz > 2) break;
+              acc += Kernel3(L, x, y, z, j / 5 - 2, j % 5 - 2, dz) * u[static_cast<std::size_t>(q)];
+            }
+          }
+        }
+        (*out)[static_cast<std::size_t>(a)] = acc;
+      }
+      s0 = s1;
     }
   });
 }
@@ -1203,11 +1275,15 @@ void Solver::SolveLevel(int li, PoissonLevelStats* stats) {
         EvalPointBasis(C.basis, rep.pos, &pb);
         double v = 0;
         for (int ox = 0; ox < 3; ++ox)
-          for (int oy = 0; oy < 3; ++oy)
+          for (int oy = 0; oy < 3; ++oy) {
+            const int x = pb.c[0] - 1 + ox, y = pb.c[1] - 1 + oy;
+            const Level::Range row = C.Row(x, y);
+            if (row.b == row.e) continue;
             for (int oz = 0; oz < 3; ++oz) {
-              const int j = C.Find(pb.c[0] - 1 + ox, pb.c[1] - 1 + oy, pb.c[2] - 1 + oz);
+              const int j = C.FindIn(row, x, y, pb.c[2] - 1 + oz);
               if (j >= 0) v += pb.v[0][ox] * pb.v[1][oy] * pb.v[2][oz] * C.T[static_cast<std::size_t>(j)];
             }
+          }
         phi[static_cast<std::size_t>(r)] = v * rep.weight;
       });
       GatherScreening(L, phi, -L.alpha, &rhs);
@@ -1220,8 +1296,7 @@ void Solver::SolveLevel(int li, PoissonLevelStats* stats) {
     });
   };
   L.x.assign(L.size(), 0.0);
-  std::vector<double> r = rhs, p = rhs, ap;
-  std::vector<double>().swap(rhs);
+  std::vector<double> r = std::move(rhs), p = r, ap;
   double rr = dot(r, r);
   const double r0 = std::sqrt(rr);
   stats->initial_residual = r0;
@@ -1250,13 +1325,18 @@ void Solver::SolveLevel(int li, PoissonLevelStats* stats) {
   }
   stats->iterations = it;
   stats->final_residual = std::sqrt(rr);
+  // The CG vectors and this depth's merged points are not needed any more: freed before T is
+  // built (the peak memory is the finest depth's solve).
+  std::vector<double>().swap(r);
+  std::vector<double>().swap(p);
+  std::vector<double>().swap(ap);
+  std::vector<Rep>().swap(L.reps);
+  std::vector<std::int32_t>().swap(L.node_rep_begin);
+  std::vector<std::int32_t>().swap(L.node_reps);
   if (li > 0) {
     Level& C = levels_[static_cast<std::size_t>(li - 1)];
     Prolongate(C, C.T, &L, &L.T, 0.0);
     for (std::size_t i = 0; i < L.size(); ++i) L.T[i] += L.x[i];
-    std::vector<Rep>().swap(C.reps);
-    std::vector<std::int32_t>().swap(C.node_rep_begin);
-    std::vector<std::int32_t>().swap(C.node_reps);
   } else {
     L.T = L.x;
   }
@@ -1271,14 +1351,15 @@ double Solver::EvaluateAt(const Eigen::Vector3d& u) const {
     double v = 0;
     bool complete = true;
     for (int ox = 0; ox < 3 && complete; ++ox)
-      for (int oy = 0; oy < 3 && complete; ++oy)
+      for (int oy = 0; oy < 3 && complete; ++oy) {
+        const int x = pb.c[0] - 1 + ox, y = pb.c[1] - 1 + oy;
+        if (x < L.basis.lo || x > L.basis.hi || y < L.basis.lo || y > L.basis.hi) continue;
+        const Level::Range row = L.Row(x, y);
         for (int oz = 0; oz < 3; ++oz) {
           const double w = pb.v[0][ox] * pb.v[1][oy] * pb.v[2][oz];
-          const int x = pb.c[0] - 1 + ox, y = pb.c[1] - 1 + oy, z = pb.c[2] - 1 + oz;
-          if (x < L.basis.lo || x > L.basis.hi || y < L.basis.lo || y > L.basis.hi ||
-              z < L.basis.lo || z > L.basis.hi)
-            continue;
-          const int j = L.index.Find(PackKey(x, y, z));
+          const int z = pb.c[2] - 1 + oz;
+          if (z < L.basis.lo || z > L.basis.hi) continue;
+          const int j = L.FindIn(row, x, y, z);
           if (j < 0) {
             if (w != 0) {
               complete = false;
@@ -1288,17 +1369,22 @@ double Solver::EvaluateAt(const Eigen::Vector3d& u) const {
           }
           v += w * L.T[static_cast<std::size_t>(j)];
         }
+      }
     if (!complete) continue;
     // Finer depths whose functions reach u but are not complete around it add their corrections.
     for (int lf = li + 1; lf <= top; ++lf) {
       const Level& F = levels_[static_cast<std::size_t>(lf)];
       EvalPointBasis(F.basis, u, &pb);
       for (int ox = 0; ox < 3; ++ox)
-        for (int oy = 0; oy < 3; ++oy)
+        for (int oy = 0; oy < 3; ++oy) {
+          const int x = pb.c[0] - 1 + ox, y = pb.c[1] - 1 + oy;
+          const Level::Range row = F.Row(x, y);
+          if (row.b == row.e) continue;
           for (int oz = 0; oz < 3; ++oz) {
-            const int j = F.Find(pb.c[0] - 1 + ox, pb.c[1] - 1 + oy, pb.c[2] - 1 + oz);
+            const int j = F.FindIn(row, x, y, pb.c[2] - 1 + oz);
             if (j >= 0) v += pb.v[0][ox] * pb.v[1][oy] * pb.v[2][oz] * F.x[static_cast<std::size_t>(j)];
           }
+        }
     }
     return v;
   }
@@ -1566,13 +1652,6 @@ PoissonResult Solver::Run() {
     if (progress_) progress_->Advance();
   }
   if (progress_) progress_->Finish();
-  {  // The finest depth's merged points are not needed after its solve (the coarser ones are
-     // freed as each finer depth is solved).
-    Level& F = levels_.back();
-    std::vector<Rep>().swap(F.reps);
-    std::vector<std::int32_t>().swap(F.node_rep_begin);
-    std::vector<std::int32_t>().swap(F.node_reps);
-  }
   // Iso-value: mean of chi over the samples ([poisson] §4.3), summed in a fixed order.
   std::vector<double> at(samples_.size());
   core::ParallelFor(0, static_cast<std::int64_t>(samples_.size()), [&](std::int64_t i) {
