@@ -237,7 +237,7 @@ TEST(FaceSceneTest, ShortTracesIncludeThePullOutsJointLines) {
               exact_points, on_own_plane);
   EXPECT_EQ(exact_points, scene.pullout_truth_exact);
   EXPECT_EQ(points - exact_points, scene.pullout_truth_fallback);
-  EXPECT_GE(exact_points, 0.9 * points);
+  EXPECT_GE(exact_points, 0.98 * points);  // 95 % before the marker rims were solved too
   EXPECT_GE(on_own_plane, 0.95 * exact_points);
   EXPECT_NEAR(moved, scene.pullout_onto_mesh_max_m, 1e-12);
   // No two lines run within half a grid cell of each other, nor a line along its own course

@@ -83,8 +83,8 @@ TEST(TracesTool, RecoversTheTrueTracesOfASynthFace) {
 // The same bars on the default face, whose pull-outs leave the strongest creases (their lines are
 // in the truth, on the mesh next to the exact crease). Disabled: recall and length not met.
 // Measured (seed 1, no markers): recall 77.0 %, false 15.5 %, length ratio 0.841; with the
-// default four markers 76.3 %, 17.0 %, 0.842, and by the true crease's angle 20-40 deg creases
-// 69.1 %, 40-90 deg 82.7 %, the grooves 68.5 % (docs/traces.md "Faces with pull-outs").
+// default four markers 76.7 %, 16.5 %, 0.845, and by the true crease's angle 20-40 deg creases
+// 69.0 %, 40-90 deg 79.4 %, the grooves 68.5 % (docs/traces.md "Faces with pull-outs").
 TEST(TracesTool, DISABLED_RecoversTheTrueTracesOfAFaceWithPullOuts) {
   TempDir dir;
   MakeFace(dir / "face", {"--seed", "1"});

@@ -261,7 +261,7 @@ double FaceModel::CreaseAngleDeg(std::int64_t term1, std::int64_t term2,
 
 bool FaceModel::NearestOnCrease(std::int64_t term1, std::int64_t term2, const Eigen::Vector3d& p,
                                 Eigen::Vector3d* on_crease) const {
-  if (term1 == kTermMarker || term2 == kTermMarker || term1 == term2) return false;
+  if (term1 == term2) return false;
   Eigen::Vector3d x = p;
   for (int iteration = 0; iteration < 20; ++iteration) {
     const Eigen::Vector2d r(TermAt(term1, x), TermAt(term2, x));
@@ -301,7 +301,7 @@ bool FaceModel::NearestCreasePoint(std::int64_t plane_term, const Eigen::Vector3
                                    std::int64_t* partner) const {
   if (!IsPlaneTerm(plane_term)) return false;
   const int own_set = TermSet(plane_term);
-  std::vector<std::int64_t> partners{kTermFront, kTermBottom};
+  std::vector<std::int64_t> partners{kTermFront, kTermBottom, kTermMarker};
   for (int k = 0; k < num_sets_; ++k) {
     if (k == own_set) continue;  // planes of one set are parallel
     const auto below = static_cast<std::int64_t>(std::floor(PlaneCoordinate(k, p)));

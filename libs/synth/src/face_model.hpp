@@ -87,9 +87,9 @@ class FaceModel {
   double TermValue(std::int64_t term, const Eigen::Vector3d& p, double a, double s,
                    double h) const;
   // The point nearest `p` where both terms vanish (the crease between two surfaces of the solid:
-  // a joint plane and the fracture, the pull-out bottom or another joint plane), by Gauss-Newton
-  // steps of least norm; false when it does not converge to 1e-7 m within 20 steps (the marker
-  // rim has no gradient and never converges).
+  // a joint plane and the fracture, the pull-out bottom, a marker's clearance cylinder or another
+  // joint plane), by Gauss-Newton steps of least norm; false when it does not converge to 1e-7 m
+  // within 20 steps (without markers the marker term is constant and never converges).
   bool NearestOnCrease(std::int64_t term1, std::int64_t term2, const Eigen::Vector3d& p,
                        Eigen::Vector3d* on_crease) const;
   // The point of the crease of joint plane term `plane_term` with term `partner` nearest `p`, if it
@@ -103,7 +103,8 @@ class FaceModel {
   double CreaseAngleDeg(std::int64_t term1, std::int64_t term2, const Eigen::Vector3d& p,
                         const Eigen::Vector3d& side1, const Eigen::Vector3d& side2) const;
   // The nearest such point over the partners a facet of `plane_term` can meet: the fracture, the
-  // pull-out bottom and the nearest two planes of every other set; false when there is none.
+  // pull-out bottom, the clearance cylinder of the nearest marker (pull-outs stop short of the
+  // targets) and the nearest two planes of every other set; false when there is none.
   bool NearestCreasePoint(std::int64_t plane_term, const Eigen::Vector3d& p, double max_move,
                           Eigen::Vector3d* on_crease, std::int64_t* partner) const;
   std::array<std::int64_t, kMaxSets> Cell(const Eigen::Vector3d& p) const;
