@@ -227,6 +227,59 @@ void ShortTraceTruth(FaceScene& scene, const FaceModel& model, const Contour& co
   }
 }
 
+// Segments filed in a uniform grid of cells as large as the query distance (under every cell
+// their bounding box touches), for "is p nearer than that to one of them".
+class SegmentsNear {
+ public:
+  static constexpr std::size_t kNoLine = static_cast<std::size_t>(-1);
+  explicit SegmentsNear(double distance) : distance_(distance) {}
+  // `line` and `along` (the arc length of b along it) identify the segment for Near's exclusion.
+  void Add(const Eigen::Vector3d& a, const Eigen::Vector3d& b, std::size_t line = kNoLine,
+           double along = 0.0) {
+    segments_.push_back({a, b, line, along});
+    const Cell lo = CellOf(a.cwiseMin(b)), hi = CellOf(a.cwiseMax(b));
+    for (std::int64_t x = lo[0]; x <= hi[0]; ++x)
+      for (std::int64_t y = lo[1]; y <= hi[1]; ++y)
+        for (std::int64_t z = lo[2]; z <= hi[2]; ++z) cells_[{x, y, z}].push_back(segments_.size() - 1);
+  }
+  // Whether p lies nearer than the distance to a segment, leaving out the segments of `line`
+  // whose `along` is less than `own_reach` from p's.
+  bool Near(const Eigen::Vector3d& p, std::size_t line = kNoLine, double along = 0.0,
+            double own_reach = 0.0) const {
+    const Cell c = CellOf(p);
+    for (std::int64_t dx = -1; dx <= 1; ++dx)
+      for (std::int64_t dy = -1; dy <= 1; ++dy)
+        for (std::int64_t dz = -1; dz <= 1; ++dz) {
+          const auto it = cells_.find({c[0] + dx, c[1] + dy, c[2] + dz});
+          if (it == cells_.end()) continue;
+          for (std::size_t id : it->second) {
+            const Segment& k = segments_[id];
+            if (line != kNoLine && k.line == line && std::abs(k.along - along) < own_reach) continue;
+            const Eigen::Vector3d ab = k.b - k.a;
+            const double t =
+                std::clamp((p - k.a).dot(ab) / std::max(ab.squaredNorm(), 1e-18), 0.0, 1.0);
+            if ((k.a + t * ab - p).squaredNorm() < distance_ * distance_) return true;
+          }
+        }
+    return false;
+  }
+
+ private:
+  using Cell = std::array<std::int64_t, 3>;
+  struct Segment {
+    Eigen::Vector3d a, b;
+    std::size_t line;
+    double along;
+  };
+  Cell CellOf(const Eigen::Vector3d& p) const {
+    return {std::llround(std::floor(p.x() / distance_)), std::llround(std::floor(p.y() / distance_)),
+            std::llround(std::floor(p.z() / distance_))};
+  }
+  double distance_;
+  std::vector<Segment> segments_;
+  std::map<Cell, std::vector<std::size_t>> cells_;
+};
+
 // Pull-out lines closer than `near` to a longer one (or to their own course farther along) are
 // the two sides of a facet narrower than a grid cell, or a line folding back across one: the mesh
 // holds one crease there, so only the longer line's points stay. Each run of a line's points
@@ -236,40 +289,8 @@ std::vector<TracePolyline> MergeCoincidentLines(std::vector<TracePolyline> lines
   std::stable_sort(lines.begin(), lines.end(), [](const TracePolyline& a, const TracePolyline& b) {
     return a.length_m > b.length_m;
   });
-  struct Kept {
-    Eigen::Vector3d a, b;
-    std::size_t line;
-    double along;  // arc length of b along its line
-  };
-  std::vector<Kept> kept;
-  std::map<std::array<std::int64_t, 3>, std::vector<std::size_t>> grid;  // cell -> kept ids
-  auto cell = [&](const Eigen::Vector3d& p) {
-    return std::array<std::int64_t, 3>{std::llround(std::floor(p.x() / near)),
-                                       std::llround(std::floor(p.y() / near)),
-                                       std::llround(std::floor(p.z() / near))};
-  };
+  SegmentsNear kept(near);
   const double own_reach = 4 * near;  // a line's own points nearer than this along it are its course
-  auto covered = [&](const Eigen::Vector3d& p, std::size_t line, double along) {
-    const auto c = cell(p);
-    // A kept segment is filed under its midpoint's cell and is shorter than a cell.
-    for (std::int64_t dx = -2; dx <= 2; ++dx) {
-      for (std::int64_t dy = -2; dy <= 2; ++dy) {
-        for (std::int64_t dz = -2; dz <= 2; ++dz) {
-          const auto it = grid.find({c[0] + dx, c[1] + dy, c[2] + dz});
-          if (it == grid.end()) continue;
-          for (std::size_t id : it->second) {
-            const Kept& k = kept[id];
-            if (k.line == line && std::abs(k.along - along) < own_reach) continue;
-            const Eigen::Vector3d ab = k.b - k.a;
-            const double t =
-                std::clamp((p - k.a).dot(ab) / std::max(ab.squaredNorm(), 1e-18), 0.0, 1.0);
-            if ((k.a + t * ab - p).squaredNorm() < near * near) return true;
-          }
-        }
-      }
-    }
-    return false;
-  };
   std::vector<TracePolyline> out;
   for (std::size_t l = 0; l < lines.size(); ++l) {
     const TracePolyline& line = lines[l];
@@ -290,14 +311,11 @@ std::vector<TracePolyline> MergeCoincidentLines(std::vector<TracePolyline> lines
     double along = 0;
     for (std::size_t i = 0; i < line.points.size(); ++i) {
       if (i > 0) along += (line.points[i] - line.points[i - 1]).norm();
-      if (covered(line.points[i], l, along)) {
+      if (kept.Near(line.points[i], l, along, own_reach)) {
         flush();
         continue;
       }
-      if (!run.points.empty()) {
-        kept.push_back({run.points.back(), line.points[i], l, along});
-        grid[cell(0.5 * (run.points.back() + line.points[i]))].push_back(kept.size() - 1);
-      }
+      if (!run.points.empty()) kept.Add(run.points.back(), line.points[i], l, along);
       run.points.push_back(line.points[i]);
       run.crease_angles_deg.push_back(line.crease_angles_deg[i]);
       run.crease_points.push_back(line.crease_points[i]);
@@ -364,8 +382,9 @@ void PulloutTraceTruth(FaceScene& scene, const FaceModel& model, const std::vect
     if (face_region[f] != kRegionFace) continue;
     for (int c = 0; c < 3; ++c) vertex_faces[mesh.faces[f][c]].push_back(static_cast<int>(f));
   }
-  // A truth point may move up to two grid cells: a crease between surfaces a few degrees apart
-  // lies that far across the chamfer from the last vertex on the facet.
+  // A truth point may move up to four grid cells: a crease between surfaces a few tens of degrees
+  // apart lies that far across the chamfer from the last vertex on the facet (with two, 24 % of
+  // the points found none).
   const double max_move = 4 * scene.options.mesh_step_m;
   struct CreasePoint {
     Eigen::Vector3d mesh, exact;
@@ -419,15 +438,7 @@ void PulloutTraceTruth(FaceScene& scene, const FaceModel& model, const std::vect
   };
   // A facet's boundary across the chamfer from an earlier set's facet is that set's line.
   const double near = scene.options.mesh_step_m;
-  std::vector<std::pair<Eigen::Vector3d, Eigen::Vector3d>> kept;
-  auto near_kept = [&](const Eigen::Vector3d& p) {
-    for (const auto& [a, b] : kept) {
-      const Eigen::Vector3d ab = b - a;
-      const double t = std::clamp((p - a).dot(ab) / std::max(ab.squaredNorm(), 1e-18), 0.0, 1.0);
-      if ((a + t * ab - p).squaredNorm() < near * near) return true;
-    }
-    return false;
-  };
+  SegmentsNear kept(near);
   for (std::size_t k = 0; k < boundary.size(); ++k) {
     std::vector<Eigen::Vector2i> edges;
     std::map<int, CreasePoint> point;  // boundary vertex -> crease point
@@ -435,7 +446,7 @@ void PulloutTraceTruth(FaceScene& scene, const FaceModel& model, const std::vect
       for (int c = 0; c < 2; ++c) {
         if (!point.count(e[c])) point[e[c]] = crease_point(e[c], static_cast<int>(k) + 1);
       }
-      if (!near_kept(0.5 * (point[e[0]].best() + point[e[1]].best()))) edges.push_back(e);
+      if (!kept.Near(0.5 * (point[e[0]].best() + point[e[1]].best()))) edges.push_back(e);
     }
     // Chains: from vertices where the boundary ends or branches, then closed loops.
     std::map<int, std::vector<int>> at;  // vertex -> edge ids
@@ -506,9 +517,7 @@ void PulloutTraceTruth(FaceScene& scene, const FaceModel& model, const std::vect
         }
       }
     }
-    for (const Eigen::Vector2i& e : edges) {
-      kept.emplace_back(point[e[0]].best(), point[e[1]].best());
-    }
+    for (const Eigen::Vector2i& e : edges) kept.Add(point[e[0]].best(), point[e[1]].best());
   }
   std::vector<double> moved;
   for (TracePolyline& line : MergeCoincidentLines(std::move(found), near, scene.options.trace_min_m)) {
