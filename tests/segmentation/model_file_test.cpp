@@ -47,6 +47,42 @@ TEST(SegmentModelFile, ReadsBackWhatItWrites) {
   EXPECT_EQ(m.weights, dir / "weights.bin");
 }
 
+TEST(SegmentModelFile, TheWallResidualInputTravelsWithTheModel) {
+  tk::testing::TempDir dir;
+  json j = ValidModel();
+  NetworkOptions network;
+  network.classes = ClassTable::Tunnel().size();
+  network.extra_inputs = 1;
+  GeometricOptions fit;
+  fit.slab_m = 0.75;
+  fit.threshold_m = 0.08;
+  j["architecture"] = NetworkJson(network);
+  j["inputs"] = InputsJson(fit);
+  tk::testing::WriteBytes(dir / "model.json", j.dump());
+  const SegmentModel m = ReadSegmentModel(dir.path());
+  EXPECT_EQ(m.network.extra_inputs, 1);
+  ASSERT_TRUE(m.wall_residual.has_value());
+  EXPECT_DOUBLE_EQ(m.wall_residual->slab_m, 0.75);
+  EXPECT_DOUBLE_EQ(m.wall_residual->threshold_m, 0.08);
+  EXPECT_EQ(InputsJson(m.wall_residual), j["inputs"]);
+  // A model of the paper's network (no "inputs", no "extra_inputs") reads as three channels.
+  const SegmentModel plain = [&] {
+    json p = ValidModel();
+    p["architecture"].erase("extra_inputs");
+    tk::testing::WriteBytes(dir / "model.json", p.dump());
+    return ReadSegmentModel(dir.path());
+  }();
+  EXPECT_EQ(plain.network.InputChannels(), 3);
+  EXPECT_FALSE(plain.wall_residual.has_value());
+  // The channel count and the inputs entry must agree; the fit's options are checked.
+  json bad = j;
+  bad.erase("inputs");
+  EXPECT_NE(ErrorOf(dir, bad).find("extra_inputs 1 does not match the inputs entry"), std::string::npos);
+  bad = j;
+  bad["inputs"]["wall_residual_fit"]["threshold_m"] = -0.1;
+  EXPECT_NE(ErrorOf(dir, bad).find("inputs.wall_residual_fit: geometric: --threshold must be > 0"), std::string::npos);
+}
+
 TEST(SegmentModelFile, BrokenPartsAreNamed) {
   tk::testing::TempDir dir;
   const std::string file = (dir / "model.json").string();

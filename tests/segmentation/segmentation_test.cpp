@@ -194,6 +194,25 @@ TEST(Geometric, SeparatesAPipeFromTheWallOfAToyTunnel) {
   // The toy is easy (noise 5 mm, pipe 0.3 m inside): the baseline must be near perfect on it.
   EXPECT_GT(s.per_class[0].iou, 0.99);
   EXPECT_GT(s.per_class[1].iou, 0.9);
+  // The residual behind the labels: the wall within its 5 mm noise of the fit, the pipe 0.3-0.7 m
+  // inside it (its section spans radii 2.0 +- 0.2 m of the 2.5 m wall).
+  ASSERT_EQ(p.residual_m.size(), t.points.size());
+  std::vector<double> wall;
+  int pipe_outside = 0, pipe_points = 0;
+  for (std::size_t i = 0; i < t.points.size(); ++i) {
+    EXPECT_EQ(p.label[i], p.residual_m[i] > GeometricOptions{}.threshold_m ? 1 : 0);
+    if (t.label[i] == 0 && t.points[i].x() > 1 && t.points[i].x() < 39) wall.push_back(std::abs(p.residual_m[i]));
+    if (t.label[i] == 1) {
+      ++pipe_points;
+      pipe_outside += p.residual_m[i] < 0.25 || p.residual_m[i] > 0.75;
+    }
+  }
+  std::nth_element(wall.begin(), wall.begin() + static_cast<std::ptrdiff_t>(wall.size() / 2), wall.end());
+  EXPECT_LT(wall[wall.size() / 2], 0.01);
+  EXPECT_LT(pipe_outside, pipe_points / 20) << "of " << pipe_points;
+  EXPECT_FLOAT_EQ(WallResidualChannel(0.03f), 0.3f);
+  EXPECT_FLOAT_EQ(WallResidualChannel(4.0f), 15.0f);
+  EXPECT_FLOAT_EQ(WallResidualChannel(-2.0f), -5.0f);
 }
 
 TEST(Blocks, CoverEveryPointAndFollowTheChainage) {

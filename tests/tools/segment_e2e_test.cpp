@@ -1,7 +1,8 @@
 // End-to-end: `synth tunnel` -> `segment train | predict | eval` -> `profiles`, against the synth
 // truth: a short training run lowers the loss and beats the constant predictor on held-out
 // points; the shipped default model and the geometric baseline make `profiles` fit the true wall
-// better than on the unsegmented cloud; bad inputs are clear errors with no output.
+// better than on the unsegmented cloud, and the shipped model meets the mIoU and wall-IoU targets
+// above the baseline; bad inputs are clear errors with no output.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -174,6 +175,7 @@ TEST_F(SegmentOnSynthTunnel, SegmentedCloudGivesProfilesABetterFitThanTheRawClou
   const ProfilesRun raw = Profiles(Test() / "cloud.ply", Test(), dir() / "p_raw", false);
   ASSERT_EQ(raw.exit_code, 0) << raw.err;
   std::vector<std::pair<std::string, std::vector<std::string>>> methods = {{"geometric", {"--method", "geometric"}}};
+  std::map<std::string, double> miou;
   if (HaveTorch()) {
     methods.push_back({"network", {"--model", (tk::testing::SourceDir() / "datasets/models/segment-default").string()}});
   }
@@ -198,6 +200,14 @@ TEST_F(SegmentOnSynthTunnel, SegmentedCloudGivesProfilesABetterFitThanTheRawClou
     const auto e = ReadJson(dir() / (name + "_eval.json"))["results"]["runs"][0];
     std::printf("%s: OA %.2f %%, mIoU %.2f %%, wall IoU %.2f %%\n", name.c_str(), 100 * e["oa"].get<double>(),
                 100 * e["miou"].get<double>(), 100 * e["per_class"][0]["iou"].get<double>());
+    miou[name] = e["miou"].get<double>();
+    if (name == "network") {
+      // The targets for the shipped model on a synthetic test tunnel (a seed and shape it was not
+      // trained on): mIoU >= 90 %, wall IoU >= 97 %, and above the geometric baseline.
+      EXPECT_GE(e["miou"].get<double>(), 0.90);
+      EXPECT_GE(e["per_class"][0]["iou"].get<double>(), 0.97);
+      EXPECT_GT(e["miou"].get<double>(), miou["geometric"]);
+    }
   }
 }
 

@@ -52,6 +52,14 @@ int main(int argc, char** argv) {
     train->add_flag("!--no-spatial-attention", n.spatial_attention, "Switch the SA spatial attention off");
     train->add_flag("!--no-gase", n.gase, "Switch the geometry-aware SE before FP off");
     train->add_option("--reduction", n.reduction, "Attention channel reduction r")->capture_default_str();
+    train->add_flag("--wall-residual", t.wall_residual,
+                    "Also feed each point's residual to the geometric wall fit (r(theta) - rho, in dm) as a "
+                    "fourth input channel; the fit's options (below) are kept in the model");
+    train->add_option("--residual-slab", t.residual_fit.slab_m, "Wall-residual fit: chainage slab [m]")
+        ->capture_default_str();
+    train->add_option("--residual-threshold", t.residual_fit.threshold_m,
+                      "Wall-residual fit: bins this far inside the curve are dropped from the fit [m]")
+        ->capture_default_str();
     auto& tr = t.train;
     train->add_option("--loss", tr.loss.type, "ce, focal, dice or focal+dice")->capture_default_str();
     train->add_option("--focal-alpha", tr.loss.focal_alpha, "Focal loss alpha")->capture_default_str();

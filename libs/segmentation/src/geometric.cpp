@@ -26,6 +26,7 @@ BinaryPrediction PredictGeometric(const TunnelCoordinates& coords, const Geometr
   BinaryPrediction out;
   out.label.assign(n, 0);
   out.confidence.assign(n, 0.5f);
+  out.residual_m.assign(n, 0.0f);
   if (n == 0) return out;
   float lo = coords.shv[0].x(), hi = lo;
   for (const auto& p : coords.shv) {
@@ -101,6 +102,7 @@ BinaryPrediction PredictGeometric(const TunnelCoordinates& coords, const Geometr
       basis(th, &row);
       const double resid = row.dot(coef) - std::hypot(double(p.y()), double(p.z()));  // > 0: inside
       const bool object = resid > o.threshold_m;
+      out.residual_m[static_cast<std::size_t>(i)] = static_cast<float>(resid);
       out.label[static_cast<std::size_t>(i)] = object ? 1 : 0;
       const double margin = std::min(1.0, std::abs(resid - o.threshold_m) / o.threshold_m);
       out.confidence[static_cast<std::size_t>(i)] = static_cast<float>(0.5 + 0.5 * margin);
@@ -108,5 +110,7 @@ BinaryPrediction PredictGeometric(const TunnelCoordinates& coords, const Geometr
   });
   return out;
 }
+
+float WallResidualChannel(float residual_m) { return std::clamp(residual_m * 10.0f, -5.0f, 15.0f); }
 
 }  // namespace tk::segmentation

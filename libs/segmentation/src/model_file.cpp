@@ -22,7 +22,19 @@ NetworkOptions NetworkFromJson(const json& j) {
   o.gase = j.at("gase").get<bool>();
   o.reduction = j.at("reduction").get<int>();
   o.classes = j.at("classes").get<int>();
+  o.extra_inputs = j.value("extra_inputs", 0);  // absent in models of the paper's network
   return o;
+}
+
+GeometricOptions FitFromJson(const json& j) {
+  GeometricOptions g;
+  g.slab_m = j.at("slab_m").get<double>();
+  g.angle_bins = j.at("angle_bins").get<int>();
+  g.quantile = j.at("quantile").get<double>();
+  g.harmonics = j.at("harmonics").get<int>();
+  g.threshold_m = j.at("threshold_m").get<double>();
+  g.iterations = j.at("iterations").get<int>();
+  return g;
 }
 
 ClassTable ClassesFromJson(const json& a) {
@@ -59,7 +71,19 @@ fs::path WeightsFile(const json& doc, const fs::path& dir) {
 json NetworkJson(const NetworkOptions& o) {
   return {{"points", o.points}, {"radii_m", o.radii}, {"neighbours", o.neighbours}, {"centres", o.Centres()},
           {"width", o.width}, {"spatial_attention", o.spatial_attention}, {"gase", o.gase},
-          {"reduction", o.reduction}, {"classes", o.classes}, {"model", "pointnet2-tunnel"}};
+          {"reduction", o.reduction}, {"classes", o.classes}, {"extra_inputs", o.extra_inputs},
+          {"model", "pointnet2-tunnel"}};
+}
+
+json InputsJson(const std::optional<GeometricOptions>& wall_residual) {
+  json j;
+  j["channels"] = wall_residual ? json{"s", "h", "v", "wall_residual_dm"} : json{"s", "h", "v"};
+  if (wall_residual) {
+    const GeometricOptions& g = *wall_residual;
+    j["wall_residual_fit"] = {{"slab_m", g.slab_m},         {"angle_bins", g.angle_bins}, {"quantile", g.quantile},
+                              {"harmonics", g.harmonics}, {"threshold_m", g.threshold_m}, {"iterations", g.iterations}};
+  }
+  return j;
 }
 
 json ClassesJson(const ClassTable& t) {
@@ -99,6 +123,9 @@ SegmentModel ReadSegmentModel(const fs::path& dir) {
     m.label_field = doc.at("label_field").get<std::string>();
     m.radius_m = doc.at("training").at("radius_estimate_m").get<double>();
     m.weights = WeightsFile(doc, dir);
+    if (doc.contains("inputs") && doc.at("inputs").contains("wall_residual_fit")) {
+      m.wall_residual = FitFromJson(doc.at("inputs").at("wall_residual_fit"));
+    }
   } catch (const json::exception& e) {
     throw Error(path.string() + ": bad model file: " + e.what());
   } catch (const Error& e) {
@@ -107,6 +134,11 @@ SegmentModel ReadSegmentModel(const fs::path& dir) {
   std::string why;
   if (!m.network.Check(&why) || !m.classes.Check(&why) || !m.blocks.Check(&why)) throw Error(path.string() + ": " + why);
   if (m.network.classes != m.classes.size()) throw Error(path.string() + ": architecture classes != class table size");
+  if (m.network.extra_inputs != (m.wall_residual ? 1 : 0)) {
+    throw Error(path.string() + ": architecture extra_inputs " + std::to_string(m.network.extra_inputs) +
+                " does not match the inputs entry (" + (m.wall_residual ? "1 with wall_residual_fit" : "0 without it") + ")");
+  }
+  if (m.wall_residual && !m.wall_residual->Check(&why)) throw Error(path.string() + ": inputs.wall_residual_fit: " + why);
   if (!(m.radius_m > 0) || !std::isfinite(m.radius_m)) {
     throw Error(path.string() + ": training.radius_estimate_m must be a positive number");
   }

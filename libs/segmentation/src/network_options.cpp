@@ -31,6 +31,7 @@ bool NetworkOptions::Check(std::string* why) const {
   if (!(width > 0.01 && width <= 8)) return *why = "--width must be in (0.01, 8]", false;
   if (reduction < 1) return *why = "--reduction must be >= 1", false;
   if (classes < 2 || classes > 255) return *why = "a model needs 2..255 classes", false;
+  if (extra_inputs < 0 || extra_inputs > 16) return *why = "extra input channels must be in [0, 16]", false;
   return true;
 }
 

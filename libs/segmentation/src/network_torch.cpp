@@ -166,7 +166,7 @@ struct PointNet2Impl : nn::Module {
     const double w = o.width;
     const std::vector<std::vector<int>> sa = {{32, 32, 64}, {64, 64, 128}, {128, 128, 256}, {256, 256, 512}};
     const std::vector<int> centres = o.Centres();
-    std::vector<int> out_ch = {3};
+    std::vector<int> out_ch = {o.InputChannels()};
     for (int l = 0; l < 4; ++l) {
       std::vector<int> mlp;
       for (int c : sa[static_cast<std::size_t>(l)]) mlp.push_back(Ch(c, w));
@@ -189,9 +189,10 @@ struct PointNet2Impl : nn::Module {
         "head", nn::Sequential(nn::Conv1d(nn::Conv1dOptions(coarse, h, 1).bias(false)), nn::BatchNorm1d(h), nn::ReLU(),
                                nn::Dropout(0.5), nn::Conv1d(nn::Conv1dOptions(h, o.classes, 1))));
   }
-  // xyz (B, N, 3) -> logits (B, classes, N).
-  Tensor forward(const Tensor& xyz) {
-    std::vector<Tensor> x = {xyz}, f = {xyz.transpose(1, 2)};
+  // inputs (B, N, 3 + extra): x y z, then the extra channels -> logits (B, classes, N).
+  Tensor forward(const Tensor& inputs) {
+    const Tensor xyz = inputs.narrow(2, 0, 3).contiguous();
+    std::vector<Tensor> x = {xyz}, f = {inputs.transpose(1, 2)};
     for (auto& sa : sas) {
       auto [nx, nf] = sa->forward(x.back(), f.back());
       x.push_back(nx);
@@ -283,6 +284,12 @@ void Network::Train(const std::vector<TrainBlock>& blocks, const TrainOptions& o
   std::string why;
   if (!o.Check(&why)) throw UsageError(why);
   if (blocks.empty()) throw Error("no training blocks");
+  for (const auto& b : blocks) {
+    if (b.labels.size() != b.xyz.size() ||
+        b.extra.size() != b.xyz.size() * static_cast<std::size_t>(options_.extra_inputs)) {
+      throw std::invalid_argument("Train: a block's labels or extra channels do not match its points");
+    }
+  }
   impl_->EnsureOptimizer(o);
   auto& net = impl_->net;
   const int np = options_.points;
@@ -297,7 +304,8 @@ void Network::Train(const std::vector<TrainBlock>& blocks, const TrainOptions& o
     core::Rng rng = core::Rng::ForStream(o.seed, static_cast<std::uint64_t>(epoch));
     torch::manual_seed(o.seed * 1000003ULL + static_cast<std::uint64_t>(epoch));
     double loss_sum = 0, correct = 0, total = 0;
-    std::vector<float> xyz(static_cast<std::size_t>(o.batch) * np * 3);
+    const int ch = options_.InputChannels(), extra = options_.extra_inputs;
+    std::vector<float> xyz(static_cast<std::size_t>(o.batch) * np * static_cast<std::size_t>(ch));
     std::vector<std::int64_t> lab(static_cast<std::size_t>(o.batch) * np);
     std::vector<int> perm;
     for (int step = 0; step < steps; ++step) {
@@ -317,14 +325,18 @@ void Network::Train(const std::vector<TrainBlock>& blocks, const TrainOptions& o
             pick = static_cast<int>(rng.Index(static_cast<std::uint64_t>(m)));
           }
           const Eigen::Vector3f& p = bl.xyz[static_cast<std::size_t>(pick)];
-          float* q = &xyz[(static_cast<std::size_t>(bi) * np + static_cast<std::size_t>(j)) * 3];
+          float* q = &xyz[(static_cast<std::size_t>(bi) * np + static_cast<std::size_t>(j)) * static_cast<std::size_t>(ch)];
           q[0] = p.x() + static_cast<float>(o.jitter_m * rng.Normal());
           q[1] = (flip ? -p.y() : p.y()) + static_cast<float>(o.jitter_m * rng.Normal());
           q[2] = p.z() + static_cast<float>(o.jitter_m * rng.Normal());
+          // The extra channels are scalars of the point (mirroring leaves them as they are).
+          for (int e = 0; e < extra; ++e) {
+            q[3 + e] = bl.extra[static_cast<std::size_t>(pick) * static_cast<std::size_t>(extra) + static_cast<std::size_t>(e)];
+          }
           lab[static_cast<std::size_t>(bi) * np + static_cast<std::size_t>(j)] = bl.labels[static_cast<std::size_t>(pick)];
         }
       }
-      const Tensor x = torch::from_blob(xyz.data(), {o.batch, np, 3}, torch::kFloat32).clone();
+      const Tensor x = torch::from_blob(xyz.data(), {o.batch, np, ch}, torch::kFloat32).clone();
       const Tensor y = torch::from_blob(lab.data(), {o.batch * np}, torch::kLong).clone();
       impl_->opt->zero_grad();
       const Tensor logits = net->forward(x).permute({0, 2, 1}).reshape({o.batch * np, options_.classes});
@@ -346,12 +358,14 @@ void Network::Train(const std::vector<TrainBlock>& blocks, const TrainOptions& o
   }
 }
 
-void Network::Predict(const std::vector<float>& xyz, int batch, std::vector<float>* probs) {
-  const int np = options_.points;
-  if (xyz.size() != static_cast<std::size_t>(batch) * np * 3) throw std::invalid_argument("Predict: bad input size");
+void Network::Predict(const std::vector<float>& inputs, int batch, std::vector<float>* probs) {
+  const int np = options_.points, ch = options_.InputChannels();
+  if (inputs.size() != static_cast<std::size_t>(batch) * np * static_cast<std::size_t>(ch)) {
+    throw std::invalid_argument("Predict: bad input size");
+  }
   torch::NoGradGuard guard;
   impl_->net->eval();
-  const Tensor x = torch::from_blob(const_cast<float*>(xyz.data()), {batch, np, 3}, torch::kFloat32);
+  const Tensor x = torch::from_blob(const_cast<float*>(inputs.data()), {batch, np, ch}, torch::kFloat32);
   const Tensor p = torch::softmax(impl_->net->forward(x), 1).permute({0, 2, 1}).contiguous();
   probs->assign(p.data_ptr<float>(), p.data_ptr<float>() + p.numel());
 }

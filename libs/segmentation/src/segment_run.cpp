@@ -5,6 +5,7 @@
 #include <cmath>
 #include <fstream>
 #include <nlohmann/json.hpp>
+#include <optional>
 
 #include "tk/core/atomic_file.hpp"
 #include "tk/core/error.hpp"
@@ -132,6 +133,10 @@ void RunSegmentTrain(const SegmentTrainOptions& o, core::Progress& progress, nlo
   if (!table.Check(&why)) throw UsageError(why);
   NetworkOptions net_o = o.network;
   net_o.classes = table.size();
+  net_o.extra_inputs = o.wall_residual ? 1 : 0;
+  if (o.wall_residual && !o.residual_fit.Check(&why)) throw UsageError(why);
+  const std::optional<GeometricOptions> residual_fit =
+      o.wall_residual ? std::optional<GeometricOptions>(o.residual_fit) : std::nullopt;
 
   // Data: blocks of every input.
   std::vector<TrainBlock> blocks;
@@ -145,6 +150,7 @@ void RunSegmentTrain(const SegmentTrainOptions& o, core::Progress& progress, nlo
     const std::vector<std::uint8_t> ids = ClassIds(cloud, o.label_field, table, path);
     const TunnelCoordinates tc = ComputeTunnelCoordinates(cloud.positions, path, progress);
     const std::vector<Block> bl = MakeBlocks(tc, o.blocks);
+    const std::vector<float> residual = o.wall_residual ? PredictGeometric(tc, o.residual_fit).residual_m : std::vector<float>{};
     std::vector<std::uint64_t> counts(static_cast<std::size_t>(table.size()), 0);
     for (auto id : ids) ++counts[id];
     for (std::size_t c = 0; c < counts.size(); ++c) class_counts[c] += counts[c];
@@ -156,6 +162,7 @@ void RunSegmentTrain(const SegmentTrainOptions& o, core::Progress& progress, nlo
         const auto& p = tc.shv[static_cast<std::size_t>(i)];
         tb.xyz.emplace_back(static_cast<float>(double(p.x()) - b.s_mid), p.y(), p.z());
         tb.labels.push_back(ids[static_cast<std::size_t>(i)]);
+        if (o.wall_residual) tb.extra.push_back(WallResidualChannel(residual[static_cast<std::size_t>(i)]));
       }
       blocks.push_back(std::move(tb));
     }
@@ -224,6 +231,7 @@ void RunSegmentTrain(const SegmentTrainOptions& o, core::Progress& progress, nlo
   model["classes"] = ClassesJson(table);
   model["label_field"] = o.label_field;
   model["blocks"] = BlocksJson(o.blocks);
+  model["inputs"] = InputsJson(residual_fit);
   model["weights"] = "weights.bin";
   model["parameters"] = net.ParameterCount();
   const auto& t = o.train;
@@ -309,8 +317,10 @@ void RunSegmentPredict(const SegmentPredictOptions& o, core::Progress& progress,
       (void)f;
       (void)ClassIds(cloud, model->label_field, table, o.input);
     }
-    const int np = model->network.points, nc = table.size();
+    const int np = model->network.points, nc = table.size(), ch = model->network.InputChannels();
     const std::vector<Block> blocks = MakeBlocks(tc, model->blocks);
+    const std::vector<float> residual =
+        model->wall_residual ? PredictGeometric(tc, *model->wall_residual).residual_m : std::vector<float>{};
     struct Chunk {
       int block;
       std::vector<int> idx;  // np entries
@@ -339,24 +349,26 @@ void RunSegmentPredict(const SegmentPredictOptions& o, core::Progress& progress,
     std::vector<float> xyz, probs;
     for (std::size_t c0 = 0; c0 < chunks.size(); c0 += static_cast<std::size_t>(o.batch)) {
       const int bsz = static_cast<int>(std::min<std::size_t>(static_cast<std::size_t>(o.batch), chunks.size() - c0));
-      xyz.assign(static_cast<std::size_t>(bsz) * np * 3, 0.0f);
+      xyz.assign(static_cast<std::size_t>(bsz) * np * static_cast<std::size_t>(ch), 0.0f);
       for (int bi = 0; bi < bsz; ++bi) {
-        const Chunk& ch = chunks[c0 + static_cast<std::size_t>(bi)];
-        const double mid = blocks[static_cast<std::size_t>(ch.block)].s_mid;
+        const Chunk& chunk = chunks[c0 + static_cast<std::size_t>(bi)];
+        const double mid = blocks[static_cast<std::size_t>(chunk.block)].s_mid;
         for (int j = 0; j < np; ++j) {
-          const auto& p = tc.shv[static_cast<std::size_t>(ch.idx[static_cast<std::size_t>(j)])];
-          float* q = &xyz[(static_cast<std::size_t>(bi) * np + static_cast<std::size_t>(j)) * 3];
+          const std::size_t pt = static_cast<std::size_t>(chunk.idx[static_cast<std::size_t>(j)]);
+          const auto& p = tc.shv[pt];
+          float* q = &xyz[(static_cast<std::size_t>(bi) * np + static_cast<std::size_t>(j)) * static_cast<std::size_t>(ch)];
           q[0] = static_cast<float>(double(p.x()) - mid);
           q[1] = p.y();
           q[2] = p.z();
+          if (!residual.empty()) q[3] = WallResidualChannel(residual[pt]);
         }
       }
       net->Predict(xyz, bsz, &probs);
       ++forward_passes;
       for (int bi = 0; bi < bsz; ++bi) {
-        const Chunk& ch = chunks[c0 + static_cast<std::size_t>(bi)];
-        for (int j = 0; j < ch.voting; ++j) {
-          const std::size_t pt = static_cast<std::size_t>(ch.idx[static_cast<std::size_t>(j)]);
+        const Chunk& chunk = chunks[c0 + static_cast<std::size_t>(bi)];
+        for (int j = 0; j < chunk.voting; ++j) {
+          const std::size_t pt = static_cast<std::size_t>(chunk.idx[static_cast<std::size_t>(j)]);
           const float* pr = &probs[(static_cast<std::size_t>(bi) * np + static_cast<std::size_t>(j)) * static_cast<std::size_t>(nc)];
           for (int k = 0; k < nc; ++k) acc[pt * static_cast<std::size_t>(nc) + static_cast<std::size_t>(k)] += pr[k];
         }

@@ -28,8 +28,14 @@ struct GeometricOptions {
 struct BinaryPrediction {
   std::vector<int> label;         // 0 wall, 1 object
   std::vector<float> confidence;  // [0.5, 1]
+  std::vector<float> residual_m;  // r(theta) - rho [m]: > 0 inside the fitted wall
 };
 
 BinaryPrediction PredictGeometric(const TunnelCoordinates& coords, const GeometricOptions& options);
+
+// The network input channel made of a point's residual (segment train --wall-residual): in
+// decimetres, clamped to [-5, 15] (0.5 m outside to 1.5 m inside the fit), so that the wall's few
+// centimetres and an object's tens lie in the range of the block coordinates.
+float WallResidualChannel(float residual_m);
 
 }  // namespace tk::segmentation

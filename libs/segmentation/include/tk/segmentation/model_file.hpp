@@ -6,10 +6,12 @@
 
 #include <filesystem>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <string>
 
 #include "tk/segmentation/blocks.hpp"
 #include "tk/segmentation/classes.hpp"
+#include "tk/segmentation/geometric.hpp"
 #include "tk/segmentation/network.hpp"
 
 namespace tk::segmentation {
@@ -23,6 +25,8 @@ struct SegmentModel {
   BlockOptions blocks;
   std::string label_field;
   double radius_m = 0;            // median cross-section radius of the training clouds
+  // Set when the network's extra input is the wall-fit residual: the fit's options.
+  std::optional<GeometricOptions> wall_residual;
   std::filesystem::path weights;  // the weights file, inside the model folder
 };
 
@@ -34,5 +38,7 @@ SegmentModel ReadSegmentModel(const std::filesystem::path& dir);
 nlohmann::json NetworkJson(const NetworkOptions& o);
 nlohmann::json ClassesJson(const ClassTable& t);
 nlohmann::json BlocksJson(const BlockOptions& b);
+// The "inputs" entry: the per-point channels and, with the residual, its fit.
+nlohmann::json InputsJson(const std::optional<GeometricOptions>& wall_residual);
 
 }  // namespace tk::segmentation

@@ -39,6 +39,11 @@ struct NetworkOptions {
   bool gase = true;
   int reduction = 4;  // attention channel reduction r
   int classes = 9;
+  // Per-point input channels after (s, h, v): 0 for the paper's network; 1 when the input also
+  // carries the wall-fit residual (segment_run.hpp). They enter SA1 and the last skip as features.
+  int extra_inputs = 0;
+
+  int InputChannels() const { return 3 + extra_inputs; }
 
   std::vector<int> Centres() const;  // the effective list
   bool Check(std::string* why) const;
@@ -72,9 +77,11 @@ struct TrainOptions {
   bool Check(std::string* why) const;
 };
 
-// One training block: points in block coordinates (s - s_mid, h, v) and their class ids.
+// One training block: points in block coordinates (s - s_mid, h, v), their extra input channels
+// (xyz.size() * extra_inputs values, point-major) and their class ids.
 struct TrainBlock {
   std::vector<Eigen::Vector3f> xyz;
+  std::vector<float> extra;
   std::vector<std::uint8_t> labels;
 };
 
@@ -99,9 +106,10 @@ class Network {
   void Train(const std::vector<TrainBlock>& blocks, const TrainOptions& options, int first_epoch,
              const std::function<void(const EpochLog&)>& on_epoch);
 
-  // Class probabilities for `batch` inputs of options().points points each: xyz has
-  // batch * points * 3 floats, probs receives batch * points * classes floats (eval mode).
-  void Predict(const std::vector<float>& xyz, int batch, std::vector<float>* probs);
+  // Class probabilities for `batch` inputs of options().points points each: `inputs` has
+  // batch * points * InputChannels() floats (x, y, z, then the extra channels of each point),
+  // probs receives batch * points * classes floats (eval mode).
+  void Predict(const std::vector<float>& inputs, int batch, std::vector<float>* probs);
 
   // Weights: a flat file of named float32 tensors. Load throws tk::Error naming the file when a
   // name or shape differs (a model of another architecture).

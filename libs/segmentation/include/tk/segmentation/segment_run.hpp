@@ -32,6 +32,10 @@ struct SegmentTrainOptions {
   NetworkOptions network;
   TrainOptions train;
   BlockOptions blocks;
+  // The wall-fit residual as a fourth input channel (WallResidualChannel): the network then
+  // sees, per point, how far inside the robust wall fit of the geometric baseline it lies.
+  bool wall_residual = false;
+  GeometricOptions residual_fit;  // the fit behind that channel (kept in model.json)
   std::filesystem::path output_dir;
   bool resume = false;
 
