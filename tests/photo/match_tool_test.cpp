@@ -10,7 +10,9 @@
 #include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
+#include <map>
 #include <set>
+#include <tuple>
 
 #include "tk/io/camera_yaml.hpp"
 #include "tk/io/colmap_database.hpp"
@@ -186,6 +188,59 @@ TEST_F(MatchTool, KeypointsUseColmapPixelConvention) {
     EXPECT_LT(best, kBlobCentreTolPx) << c;
 
   }
+}
+
+// --max-features counts detections (a location and scale), each kept with up to
+// --max-orientations of its orientations; --select picks the strongest or the largest scales.
+// Checked against a run that keeps every detection of the same images.
+TEST_F(MatchTool, BudgetCountsDetectionsWithTheirOrientations) {
+  TempDir dir;
+  // x, y and the scale in thousandths of a pixel (the scale read back from the affine shape
+  // differs in the last bits between the orientations of one detection).
+  using Detection = std::tuple<float, float, long>;
+  const auto run = [&](const std::string& name, std::vector<std::string> extra) {
+    std::vector<std::string> args = {Images().string(), "-o", (dir / name).string(), "-q"};
+    args.insert(args.end(), extra.begin(), extra.end());
+    const auto res = RunTool("match", args);
+    EXPECT_EQ(res.exit_code, 0) << res.err;
+    tk::io::ColmapDatabase db(dir / name, tk::io::ColmapDatabaseMode::kReadOnly);
+    std::map<Detection, int> orientations;
+    for (const auto& k : db.ReadKeypoints(1)) ++orientations[{k.x, k.y, std::lround(1000.0 * k.ComputeScale())}];
+    return orientations;
+  };
+  const auto all = run("all.db", {"--max-features", "1000000", "--max-orientations", "16"});
+  constexpr int kBudget = 300;
+  ASSERT_GT(all.size(), 2u * kBudget);
+  int with_several = 0;
+  for (const auto& [d, n] : all) with_several += n > 1;
+  ASSERT_GT(with_several, 0) << "no detection with several orientations: the test proves nothing";
+  for (const std::string select : {"strongest", "largest-scale"}) {
+    SCOPED_TRACE(select);
+    const auto kept = run(select + ".db", {"--max-features", std::to_string(kBudget), "--select", select});
+    EXPECT_EQ(kept.size(), static_cast<std::size_t>(kBudget));
+    long smallest_kept = 1L << 40;
+    for (const auto& [d, n] : kept) {
+      const auto it = all.find(d);
+      ASSERT_NE(it, all.end()) << "a kept detection is not one of all";
+      EXPECT_EQ(n, std::min(it->second, 4));  // the default --max-orientations
+      smallest_kept = std::min(smallest_kept, std::get<2>(d));
+    }
+    if (select == "largest-scale") {
+      for (const auto& [d, n] : all) {
+        if (!kept.count(d)) {
+          EXPECT_LE(std::get<2>(d), smallest_kept) << "a larger detection was dropped";
+        }
+      }
+    }
+  }
+  // One orientation each; and 0, the budget over keypoints.
+  const auto one = run("one.db", {"--max-features", std::to_string(kBudget), "--max-orientations", "1"});
+  EXPECT_EQ(one.size(), static_cast<std::size_t>(kBudget));
+  for (const auto& [d, n] : one) EXPECT_EQ(n, 1);
+  const auto keypoints = run("keypoints.db", {"--max-features", std::to_string(kBudget), "--max-orientations", "0"});
+  int total = 0;
+  for (const auto& [d, n] : keypoints) total += n;
+  EXPECT_EQ(total, kBudget);
 }
 
 TEST_F(MatchTool, SequentialAndListPairs) {

@@ -30,7 +30,7 @@ int main(int argc, char** argv) {
                                      "database are relative to their folder)")
 ;
     cli.add_option("-o,--output", output, "COLMAP database to write (replaced atomically)");
-    std::string inspect, truth, ratio_on = "angle";
+    std::string inspect, truth, ratio_on = "angle", select = "strongest";
     double truth_px = 2.0;
     cli.add_option("--inspect", inspect,
                    "Print a JSON summary (images, keypoints, inliers per pair) of any COLMAP "
@@ -40,7 +40,16 @@ int main(int argc, char** argv) {
                    "directory (true cameras + mesh): the share within --truth-px of the truth");
     cli.add_option("--truth-px", truth_px, "With --truth: tolerance [px]")->capture_default_str();
     cli.add_option("--max-features", o.features.max_features,
-                   "Strongest SIFT features kept per image (COLMAP's default)")
+                   "SIFT detections kept per image (COLMAP's default; with --max-orientations 0 keypoints)")
+        ->capture_default_str();
+    cli.add_option("--select", select,
+                   "Which detections --max-features keeps: strongest (DoG response) or "
+                   "largest-scale (COLMAP's rule)")
+        ->check(CLI::IsMember({"strongest", "largest-scale"}))
+        ->capture_default_str();
+    cli.add_option("--max-orientations", o.features.max_orientations,
+                   "0: --max-features counts keypoints (every orientation is one); N: it counts "
+                   "detections, each described at up to N orientations (COLMAP: 2)")
         ->capture_default_str();
     cli.add_option("--contrast-threshold", o.features.contrast_threshold,
                    "cv::SIFT contrast threshold")
@@ -124,6 +133,8 @@ int main(int argc, char** argv) {
     o.matching.search = tk::photo::NeighbourSearchFromName(search);
     o.matching.cross_check = !no_cross;
     o.matching.ratio_metric = tk::photo::RatioMetricFromName(ratio_on);
+    o.features.selection =
+        select == "largest-scale" ? tk::photo::KeypointSelection::kScale : tk::photo::KeypointSelection::kResponse;
     if (sequential > 0) {
       o.pairs = tk::photo::PairMode::kSequential;
       o.sequential_window = sequential;

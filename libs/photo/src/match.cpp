@@ -69,6 +69,51 @@ nlohmann::json SummaryJson(const Summary& s) {
           {"max", s.max}};
 }
 
+// The strongest first; ties broken by position, size and angle, so ids do not depend on
+// OpenCV's threading.
+bool StrongerKeypoint(const cv::KeyPoint& ka, const cv::KeyPoint& kb) {
+  if (ka.response != kb.response) return ka.response > kb.response;
+  if (ka.pt.y != kb.pt.y) return ka.pt.y < kb.pt.y;
+  if (ka.pt.x != kb.pt.x) return ka.pt.x < kb.pt.x;
+  if (ka.size != kb.size) return ka.size < kb.size;
+  return ka.angle < kb.angle;
+}
+
+// The budget over detections: OpenCV gives a detection with several orientations as copies
+// that differ in the angle only. Groups them, keeps max_features detections (the strongest, or
+// the largest scales first), each with at most max_orientations angles (0: every one, and the
+// budget then counts keypoints), in a fixed order.
+std::vector<cv::KeyPoint> SelectDetections(std::vector<cv::KeyPoint> all, const FeatureOptions& o) {
+  const bool by_scale = o.selection == KeypointSelection::kScale;
+  std::sort(all.begin(), all.end(), [&](const cv::KeyPoint& a, const cv::KeyPoint& b) {
+    if (by_scale && a.size != b.size) return a.size > b.size;
+    if (a.response != b.response || a.pt.y != b.pt.y || a.pt.x != b.pt.x || a.size != b.size) {
+      return StrongerKeypoint(a, b);
+    }
+    if (a.octave != b.octave) return a.octave < b.octave;
+    return a.angle < b.angle;
+  });
+  std::vector<cv::KeyPoint> out;
+  int detections = 0;
+  for (std::size_t i = 0; i < all.size();) {
+    std::size_t j = i + 1;
+    while (j < all.size() && all[j].pt == all[i].pt && all[j].size == all[i].size &&
+           all[j].octave == all[i].octave && all[j].response == all[i].response) {
+      ++j;
+    }
+    if (o.max_orientations == 0) {
+      for (std::size_t k = i; k < j && static_cast<int>(out.size()) < o.max_features; ++k) out.push_back(all[k]);
+      if (static_cast<int>(out.size()) >= o.max_features) break;
+    } else {
+      if (detections >= o.max_features) break;
+      ++detections;
+      for (std::size_t k = i; k < j && static_cast<int>(k - i) < o.max_orientations; ++k) out.push_back(all[k]);
+    }
+    i = j;
+  }
+  return out;
+}
+
 ImageFeatures ExtractFeatures(const ImageInput& im, const FeatureOptions& o) {
   cv::Mat grey = io::ReadPhoto(im.path, io::PhotoChannels::kGrey);
   ImageFeatures f;
@@ -84,25 +129,29 @@ ImageFeatures ExtractFeatures(const ImageInput& im, const FeatureOptions& o) {
                0, 0, cv::INTER_AREA);
     grey = small;
   }
-  cv::Ptr<cv::SIFT> sift = cv::SIFT::create(o.max_features, o.octave_layers,
-                                            o.contrast_threshold, o.edge_threshold, o.sigma);
   std::vector<cv::KeyPoint> kps;
   cv::Mat desc;
-  sift->detectAndCompute(grey, cv::noArray(), kps, desc);
-  // OpenCV's order depends on its internal threading: sort for reproducible ids, and cap (its
-  // retainBest keeps ties beyond nfeatures).
-  std::vector<int> order(kps.size());
-  std::iota(order.begin(), order.end(), 0);
-  std::sort(order.begin(), order.end(), [&](int a, int b) {
-    const cv::KeyPoint &ka = kps[a], &kb = kps[b];
-    if (ka.response != kb.response) return ka.response > kb.response;
-    if (ka.pt.y != kb.pt.y) return ka.pt.y < kb.pt.y;
-    if (ka.pt.x != kb.pt.x) return ka.pt.x < kb.pt.x;
-    if (ka.size != kb.size) return ka.size < kb.size;
-    return ka.angle < kb.angle;
-  });
-  if (o.max_features > 0 && static_cast<int>(order.size()) > o.max_features) {
-    order.resize(static_cast<std::size_t>(o.max_features));
+  std::vector<int> order;
+  if (o.selection == KeypointSelection::kResponse && o.max_orientations == 0) {
+    cv::Ptr<cv::SIFT> sift = cv::SIFT::create(o.max_features, o.octave_layers,
+                                              o.contrast_threshold, o.edge_threshold, o.sigma);
+    sift->detectAndCompute(grey, cv::noArray(), kps, desc);
+    // OpenCV's order depends on its internal threading: sort for reproducible ids, and cap (its
+    // retainBest keeps ties beyond nfeatures).
+    order.resize(kps.size());
+    std::iota(order.begin(), order.end(), 0);
+    std::sort(order.begin(), order.end(), [&](int a, int b) { return StrongerKeypoint(kps[a], kps[b]); });
+    if (o.max_features > 0 && static_cast<int>(order.size()) > o.max_features) {
+      order.resize(static_cast<std::size_t>(o.max_features));
+    }
+  } else {
+    cv::Ptr<cv::SIFT> sift = cv::SIFT::create(0, o.octave_layers, o.contrast_threshold, o.edge_threshold, o.sigma);
+    std::vector<cv::KeyPoint> all;
+    sift->detect(grey, all);
+    kps = SelectDetections(all, o);
+    sift->compute(grey, kps, desc);
+    order.resize(kps.size());
+    std::iota(order.begin(), order.end(), 0);
   }
   const int n = static_cast<int>(order.size());
   f.descriptors_u8.create(n, 128, CV_8U);
@@ -752,6 +801,7 @@ bool MatchRunOptions::Check(std::string* why) const {
   if (!(features.edge_threshold > 0)) return fail("--edge-threshold must be > 0");
   if (!(features.sigma > 0)) return fail("--sigma must be > 0");
   if (features.max_image_size_px < 0) return fail("--max-image-size must be >= 0");
+  if (features.max_orientations < 0) return fail("--max-orientations must be >= 0");
   if (matching.trees < 1 || matching.trees > 64) return fail("--trees must be in [1, 64]");
   if (matching.checks < 1) return fail("--checks must be >= 1");
   if (!(matching.ratio > 0 && matching.ratio <= 1)) return fail("--ratio must be in (0, 1]");
@@ -839,8 +889,10 @@ void CheckMatchMemory(const std::vector<ImageInput>& images, const FeatureOption
     pixels *= s * s;
   }
   const double threads = std::min<double>(core::ThreadCount(), static_cast<double>(images.size()));
-  const double needed = 100e6 + threads * 240.0 * pixels +
-                        static_cast<double>(images.size()) * o.max_features * 788.0;
+  // Keypoints per image: the budget, times the orientations per detection when it counts
+  // detections (1.2-1.3 measured on real photos; 1.5 here).
+  const double per_image = o.max_features * (o.max_orientations > 1 ? 1.5 : 1.0);
+  const double needed = 100e6 + threads * 240.0 * pixels + static_cast<double>(images.size()) * per_image * 788.0;
   core::CheckMemory(images.front().path.string(), static_cast<std::uint64_t>(needed),
                     std::to_string(images.size()) + " images of " + std::to_string(first.cols) +
                         " x " + std::to_string(first.rows) + " px on " +

@@ -47,6 +47,9 @@ enum class NeighbourSearch { kBrute, kKdTree, kBbf };
 // distances (Lowe's original). At the same 0.8 the angle test keeps more matches.
 enum class RatioMetric { kAngle, kL2 };
 enum class PairMode { kExhaustive, kSequential, kList };
+// Which detections the --max-features budget keeps: the strongest DoG responses, or the largest
+// scales first (COLMAP's SiftExtraction: "keeping larger-scale features").
+enum class KeypointSelection { kResponse, kScale };
 
 struct FeatureOptions {
   int max_features = 8192;        // COLMAP's SiftExtraction.max_num_features
@@ -57,6 +60,13 @@ struct FeatureOptions {
   double contrast_threshold = 0.004;
   double edge_threshold = 10.0;   // cv::SIFT, Lowe's r
   double sigma = 1.6;
+  KeypointSelection selection = KeypointSelection::kResponse;
+  // 0: the budget counts keypoints, each orientation OpenCV assigns is one; N > 0: the budget
+  // counts detections (locations and scales), each described at up to N orientations (COLMAP's
+  // max_num_orientations is 2). OpenCV gives one orientation per histogram peak within 80 % of
+  // the highest, 1.2-1.3 per detection on real photos; 4 keeps all but a handful, 2 lost 2-3 %
+  // of the inliers on synth faces (docs/match.md "Real photographs").
+  int max_orientations = 4;
   bool root_sift = true;          // COLMAP's default normalisation (L1_ROOT)
   int max_image_size_px = 0;      // > 0: images are downscaled to this longer side first
 };
