@@ -258,6 +258,20 @@ TEST_F(SegmentOnSynthTunnel, BadInputsAreClearErrorsWithoutOutput) {
   std::ofstream(other / "model.json") << j.dump();
   expect_error({"-q", "predict", (Test() / "cloud.ply").string(), "-o", out.string(), "--model", other.string()},
                "not pointnet2-tunnel");
+  // CUDA asked of a libtorch without it (Debian's): a clear error, not a crash or a silent CPU run;
+  // where CUDA is there, the same command runs on it.
+  const auto cuda = RunTool("segment", {"-q", "--device", "cuda", "predict", (Test() / "cloud.ply").string(), "-o",
+                                        out.string(), "--model", shipped.string()});
+  if (cuda.exit_code == 1) {
+    EXPECT_NE(cuda.err.find("--device cuda: this libtorch has no CUDA"), std::string::npos) << cuda.err;
+    EXPECT_FALSE(fs::exists(out));
+  } else {
+    EXPECT_EQ(cuda.exit_code, 0) << cuda.err;
+    fs::remove(out);
+  }
+  const auto bogus = RunTool("segment", {"-q", "--device", "tpu", "predict", (Test() / "cloud.ply").string(), "-o",
+                                         out.string(), "--model", shipped.string()});
+  EXPECT_EQ(bogus.exit_code, 2) << bogus.err;
 }
 
 }  // namespace

@@ -29,6 +29,13 @@ int main(int argc, char** argv) {
                  "Keep glibc's malloc settings (for measurements; by default mmap is off for the large "
                  "activations, see docs/segment.md)");
 
+    std::string device = "auto";
+    cli.add_option("--device", device,
+                   "Where the network runs: cpu, cuda, or auto (CUDA when this libtorch has it and a GPU "
+                   "is visible; Debian's libtorch is CPU-only)")
+        ->check(CLI::IsMember({"cpu", "cuda", "auto"}))
+        ->capture_default_str();
+
     using namespace tk::segmentation;
     // ---- train
     SegmentTrainOptions t;
@@ -113,6 +120,7 @@ int main(int argc, char** argv) {
     auto& results = app.report().results();
     if (train->parsed()) {
       t.output_dir = out_dir;
+      t.device = device;
       t.train.seed = app.common().seed;
       for (const auto& in : t.inputs) app.report().AddInput(in);
       tk::core::StageTimer timer(app.report(), "train");
@@ -121,6 +129,7 @@ int main(int argc, char** argv) {
       app.report().AddOutput(out_dir);
     } else if (predict->parsed()) {
       p.model_dir = model_dir;
+      p.device = device;
       p.seed = app.common().seed;
       app.report().AddInput(p.input);
       tk::core::StageTimer timer(app.report(), "predict");

@@ -16,6 +16,7 @@ struct Network::Impl {};
 Network::Network(const NetworkOptions& options, std::uint64_t) : options_(options) { NoTorch(); }
 Network::~Network() = default;
 std::int64_t Network::ParameterCount() const { NoTorch(); }
+std::string Network::UseDevice(const std::string&) { NoTorch(); }
 void Network::Train(const std::vector<TrainBlock>&, const TrainOptions&, int, const std::function<void(const EpochLog&)>&) { NoTorch(); }
 void Network::Predict(const std::vector<float>&, int, std::vector<float>*) { NoTorch(); }
 void Network::SaveWeights(const std::filesystem::path&) const { NoTorch(); }

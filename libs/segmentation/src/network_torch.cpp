@@ -86,7 +86,10 @@ struct SetAbstractionImpl : nn::Module {
     const std::int64_t b = xyz.size(0), n = xyz.size(1);
     const int s = std::min<int>(centres, static_cast<int>(n));
     const Tensor xyz_c = xyz.contiguous();
-    const float* px = xyz_c.data_ptr<float>();
+    // Sampling and grouping are CPU code: on a GPU they read a host copy (on the CPU, .to() is
+    // the same tensor) and their index tensors go back to the device.
+    const Tensor xyz_host = xyz_c.to(torch::kCPU);
+    const float* px = xyz_host.data_ptr<float>();
     Tensor fps = torch::empty({b, s}, torch::kLong);
     Tensor ball = torch::empty({b, s, k}, torch::kLong);
     std::int64_t* pf = fps.data_ptr<std::int64_t>();
@@ -104,8 +107,8 @@ struct SetAbstractionImpl : nn::Module {
       for (std::size_t j = 0; j < idx.size(); ++j) pb[bi * s * k + static_cast<std::int64_t>(j)] = idx[j];
     });
     const Tensor table = xyz_c.view({b * n, 3});
-    const Tensor new_xyz = table.index_select(0, FlatIndex(fps, n).view(-1)).view({b, s, 3});
-    const Tensor flat = FlatIndex(ball, n).view(-1);
+    const Tensor new_xyz = table.index_select(0, FlatIndex(fps, n).view(-1).to(xyz.device())).view({b, s, 3});
+    const Tensor flat = FlatIndex(ball, n).view(-1).to(xyz.device());
     const Tensor gx = (table.index_select(0, flat).view({b, s, k, 3}) - new_xyz.unsqueeze(2)) / radius;
     const std::int64_t c = feats.size(1);
     const Tensor gf = feats.transpose(1, 2).reshape({b * n, c}).index_select(0, flat).view({b, s, k, c});
@@ -139,7 +142,7 @@ struct FeaturePropagationImpl : nn::Module {
   Tensor forward(const Tensor& xyz1, const Tensor& xyz2, const Tensor& f1, Tensor f2) {
     if (se) f2 = se->forward(f2, xyz2);
     const std::int64_t b = xyz1.size(0), n = xyz1.size(1), s = xyz2.size(1), c2 = f2.size(1);
-    const Tensor x1 = xyz1.contiguous(), x2 = xyz2.contiguous();
+    const Tensor x1 = xyz1.contiguous().to(torch::kCPU), x2 = xyz2.contiguous().to(torch::kCPU);
     Tensor idx = torch::empty({b, n, 3}, torch::kLong);
     Tensor w = torch::empty({b, n, 3}, torch::kFloat32);
     std::int64_t* pi = idx.data_ptr<std::int64_t>();
@@ -151,7 +154,8 @@ struct FeaturePropagationImpl : nn::Module {
       for (std::size_t j = 0; j < id.size(); ++j) pi[bi * n * 3 + static_cast<std::int64_t>(j)] = id[j];
     });
     const Tensor table = f2.transpose(1, 2).reshape({b * s, c2});
-    Tensor interp = (table.index_select(0, FlatIndex(idx, s).view(-1)).view({b, n, 3, c2}) * w.unsqueeze(3)).sum(2);
+    const Tensor flat = FlatIndex(idx, s).view(-1).to(f2.device());
+    Tensor interp = (table.index_select(0, flat).view({b, n, 3, c2}) * w.to(f2.device()).unsqueeze(3)).sum(2);
     interp = interp.transpose(1, 2);
     return layers->forward(torch::cat({interp, f1}, 1));
   }
@@ -244,6 +248,7 @@ constexpr char kMagic[8] = {'T', 'K', 'S', 'E', 'G', 'W', '1', '\n'};
 struct Network::Impl {
   explicit Impl(const NetworkOptions& o) : net(o) {}
   PointNet2 net;
+  torch::Device device{torch::kCPU};
   std::unique_ptr<torch::optim::Adam> opt;
 
   std::vector<std::pair<std::string, Tensor>> Tensors() const {
@@ -272,6 +277,18 @@ Network::Network(const NetworkOptions& options, std::uint64_t seed) : options_(o
 }
 
 Network::~Network() = default;
+
+std::string Network::UseDevice(const std::string& name) {
+  const bool cuda = torch::cuda::is_available();
+  if (name == "cuda" && !cuda) {
+    throw Error("--device cuda: this libtorch has no CUDA, or no GPU is visible (Debian's libtorch is built for the CPU)");
+  }
+  if (name != "cpu" && name != "cuda" && name != "auto") throw UsageError("--device must be cpu, cuda or auto");
+  if (impl_->opt) throw std::logic_error("UseDevice: call before training");
+  impl_->device = (name == "cuda" || (name == "auto" && cuda)) ? torch::Device(torch::kCUDA) : torch::Device(torch::kCPU);
+  impl_->net->to(impl_->device);
+  return impl_->device.is_cuda() ? "cuda" : "cpu";
+}
 
 std::int64_t Network::ParameterCount() const {
   std::int64_t n = 0;
@@ -336,8 +353,8 @@ void Network::Train(const std::vector<TrainBlock>& blocks, const TrainOptions& o
           lab[static_cast<std::size_t>(bi) * np + static_cast<std::size_t>(j)] = bl.labels[static_cast<std::size_t>(pick)];
         }
       }
-      const Tensor x = torch::from_blob(xyz.data(), {o.batch, np, ch}, torch::kFloat32).clone();
-      const Tensor y = torch::from_blob(lab.data(), {o.batch * np}, torch::kLong).clone();
+      const Tensor x = torch::from_blob(xyz.data(), {o.batch, np, ch}, torch::kFloat32).clone().to(impl_->device);
+      const Tensor y = torch::from_blob(lab.data(), {o.batch * np}, torch::kLong).clone().to(impl_->device);
       impl_->opt->zero_grad();
       const Tensor logits = net->forward(x).permute({0, 2, 1}).reshape({o.batch * np, options_.classes});
       const Tensor loss = Loss(logits, y, o.loss);
@@ -365,8 +382,8 @@ void Network::Predict(const std::vector<float>& inputs, int batch, std::vector<f
   }
   torch::NoGradGuard guard;
   impl_->net->eval();
-  const Tensor x = torch::from_blob(const_cast<float*>(inputs.data()), {batch, np, ch}, torch::kFloat32);
-  const Tensor p = torch::softmax(impl_->net->forward(x), 1).permute({0, 2, 1}).contiguous();
+  const Tensor x = torch::from_blob(const_cast<float*>(inputs.data()), {batch, np, ch}, torch::kFloat32).to(impl_->device);
+  const Tensor p = torch::softmax(impl_->net->forward(x), 1).permute({0, 2, 1}).contiguous().to(torch::kCPU);
   probs->assign(p.data_ptr<float>(), p.data_ptr<float>() + p.numel());
 }
 
@@ -383,7 +400,7 @@ void Network::SaveWeights(const std::filesystem::path& path) const {
     out.write(name.data(), len);
     out.write(reinterpret_cast<const char*>(&dims), 4);
     for (std::int64_t d : t.sizes()) out.write(reinterpret_cast<const char*>(&d), 8);
-    const Tensor c = t.detach().to(torch::kFloat32).contiguous();
+    const Tensor c = t.detach().to(torch::kCPU, torch::kFloat32).contiguous();
     out.write(reinterpret_cast<const char*>(c.data_ptr<float>()), static_cast<std::streamsize>(c.numel() * 4));
   }
   if (!out) throw Error(path.string() + ": write failed");

@@ -178,6 +178,8 @@ void RunSegmentTrain(const SegmentTrainOptions& o, core::Progress& progress, nlo
   const fs::path ck = o.output_dir / "checkpoint";
   fs::create_directories(ck);
   Network net(net_o, o.train.seed);
+  const std::string device = net.UseDevice(o.device);
+  core::LogInfo("training on the " + device);
   int first_epoch = 1;
   json history = json::array();
   if (o.resume) {
@@ -265,6 +267,7 @@ void RunSegmentTrain(const SegmentTrainOptions& o, core::Progress& progress, nlo
   WriteJsonFile(o.output_dir / "model.json", model);
   if (results) {
     (*results)["parameters"] = net.ParameterCount();
+    (*results)["device"] = device;
     (*results)["blocks"] = blocks.size();
     (*results)["points"] = total_points;
     (*results)["epochs"] = history;
@@ -290,6 +293,8 @@ void RunSegmentPredict(const SegmentPredictOptions& o, core::Progress& progress,
     model = ReadSegmentModel(o.model_dir);
     net = std::make_unique<Network>(model->network, 0);
     net->LoadWeights(model->weights);
+    const std::string device = net->UseDevice(o.device);
+    if (results) (*results)["device"] = device;
   }
   io::PointCloud cloud = ReadCloud(o.input);
   CheckMetres(cloud.positions, o.input);

@@ -101,6 +101,11 @@ class Network {
   const NetworkOptions& options() const { return options_; }
   std::int64_t ParameterCount() const;
 
+  // Where the tensors live: "cpu", "cuda", or "auto" (CUDA when this libtorch has it and a GPU is
+  // there, else the CPU). Returns the device used; throws tk::Error for "cuda" without CUDA.
+  // Sampling and grouping run on the CPU either way (sampling.hpp); call before training.
+  std::string UseDevice(const std::string& name);
+
   // Training from epoch `first_epoch` (1-based; > 1 after --resume) to options.epochs.
   // `on_epoch` is called after each epoch (checkpointing, progress); it may throw to stop.
   void Train(const std::vector<TrainBlock>& blocks, const TrainOptions& options, int first_epoch,

@@ -38,6 +38,7 @@ struct SegmentTrainOptions {
   GeometricOptions residual_fit;  // the fit behind that channel (kept in model.json)
   std::filesystem::path output_dir;
   bool resume = false;
+  std::string device = "auto";  // cpu | cuda | auto (Network::UseDevice)
 
   bool Check(std::string* why) const;
 };
@@ -54,6 +55,7 @@ struct SegmentPredictOptions {
   int batch = 8;   // block samples per forward pass
   int votes = 1;   // passes over each block (different shuffles)
   std::uint64_t seed = 1;
+  std::string device = "auto";  // network: cpu | cuda | auto (Network::UseDevice)
 
   bool Check(std::string* why) const;
 };
