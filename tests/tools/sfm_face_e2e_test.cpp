@@ -445,9 +445,9 @@ TEST_F(SfmOnPrintedTargets, CalibratedCamera) {
 }
 
 // Misses two bars, so disabled (run it with --gtest_also_run_disabled_tests). Measured: 12/12
-// registered, reprojection 0.288 px, aligned centres 0.113 % of extent, rotation 0.115 deg, scale
-// bar +0.009 %, control rms 0.6 mm, but the aligned scale -0.73 % (bar 0.5 %) and the tunnel-frame
-// centres 0.675 % (bar 0.5 %). The refined focal length is 633.7 px for the true 628.0 (+0.9 %):
+// registered, reprojection 0.336 px, aligned centres 0.093 % of extent, rotation 0.126 deg, scale
+// bar +0.010 %, control rms 0.6 mm, but the aligned scale -0.65 % (bar 0.5 %) and the tunnel-frame
+// centres 0.585 % (bar 0.5 %). The refined focal length is 632.6 px for the true 628.0 (+0.7 %):
 // on a near-planar face seen straight on, focal length and camera distance trade against each
 // other, so the cameras stand ~0.7 % too far from the face while the control points still fit.
 TEST_F(SfmOnPrintedTargets, DISABLED_IntrinsicsRefinedFromAGuess) {

@@ -69,6 +69,7 @@ int main(int argc, char** argv) {
         "      --control-points cp.csv");
     tk::sfm::SfmOptions options;
     auto& mapper = options.mapper;
+    bool two_view_tracks = false;
     std::string database, output, format = "binary", ply, png, loss = "cauchy", solver = "auto",
                 camera, images, detections, detect_markers, control, init_pair;
     std::vector<std::string> scale_bars;
@@ -121,6 +122,9 @@ int main(int argc, char** argv) {
     cli.add_option("--min-tri-angle", mapper.min_tri_angle_deg,
                    "Points seen under a smaller angle are dropped [deg]")
         ->capture_default_str();
+    cli.add_flag("--two-view-tracks,!--ignore-two-view-tracks", two_view_tracks,
+                 "Also triangulate tracks that only two images share (by default only those of the "
+                 "initial pair are, as COLMAP does)");
     cli.add_option("--local-ba-images", mapper.local_ba_num_images, "Images in local bundle adjustment")
         ->capture_default_str();
     cli.add_option("--global-ba-ratio", mapper.global_ba_images_ratio,
@@ -135,6 +139,7 @@ int main(int argc, char** argv) {
                    "Global bundle adjustment iterations")
         ->capture_default_str();
     if (!app.Parse(argc, argv)) return 0;
+    mapper.ignore_two_view_tracks = !two_view_tracks;
 
     if (output.empty() && ply.empty() && png.empty() && app.common().report_path.empty()) {
       throw tk::UsageError("nothing to write: give -o, --ply, --png or --report");

@@ -47,8 +47,9 @@ class Mapper {
   std::vector<int> RankCandidates();
   bool RegisterImage(int i);
   void ContinueTracks(int i);
-  std::size_t TriangulateImage(int i);
-  bool TriangulateTrack(int t);
+  // `two_view`: also tracks of two images only (the initial pair; otherwise as the options say).
+  std::size_t TriangulateImage(int i, bool two_view = false);
+  bool TriangulateTrack(int t, bool two_view = false);
   std::size_t Filter(const std::set<int>& tracks);
   std::size_t FilterAll();
   std::size_t Retriangulate();
@@ -181,7 +182,7 @@ void Mapper::ChooseAndRegisterInitialPair() {
   Image(init1_).registered = true;
   Image(init2_).cam_from_world = best_pose;
   Image(init2_).registered = true;
-  TriangulateImage(init2_);
+  TriangulateImage(init2_, true);
   best_info.num_points = rec_.NumPoints();
   summary_.initial_pair = best_info;
   GlobalBundleAdjust();
@@ -204,8 +205,9 @@ double Mapper::MaxTriangulationAngleDeg(const Track& track) {
   return best;
 }
 
-bool Mapper::TriangulateTrack(int t) {
+bool Mapper::TriangulateTrack(int t, bool two_view) {
   Track& track = TrackAt(t);
+  if (options_.ignore_two_view_tracks && !two_view && track.elements.size() < 3) return false;
   std::vector<std::size_t> obs;
   for (std::size_t e = 0; e < track.elements.size(); ++e) {
     const TrackElement& el = track.elements[e];
@@ -266,11 +268,11 @@ bool Mapper::TriangulateTrack(int t) {
   return true;
 }
 
-std::size_t Mapper::TriangulateImage(int i) {
+std::size_t Mapper::TriangulateImage(int i, bool two_view) {
   std::size_t added = 0;
   for (int t : Image(i).track_of_keypoint) {
     if (t < 0 || TrackAt(t).triangulated) continue;
-    if (TriangulateTrack(t)) ++added;
+    if (TriangulateTrack(t, two_view)) ++added;
   }
   return added;
 }

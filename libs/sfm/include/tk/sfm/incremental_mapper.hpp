@@ -38,6 +38,10 @@ struct MapperOptions {
   // Triangulation and filtering.
   double max_reproj_error_px = 4.0;    // an observation further from its point is an outlier
   double min_tri_angle_deg = 1.5;      // a point seen under less (max over its views) is dropped
+  // Tracks that only two images share are not triangulated, except between the initial pair
+  // (COLMAP's tri_ignore_two_view_tracks): no third view checks them, and they add points and
+  // bundle-adjustment time but little constraint.
+  bool ignore_two_view_tracks = true;
   double essential_max_error_px = 4.0; // RANSAC threshold of the initial essential matrix
   // Bundle adjustment.
   int local_ba_num_images = 6;         // the new image and its best-connected neighbours
