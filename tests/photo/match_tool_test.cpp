@@ -350,6 +350,12 @@ TEST_F(MatchTool, BadInputs) {
   res = RunTool("match", {Images().string(), "-o", (dir / "db.db").string(), "--ratio", "1.5"});
   EXPECT_EQ(res.exit_code, 2);
   EXPECT_FALSE(std::filesystem::exists(dir / "db.db"));
+  res = RunTool("match", {Images().string(), "-o", (dir / "db.db").string(), "--max-orientations", "-1"});
+  EXPECT_EQ(res.exit_code, 2);
+  EXPECT_NE(res.err.find("--max-orientations must be >= 0"), std::string::npos) << res.err;
+  res = RunTool("match", {Images().string(), "-o", (dir / "db.db").string(), "--select", "biggest"});
+  EXPECT_EQ(res.exit_code, 2);
+  EXPECT_FALSE(std::filesystem::exists(dir / "db.db"));
 }
 
 // The preflight check (docs/cli.md "Memory"): two 12 MP photos on 2 threads need two SIFT scale

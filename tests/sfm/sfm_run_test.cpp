@@ -5,6 +5,8 @@
 
 #include <Eigen/Geometry>
 #include <nlohmann/json.hpp>
+#include <set>
+#include <string>
 
 #include "synthetic_scene.hpp"
 #include "tk/core/error.hpp"
@@ -107,6 +109,39 @@ TEST(RunSfm, DefaultCaptureRegistersEveryImageAccurately) {
   std::printf("default capture: centre %.5f of extent, rotation %.4f deg, reproj %.3f px, scale %.5f\n",
               e.max_center_error / truth.extent_m, e.max_rotation_deg,
               run.MeanReprojectionErrorPx(), e.scale - 1.0);
+}
+
+// Tracks that only two images share are triangulated between the initial pair only (COLMAP's
+// tri_ignore_two_view_tracks); `ignore_two_view_tracks = false` triangulates them everywhere.
+TEST(RunSfm, TwoViewTracksOnlyBetweenTheInitialPair) {
+  tk::testing::TempDir dir;
+  tk::testing::WriteSyntheticScene(tk::testing::SyntheticSceneOptions{}, dir / "db.db", dir / "markers.csv",
+                                   dir / "control.csv");
+  const auto two_view_points = [](const tk::sfm::SfmRun& run) {
+    const auto& rec = run.reconstruction;
+    std::size_t in_pair = 0, elsewhere = 0;
+    for (const auto& track : rec.tracks) {
+      if (!track.triangulated || track.elements.size() != 2) continue;
+      const std::set<std::string> images = {rec.images[static_cast<std::size_t>(track.elements[0].image)].name,
+                                            rec.images[static_cast<std::size_t>(track.elements[1].image)].name};
+      const bool initial = images == std::set<std::string>{run.mapper.initial_pair.image1, run.mapper.initial_pair.image2};
+      (initial ? in_pair : elsewhere) += 1;
+    }
+    return std::make_pair(in_pair, elsewhere);
+  };
+  auto options = Options(dir / "db.db");
+  const auto run = tk::sfm::RunSfm(options, tk::core::NullProgress());
+  EXPECT_EQ(run.reconstruction.NumRegistered(), 15u);
+  const auto [pair_default, elsewhere_default] = two_view_points(run);
+  EXPECT_EQ(elsewhere_default, 0u);
+  options.mapper.ignore_two_view_tracks = false;
+  const auto all = tk::sfm::RunSfm(options, tk::core::NullProgress());
+  const auto [pair_all, elsewhere_all] = two_view_points(all);
+  EXPECT_GT(elsewhere_all, 0u) << "the scene has no two-view track outside the initial pair: the test proves nothing";
+  EXPECT_GT(all.reconstruction.NumPoints(), run.reconstruction.NumPoints());
+  std::printf("two-view points: initial pair %zu / %zu, elsewhere %zu / %zu (default / all); points %zu / %zu\n",
+              pair_default, pair_all, elsewhere_default, elsewhere_all, run.reconstruction.NumPoints(),
+              all.reconstruction.NumPoints());
 }
 
 TEST(RunSfm, SixtyImageCaptureWithControlPoints) {
