@@ -14,3 +14,9 @@ target_link_libraries(sfm_make_scene PRIVATE tk_sfm_testing)
 set_target_properties(sfm_make_scene PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
 tk_apply_warnings(sfm_make_scene)
 tk_heavy_tests(sfm_test RunSfm.SixtyImageCaptureWithControlPoints RunSfm.DefaultCaptureRegistersEveryImageAccurately)
+
+# Reads a COLMAP model (ours or COLMAP's) for scripts/bench-sfm: track length and centre error.
+add_executable(sfm_model_error model_error.cpp)
+target_link_libraries(sfm_model_error PRIVATE tk_io tk_geometry tk_core)
+set_target_properties(sfm_model_error PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
+tk_apply_warnings(sfm_model_error)

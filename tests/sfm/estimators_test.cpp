@@ -243,7 +243,7 @@ TEST(BuildTracks, JoinsChainsAndSplitsWhereAWrongMatchConflicts) {
     tk::sfm::SfmImage image;
     image.name = "i" + std::to_string(i);
     image.camera_id = 1;
-    image.keypoints.assign(5, Eigen::Vector2d(10, 10));
+    for (int k = 0; k < 5; ++k) image.keypoints.emplace_back(10 + 20 * k, 10 + 5 * i);
     rec.images.push_back(image);
   }
   // Two true tracks over images 0-1-2 (keypoints 0 and 1, every pair matched), a two-view track
@@ -268,6 +268,37 @@ TEST(BuildTracks, JoinsChainsAndSplitsWhereAWrongMatchConflicts) {
   EXPECT_EQ(rec.images[2].track_of_keypoint[1], t1);
   EXPECT_EQ(rec.images[0].track_of_keypoint[2], -1);
   EXPECT_EQ(rec.tracks[static_cast<std::size_t>(rec.images[0].track_of_keypoint[3])].elements.size(), 2u);
+}
+
+// One detection at two orientations: keypoints 0 and 1 of image 1 lie on one pixel. Image 0's
+// keypoint matched the first orientation, image 2's the second, and images 0 and 2 are matched
+// too: one track of the three images, not two tracks that conflict in image 1.
+TEST(BuildTracks, JoinsTheOrientationsOfOneDetection) {
+  tk::sfm::Reconstruction rec;
+  rec.cameras[1] = tk::geometry::Camera::Create(tk::geometry::CameraModel::kPinhole, 100, 200, 200);
+  for (int i = 0; i < 3; ++i) {
+    tk::sfm::SfmImage image;
+    image.name = "i" + std::to_string(i);
+    image.camera_id = 1;
+    image.keypoints = {{10, 10}, {10, 10}, {50, 10}};
+    rec.images.push_back(image);
+  }
+  rec.pairs.push_back({0, 1, {{0, 0}}});
+  rec.pairs.push_back({1, 2, {{1, 0}}});
+  rec.pairs.push_back({0, 2, {{0, 0}}});
+  const auto stats = tk::sfm::BuildTracks(&rec);
+  EXPECT_EQ(stats.num_conflicting_matches, 0u);
+  EXPECT_EQ(stats.num_same_pixel_keypoints_joined, 1u);
+  ASSERT_EQ(stats.num_tracks, 1u);
+  EXPECT_EQ(rec.tracks[0].elements.size(), 3u);  // one keypoint per image
+  EXPECT_EQ(rec.images[0].track_of_keypoint[0], 0);
+  EXPECT_EQ(rec.images[2].track_of_keypoint[0], 0);
+  EXPECT_EQ(rec.images[1].track_of_keypoint[0] + rec.images[1].track_of_keypoint[1], -1);
+  // Two keypoints of image 1 a pixel apart are two detections: the join is refused.
+  rec.images[1].keypoints[1] = {11, 10};
+  const auto apart = tk::sfm::BuildTracks(&rec);
+  EXPECT_EQ(apart.num_conflicting_matches, 1u);
+  EXPECT_EQ(apart.num_same_pixel_keypoints_joined, 0u);
 }
 
 }  // namespace

@@ -113,7 +113,9 @@ TEST(RunSfm, DefaultCaptureRegistersEveryImageAccurately) {
 
 // Tracks that only two images share are triangulated between the initial pair only (COLMAP's
 // tri_ignore_two_view_tracks); `ignore_two_view_tracks = false` triangulates them everywhere.
-TEST(RunSfm, TwoViewTracksOnlyBetweenTheInitialPair) {
+// Tracks of two images are triangulated only between the initial pair, to start the model, and
+// those points are dropped at the end unless a third image saw them.
+TEST(RunSfm, TwoViewTracksOnlyStartTheModel) {
   tk::testing::TempDir dir;
   tk::testing::WriteSyntheticScene(tk::testing::SyntheticSceneOptions{}, dir / "db.db", dir / "markers.csv",
                                    dir / "control.csv");
@@ -134,6 +136,8 @@ TEST(RunSfm, TwoViewTracksOnlyBetweenTheInitialPair) {
   EXPECT_EQ(run.reconstruction.NumRegistered(), 15u);
   const auto [pair_default, elsewhere_default] = two_view_points(run);
   EXPECT_EQ(elsewhere_default, 0u);
+  EXPECT_EQ(pair_default, 0u);
+  EXPECT_GT(run.mapper.num_two_view_points_dropped, 0u);
   options.mapper.ignore_two_view_tracks = false;
   const auto all = tk::sfm::RunSfm(options, tk::core::NullProgress());
   const auto [pair_all, elsewhere_all] = two_view_points(all);

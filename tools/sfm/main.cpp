@@ -138,6 +138,14 @@ int main(int argc, char** argv) {
     cli.add_option("--ba-max-iterations", mapper.global_ba_max_iterations,
                    "Global bundle adjustment iterations")
         ->capture_default_str();
+    cli.add_option("--ba-growth-tolerance", mapper.growth_ba_function_tolerance,
+                   "The adjustments while the model grows stop when an iteration changes the cost "
+                   "by less than this fraction")
+        ->capture_default_str();
+    cli.add_option("--ba-final-tolerance", mapper.final_ba_function_tolerance,
+                   "The global adjustments after the last registration stop when an iteration "
+                   "changes the cost by less than this fraction")
+        ->capture_default_str();
     if (!app.Parse(argc, argv)) return 0;
     mapper.ignore_two_view_tracks = !two_view_tracks;
 

@@ -19,52 +19,61 @@ namespace {
 
 using geometry::CameraModel;
 
-// Pixel from normalised coordinates for the COLMAP models (camera.hpp gives the formulas).
-// `p` holds kNumParams values: a parameter beyond them reads as 0 (never out of bounds).
-template <int kNumParams, typename T>
-void ImgFromCam(CameraModel model, const T* p, const T& x, const T& y, T* u, T* v) {
-  const auto at = [p](int i) { return i < kNumParams ? p[i] : T(0); };
-  T fx, fy, cx, cy, k1 = T(0), k2 = T(0), p1 = T(0), p2 = T(0), k3 = T(0), k4 = T(0), k5 = T(0),
-                    k6 = T(0);
-  switch (model) {
-    case CameraModel::kSimplePinhole:
-      fx = fy = at(0); cx = at(1); cy = at(2);
-      break;
-    case CameraModel::kPinhole:
-      fx = at(0); fy = at(1); cx = at(2); cy = at(3);
-      break;
-    case CameraModel::kSimpleRadial:
-      fx = fy = at(0); cx = at(1); cy = at(2); k1 = at(3);
-      break;
-    case CameraModel::kRadial:
-      fx = fy = at(0); cx = at(1); cy = at(2); k1 = at(3); k2 = at(4);
-      break;
-    case CameraModel::kOpenCV:
-      fx = at(0); fy = at(1); cx = at(2); cy = at(3); k1 = at(4); k2 = at(5); p1 = at(6);
-      p2 = at(7);
-      break;
-    case CameraModel::kFullOpenCV:
-    default:
-      fx = at(0); fy = at(1); cx = at(2); cy = at(3); k1 = at(4); k2 = at(5); p1 = at(6);
-      p2 = at(7); k3 = at(8); k4 = at(9); k5 = at(10); k6 = at(11);
-      break;
+// The number of intrinsics of each COLMAP model, at compile time.
+template <CameraModel kModel>
+constexpr int kParamsOf = kModel == CameraModel::kSimplePinhole ? 3
+                          : kModel == CameraModel::kPinhole     ? 4
+                          : kModel == CameraModel::kSimpleRadial ? 4
+                          : kModel == CameraModel::kRadial       ? 5
+                          : kModel == CameraModel::kOpenCV       ? 8
+                                                                 : 12;
+
+// Pixel from normalised coordinates for the COLMAP models (camera.hpp gives the formulas). The
+// model is a template argument so that each one computes only its own terms: autodiff Jets pay
+// for every product, and the general rational OpenCV formula with zeros made the Jacobians of a
+// SIMPLE_RADIAL camera about twice as costly. `P` is T for refined intrinsics, double for held ones.
+template <CameraModel kModel, typename P, typename T>
+void ImgFromCam(const P* p, const T& x, const T& y, T* u, T* v) {
+  if constexpr (kModel == CameraModel::kSimplePinhole) {
+    *u = p[0] * x + p[1];
+    *v = p[0] * y + p[2];
+  } else if constexpr (kModel == CameraModel::kPinhole) {
+    *u = p[0] * x + p[2];
+    *v = p[1] * y + p[3];
+  } else if constexpr (kModel == CameraModel::kSimpleRadial || kModel == CameraModel::kRadial) {
+    const T r2 = x * x + y * y;
+    T radial;
+    if constexpr (kModel == CameraModel::kSimpleRadial) {
+      radial = T(1) + p[3] * r2;
+    } else {
+      radial = T(1) + r2 * (p[3] + p[4] * r2);
+    }
+    *u = p[0] * (x * radial) + p[1];
+    *v = p[0] * (y * radial) + p[2];
+  } else {
+    const T r2 = x * x + y * y;
+    T radial;
+    if constexpr (kModel == CameraModel::kOpenCV) {
+      radial = T(1) + r2 * (p[4] + p[5] * r2);
+    } else {
+      radial = (T(1) + r2 * (p[4] + r2 * (p[5] + r2 * p[8]))) /
+               (T(1) + r2 * (p[9] + r2 * (p[10] + r2 * p[11])));
+    }
+    const T xd = x * radial + T(2) * p[6] * x * y + p[7] * (r2 + T(2) * x * x);
+    const T yd = y * radial + p[6] * (r2 + T(2) * y * y) + T(2) * p[7] * x * y;
+    *u = p[0] * xd + p[2];
+    *v = p[1] * yd + p[3];
   }
-  const T r2 = x * x + y * y;
-  const T radial = (T(1) + r2 * (k1 + r2 * (k2 + r2 * k3))) / (T(1) + r2 * (k4 + r2 * (k5 + r2 * k6)));
-  const T xd = x * radial + T(2) * p1 * x * y + p2 * (r2 + T(2) * x * x);
-  const T yd = y * radial + p1 * (r2 + T(2) * y * y) + T(2) * p2 * x * y;
-  *u = fx * xd + cx;
-  *v = fy * yd + cy;
 }
 
 // The residual every cost below shares: observed pixel minus the projection of a point given in
 // the camera frame, through the intrinsics `params`.
-template <int kNumParams, typename T>
-void PixelResidual(CameraModel model, const T* params, const Eigen::Matrix<T, 3, 1>& point_in_cam,
-                   double observed_x, double observed_y, T* residual) {
+template <CameraModel kModel, typename P, typename T>
+void PixelResidual(const P* params, const Eigen::Matrix<T, 3, 1>& point_in_cam, double observed_x,
+                   double observed_y, T* residual) {
   T u, v;
-  ImgFromCam<kNumParams>(model, params, point_in_cam.x() / point_in_cam.z(),
-             point_in_cam.y() / point_in_cam.z(), &u, &v);
+  ImgFromCam<kModel>(params, T(point_in_cam.x() / point_in_cam.z()),
+                     T(point_in_cam.y() / point_in_cam.z()), &u, &v);
   residual[0] = u - T(observed_x);
   residual[1] = v - T(observed_y);
 }
@@ -78,45 +87,36 @@ Eigen::Matrix<T, 3, 1> PointInCamera(const T* rotation, const T* translation, co
   return q * X + t;
 }
 
-// Held intrinsics as Jet constants.
-template <typename T>
-std::array<T, 12> AsConstants(const std::array<double, 12>& intrinsics) {
-  std::array<T, 12> out;
-  for (std::size_t i = 0; i < out.size(); ++i) out[i] = T(intrinsics[i]);
-  return out;
-}
-
-template <int kNumParams>
+template <CameraModel kModel>
 struct ReprojectionCost {
-  CameraModel model;
   double observed_x, observed_y;
 
   template <typename T>
   bool operator()(const T* rotation, const T* translation, const T* point, const T* intrinsics,
                   T* residual) const {
-    PixelResidual<kNumParams>(model, intrinsics, PointInCamera(rotation, translation, point), observed_x,
-                  observed_y, residual);
+    PixelResidual<kModel>(intrinsics, PointInCamera(rotation, translation, point), observed_x,
+                          observed_y, residual);
     return true;
   }
 };
 
-// Intrinsics held: captured as constants, so the Jets carry only the pose and the point.
+// Intrinsics held: plain doubles, so the Jets carry only the pose and the point.
+template <CameraModel kModel>
 struct FixedIntrinsicsCost {
-  CameraModel model;
   std::array<double, 12> intrinsics;
   double observed_x, observed_y;
 
   template <typename T>
   bool operator()(const T* rotation, const T* translation, const T* point, T* residual) const {
-    PixelResidual<12>(model, AsConstants<T>(intrinsics).data(),
-                  PointInCamera(rotation, translation, point), observed_x, observed_y, residual);
+    PixelResidual<kModel>(intrinsics.data(), PointInCamera(rotation, translation, point),
+                          observed_x, observed_y, residual);
     return true;
   }
 };
 
 // Pose and intrinsics held (an image outside a local adjustment window): only the point moves.
+template <CameraModel kModel>
 struct FixedPoseCost {
-  CameraModel model;
   std::array<double, 12> intrinsics;
   Eigen::Matrix3d R;
   Eigen::Vector3d t;
@@ -125,9 +125,9 @@ struct FixedPoseCost {
   template <typename T>
   bool operator()(const T* point, T* residual) const {
     const Eigen::Map<const Eigen::Matrix<T, 3, 1>> X(point);
-    PixelResidual<12>(model, AsConstants<T>(intrinsics).data(),
-                  Eigen::Matrix<T, 3, 1>(R.cast<T>() * X + t.cast<T>()), observed_x, observed_y,
-                  residual);
+    PixelResidual<kModel>(intrinsics.data(),
+                          Eigen::Matrix<T, 3, 1>(R.cast<T>() * X + t.cast<T>()), observed_x,
+                          observed_y, residual);
     return true;
   }
 };
@@ -138,21 +138,45 @@ std::array<double, 12> Padded(const std::vector<double>& params) {
   return out;
 }
 
-template <int kNumParams>
-ceres::CostFunction* MakeCostWith(CameraModel model, const Eigen::Vector2d& pixel) {
-  return new ceres::AutoDiffCostFunction<ReprojectionCost<kNumParams>, 2, 4, 3, 3, kNumParams>(
-      new ReprojectionCost<kNumParams>{model, pixel.x(), pixel.y()});
+// The three costs for one model, as factories that ForModel picks at run time.
+template <CameraModel kModel>
+struct RefinedCost {
+  static ceres::CostFunction* Make(const Eigen::Vector2d& pixel) {
+    return new ceres::AutoDiffCostFunction<ReprojectionCost<kModel>, 2, 4, 3, 3, kParamsOf<kModel>>(
+        new ReprojectionCost<kModel>{pixel.x(), pixel.y()});
+  }
+};
+template <CameraModel kModel>
+struct HeldIntrinsicsCost {
+  static ceres::CostFunction* Make(const std::vector<double>& params, const Eigen::Vector2d& pixel) {
+    return new ceres::AutoDiffCostFunction<FixedIntrinsicsCost<kModel>, 2, 4, 3, 3>(
+        new FixedIntrinsicsCost<kModel>{Padded(params), pixel.x(), pixel.y()});
+  }
+};
+template <CameraModel kModel>
+struct HeldPoseCost {
+  static ceres::CostFunction* Make(const std::vector<double>& params, const Eigen::Matrix3d& R,
+                                   const Eigen::Vector3d& t, const Eigen::Vector2d& pixel) {
+    return new ceres::AutoDiffCostFunction<FixedPoseCost<kModel>, 2, 3>(
+        new FixedPoseCost<kModel>{Padded(params), R, t, pixel.x(), pixel.y()});
+  }
+};
+
+template <template <CameraModel> class Factory, typename... Args>
+ceres::CostFunction* ForModel(CameraModel model, const Args&... args) {
+  switch (model) {
+    case CameraModel::kSimplePinhole: return Factory<CameraModel::kSimplePinhole>::Make(args...);
+    case CameraModel::kPinhole: return Factory<CameraModel::kPinhole>::Make(args...);
+    case CameraModel::kSimpleRadial: return Factory<CameraModel::kSimpleRadial>::Make(args...);
+    case CameraModel::kRadial: return Factory<CameraModel::kRadial>::Make(args...);
+    case CameraModel::kOpenCV: return Factory<CameraModel::kOpenCV>::Make(args...);
+    case CameraModel::kFullOpenCV: return Factory<CameraModel::kFullOpenCV>::Make(args...);
+  }
+  throw Error("bundle adjustment: unsupported camera model");
 }
 
 ceres::CostFunction* MakeCost(CameraModel model, const Eigen::Vector2d& pixel) {
-  switch (geometry::NumParams(model)) {
-    case 3: return MakeCostWith<3>(model, pixel);
-    case 4: return MakeCostWith<4>(model, pixel);
-    case 5: return MakeCostWith<5>(model, pixel);
-    case 8: return MakeCostWith<8>(model, pixel);
-    case 12: return MakeCostWith<12>(model, pixel);
-    default: throw Error("bundle adjustment: unsupported camera model");
-  }
+  return ForModel<RefinedCost>(model, pixel);
 }
 
 ceres::LossFunction* MakeLoss(RobustLoss loss, double scale) {
@@ -292,17 +316,15 @@ BundleAdjustmentSummary BundleAdjust(const BundleAdjustmentConfig& config,
       if (!refine_intrinsics && !is_variable) {
         const Eigen::Matrix3d R = image.cam_from_world.rotation.normalized().toRotationMatrix();
         problem.AddResidualBlock(
-            new ceres::AutoDiffCostFunction<FixedPoseCost, 2, 3>(new FixedPoseCost{
-                camera.model, Padded(camera.params), R, image.cam_from_world.translation,
-                pixel.x(), pixel.y()}),
+            ForModel<HeldPoseCost>(camera.model, camera.params, R, image.cam_from_world.translation,
+                                   pixel),
             MakeLoss(options.loss, options.loss_scale_px), track.point_in_world.data());
         continue;
       }
       PoseBlock& pose = pose_of(el.image);
       if (!refine_intrinsics) {
         problem.AddResidualBlock(
-            new ceres::AutoDiffCostFunction<FixedIntrinsicsCost, 2, 4, 3, 3>(
-                new FixedIntrinsicsCost{camera.model, Padded(camera.params), pixel.x(), pixel.y()}),
+            ForModel<HeldIntrinsicsCost>(camera.model, camera.params, pixel),
             MakeLoss(options.loss, options.loss_scale_px), pose.q, pose.t,
             track.point_in_world.data());
         continue;

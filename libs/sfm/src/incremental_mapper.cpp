@@ -52,9 +52,12 @@ class Mapper {
   bool TriangulateTrack(int t, bool two_view = false);
   std::size_t Filter(const std::set<int>& tracks);
   std::size_t FilterAll();
+  void DropTwoViewPoints();
   std::size_t Retriangulate();
   void LocalBundleAdjust(int i);
-  void GlobalBundleAdjust();
+  // `final`: the adjustments after the last registration (final_ba_function_tolerance), else
+  // the ones while the model grows (growth_ba_function_tolerance).
+  void GlobalBundleAdjust(bool final = false);
   double MaxTriangulationAngleDeg(const Track& track);
   std::set<int> TracksOf(const std::vector<int>& images);
 
@@ -385,6 +388,19 @@ std::size_t Mapper::Filter(const std::set<int>& tracks) {
   return removed;
 }
 
+// The initial pair's points that no third image ever saw: they started the model, but a track of
+// two images only has no third view to check it, the reason such tracks are not triangulated
+// elsewhere. On a 12-image synthetic face they were 301 of 4,180 points (COLMAP kept 17 two-view
+// points on the same database).
+void Mapper::DropTwoViewPoints() {
+  for (Track& track : rec_.tracks) {
+    if (!track.triangulated || track.elements.size() >= 3) continue;
+    std::fill(track.in_point.begin(), track.in_point.end(), 0);
+    track.triangulated = false;
+    ++summary_.num_two_view_points_dropped;
+  }
+}
+
 std::size_t Mapper::FilterAll() {
   std::set<int> all;
   for (std::size_t t = 0; t < rec_.tracks.size(); ++t) all.insert(static_cast<int>(t));
@@ -437,6 +453,7 @@ void Mapper::LocalBundleAdjust(int i) {
   config.scale_image = init2_;
   BundleAdjustmentOptions ba = options_.ba;
   ba.max_iterations = options_.local_ba_max_iterations;
+  ba.function_tolerance = options_.growth_ba_function_tolerance;
   // Intrinsics are refined only in global adjustment (a local window would bias them).
   ba.refine_focal_length = ba.refine_principal_point = ba.refine_distortion = false;
   const auto result = BundleAdjust(config, ba, &rec_);
@@ -448,7 +465,7 @@ void Mapper::LocalBundleAdjust(int i) {
   summary_.triangulation_seconds += Seconds(start);
 }
 
-void Mapper::GlobalBundleAdjust() {
+void Mapper::GlobalBundleAdjust(bool final) {
   BundleAdjustmentConfig config;
   for (std::size_t i = 0; i < rec_.images.size(); ++i) {
     if (rec_.images[i].registered) config.variable_images.push_back(static_cast<int>(i));
@@ -457,6 +474,8 @@ void Mapper::GlobalBundleAdjust() {
   config.scale_image = init2_;
   BundleAdjustmentOptions ba = options_.ba;
   ba.max_iterations = options_.global_ba_max_iterations;
+  ba.function_tolerance =
+      final ? options_.final_ba_function_tolerance : options_.growth_ba_function_tolerance;
   const auto result = BundleAdjust(config, ba, &rec_);
   ++summary_.global_ba_runs;
   summary_.global_ba_iterations += result.iterations;
@@ -503,16 +522,17 @@ MapperSummary Mapper::Run() {
     }
   }
   progress_.Finish();
+  if (options_.ignore_two_view_tracks) DropTwoViewPoints();
   for (int round = 0; round < std::max(1, options_.retriangulate_rounds); ++round) {
     auto start = Clock::now();
     Retriangulate();
     summary_.triangulation_seconds += Seconds(start);
-    GlobalBundleAdjust();
+    GlobalBundleAdjust(true);
     start = Clock::now();
     FilterAll();
     summary_.triangulation_seconds += Seconds(start);
   }
-  GlobalBundleAdjust();
+  GlobalBundleAdjust(true);
   for (Track& track : rec_.tracks) {
     if (!track.triangulated) continue;
     double sum = 0.0;
@@ -547,6 +567,12 @@ bool MapperOptions::Check(std::string* why) const {
   if (abs_pose_min_num_inliers < 4) return fail("--pnp-min-inliers must be at least 4");
   if (local_ba_num_images < 1) return fail("--local-ba-images must be at least 1");
   if (!(global_ba_images_ratio > 1.0)) return fail("--global-ba-ratio must be above 1");
+  if (!(growth_ba_function_tolerance > 0.0) || !(growth_ba_function_tolerance < 1.0)) {
+    return fail("--ba-growth-tolerance must lie between 0 and 1");
+  }
+  if (!(final_ba_function_tolerance > 0.0) || !(final_ba_function_tolerance < 1.0)) {
+    return fail("--ba-final-tolerance must lie between 0 and 1");
+  }
   return ba.Check(why);
 }
 

@@ -8,6 +8,12 @@
 #include "tk/core/error.hpp"
 
 namespace tk::sfm {
+namespace {
+
+// Keypoints of one image closer than this are one detection (its orientations).
+constexpr double kSameKeypointPx = 0.5;
+
+}  // namespace
 
 std::size_t Track::NumObservations() const {
   return static_cast<std::size_t>(std::count(in_point.begin(), in_point.end(), 1));
@@ -101,10 +107,10 @@ TrackStats BuildTracks(Reconstruction* reconstruction) {
   std::iota(order.begin(), order.end(), 0);
   std::stable_sort(order.begin(), order.end(),
                    [&](std::size_t x, std::size_t y) { return support[x] > support[y]; });
-  // Union-find whose roots carry the sorted images of their component.
+  // Union-find whose roots carry their component's (image, node) pairs, sorted by image.
   std::vector<int> parent(num_nodes);
   std::iota(parent.begin(), parent.end(), 0);
-  std::vector<std::vector<int>> images_of(num_nodes);
+  std::vector<std::vector<std::pair<int, int>>> members_of(num_nodes);
   std::vector<char> used(num_nodes, 0);
   const auto find = [&](int x) {
     while (parent[static_cast<std::size_t>(x)] != x) {
@@ -113,34 +119,61 @@ TrackStats BuildTracks(Reconstruction* reconstruction) {
     }
     return x;
   };
+  const auto pixel_of = [&](int node) -> const Eigen::Vector2d& {
+    const int image = image_of[static_cast<std::size_t>(node)];
+    return rec.images[static_cast<std::size_t>(image)]
+        .keypoints[static_cast<std::size_t>(node - offset[static_cast<std::size_t>(image)])];
+  };
+  // Two components join when they share no image, or only keypoints at one pixel in the images
+  // they share: one detection described at several orientations (match keeps up to four), whose
+  // descriptors can match different keypoints of a third image. The merged component keeps one
+  // of them per image; the other is left out of the track (`duplicate`).
+  std::vector<char> duplicate(num_nodes, 0);
   for (std::size_t e : order) {
     for (int n : {edges[e].first, edges[e].second}) {
       if (!used[static_cast<std::size_t>(n)]) {
         used[static_cast<std::size_t>(n)] = 1;
-        images_of[static_cast<std::size_t>(n)] = {image_of[static_cast<std::size_t>(n)]};
+        members_of[static_cast<std::size_t>(n)] = {{image_of[static_cast<std::size_t>(n)], n}};
       }
     }
     int a = find(edges[e].first), b = find(edges[e].second);
     if (a == b) continue;
-    auto& ia = images_of[static_cast<std::size_t>(a)];
-    auto& ib = images_of[static_cast<std::size_t>(b)];
-    std::vector<int> merged;
-    merged.reserve(ia.size() + ib.size());
-    std::set_union(ia.begin(), ia.end(), ib.begin(), ib.end(), std::back_inserter(merged));
-    if (merged.size() != ia.size() + ib.size()) {
+    const auto& ma = members_of[static_cast<std::size_t>(a)];
+    const auto& mb = members_of[static_cast<std::size_t>(b)];
+    std::vector<std::pair<int, int>> merged;
+    std::vector<int> dropped;
+    merged.reserve(ma.size() + mb.size());
+    bool conflict = false;
+    for (std::size_t i = 0, j = 0; i < ma.size() || j < mb.size();) {
+      if (j == mb.size() || (i < ma.size() && ma[i].first < mb[j].first)) {
+        merged.push_back(ma[i++]);
+      } else if (i == ma.size() || mb[j].first < ma[i].first) {
+        merged.push_back(mb[j++]);
+      } else {
+        if ((pixel_of(ma[i].second) - pixel_of(mb[j].second)).norm() > kSameKeypointPx) {
+          conflict = true;
+          break;
+        }
+        merged.push_back(ma[i++]);
+        dropped.push_back(mb[j++].second);
+      }
+    }
+    if (conflict) {
       ++stats.num_conflicting_matches;  // both hold a keypoint of the same image
       continue;
     }
+    for (int n : dropped) duplicate[static_cast<std::size_t>(n)] = 1;
+    stats.num_same_pixel_keypoints_joined += dropped.size();
     if (a > b) std::swap(a, b);
     parent[static_cast<std::size_t>(b)] = a;
-    images_of[static_cast<std::size_t>(a)] = std::move(merged);
-    images_of[static_cast<std::size_t>(b)].clear();
+    members_of[static_cast<std::size_t>(a)] = std::move(merged);
+    members_of[static_cast<std::size_t>(b)].clear();
   }
   rec.tracks.clear();
   for (SfmImage& image : rec.images) image.track_of_keypoint.assign(image.keypoints.size(), -1);
   std::vector<int> track_of_root(num_nodes, -1);
   for (std::size_t n = 0; n < num_nodes; ++n) {
-    if (!used[n]) continue;
+    if (!used[n] || duplicate[n]) continue;
     const int root = find(static_cast<int>(n));
     int& t = track_of_root[static_cast<std::size_t>(root)];
     if (t < 0) {

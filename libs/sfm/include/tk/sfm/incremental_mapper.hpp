@@ -49,6 +49,15 @@ struct MapperOptions {
   int global_ba_min_new_images = 5;    // ... or by this many images
   int local_ba_max_iterations = 25;
   int global_ba_max_iterations = 50;
+  // Bundle adjustment stops once an iteration changes the cost by less than this fraction: the
+  // local and global adjustments while the model grows at the first (the next registration needs
+  // a good model, not a converged one), the global ones after the last registration at the
+  // second; ba.function_tolerance is not used. Chosen on two 12-image synthetic faces and a
+  // 60-image synthetic capture: against 1e-6 for both, the mapper's time fell by 35-45 % and the
+  // camera centres moved by under 0.2 % of their error; a final 1e-4 cost 6 % of centre error
+  // on one face.
+  double growth_ba_function_tolerance = 1e-3;
+  double final_ba_function_tolerance = 1e-5;
   int retriangulate_rounds = 2;        // final rounds of retriangulation + global BA
   BundleAdjustmentOptions ba;
   std::uint64_t seed = 1;
@@ -78,6 +87,7 @@ struct MapperSummary {
   double triangulation_seconds = 0.0;  // triangulation, filtering, retriangulation
   std::size_t num_filtered_observations = 0;
   std::size_t num_retriangulated = 0;
+  std::size_t num_two_view_points_dropped = 0;  // the initial pair's, at the end (ignore_two_view_tracks)
   std::vector<std::string> warnings;
 };
 

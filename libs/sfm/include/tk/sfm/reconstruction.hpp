@@ -79,6 +79,9 @@ struct TrackStats {
   std::size_t num_matches = 0;
   std::size_t num_unsupported_matches = 0;  // confirmed by no third image
   std::size_t num_conflicting_matches = 0;  // refused: would join two keypoints of one image
+  // Joined although they held a keypoint of the same image, at the same pixel (one detection at
+  // several orientations): the track keeps one of the two keypoints.
+  std::size_t num_same_pixel_keypoints_joined = 0;
 };
 
 // Consistent union-find over the verified matches of `reconstruction.pairs` (see above); fills
