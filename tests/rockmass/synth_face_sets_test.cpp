@@ -336,6 +336,9 @@ TEST(SynthFaceSets, ScannedCloudFindsTheTrueSetsAndTheMeshPathsSets) {
 // 10.3 / 11.6 / 6.7 %, mesh path 10.6 / 11.8 / 7.9 %) and 39.9 % for the fresh fracture (mesh
 // 54.1 %): 43 % of the cloud's area stays in patches below the minimum area, mostly the rims of
 // the joint surfaces, where the PCA neighbourhood reaches across the edge and tilts the normals.
+// With `--rim-rings 2` (set means from the grown parts) 10.1 / 12.0 / 5.7 %: 80/340 is 2.2 points
+// below the mesh path, and the rims creep ~2 points onto the fracture and the crease chamfers
+// next to 70/030 (docs/structplanes.md "Point clouds", all six scans).
 TEST(SynthFaceSets, DISABLED_ScannedCloudSharesMatchTheTruthAndTheMeshPath) {
   const auto& s = DefaultScene();
   const auto& r = ScannedFace();
@@ -350,11 +353,12 @@ TEST(SynthFaceSets, DISABLED_ScannedCloudSharesMatchTheTruthAndTheMeshPath) {
   }
 }
 
-// Every true set on scans of the same face with other noise seeds, within the bar. Disabled: the
-// 80/340 set (20 deg from the fresh fracture) merges into the fracture on the scans of seeds 3, 7
-// and 11 (found 0.5-1.2 deg off on 1, 2 and 5, the scan the tests above use); with
-// `--rim-rings 1` on all but seed 2 (docs/structplanes.md "Point clouds").
-TEST(SynthFaceSets, DISABLED_ScannedCloudFindsTheTrueSetsOnEveryScan) {
+// Every true set on scans of the same face with other noise seeds, within the bar. The 80/340 set
+// (20 deg from the fresh fracture, inside its noise cone and only a shoulder of its density) is
+// seeded by the clustering's tight-cap seed (sphere_clustering.cpp TightSeed); without it, it
+// merged into the fracture on seeds 3, 7 and 11. Measured 0.5-2.6 deg from the truth (2.58 on
+// seed 3; docs/structplanes.md "Point clouds").
+TEST(SynthFaceSets, ScannedCloudFindsTheTrueSetsOnEveryScan) {
   const auto& s = DefaultScene();
   for (const std::uint64_t seed : {1, 2, 3, 5, 7, 11}) {
     double sampled_area = 0;

@@ -1,5 +1,6 @@
 #include "tk/rockmass/discontinuity_sets.hpp"
 
+#include <Eigen/Eigenvalues>
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
@@ -44,6 +45,7 @@ StructPlanesResult AnalyseElements(std::size_t nf, const MeshMeasures& measures,
   std::vector<Eigen::Vector3d> poles;
   std::vector<double> weights;
   std::vector<std::size_t> element_patch_count;
+  std::vector<double> grown_weights;  // patches: area without the rims (planar_patches.hpp)
   if (options.elements == PlaneElements::kPatches) {
     const PlanarPatches patches = grow();
     face_element = patches.face_patch;
@@ -52,6 +54,7 @@ StructPlanesResult AnalyseElements(std::size_t nf, const MeshMeasures& measures,
       if (n.dot(out) < 0) n = -n;
       poles.push_back(frame.enu_from_model * n);
       weights.push_back(p.area_m2);
+      grown_weights.push_back(p.grown_area_m2);
     }
     r.patches = patches.patches.size();
     r.small_patch_area_share = patches.small_patch_area_m2 / measures.total_area;
@@ -112,10 +115,24 @@ StructPlanesResult AnalyseElements(std::size_t nf, const MeshMeasures& measures,
     const auto& c = clustering.clusters[s];
     set.id = static_cast<int>(s);
     set.patches = set_patches[s];
-    set.mean = geometry::OrientationFromNormal(c.mean_axis);
+    Eigen::Vector3d mean_axis = c.mean_axis;
+    if (options.elements == PlaneElements::kPatches && options.patches.rim_rings > 0) {
+      // The rims joined by their position, not their normal: they weigh in the clustering and
+      // the share, but the mean is the axial mean of the member patches by their grown areas.
+      Eigen::Matrix3d t = Eigen::Matrix3d::Zero();
+      for (std::size_t i = 0; i < poles.size(); ++i) {
+        if (clustering.label[i] != static_cast<int>(s) || !(poles[i].norm() > 0)) continue;
+        const Eigen::Vector3d a = poles[i].normalized();
+        t += grown_weights[i] * a * a.transpose();
+      }
+      Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> solver(t);
+      mean_axis = solver.eigenvectors().col(2);
+      if (mean_axis.z() < 0) mean_axis = -mean_axis;
+    }
+    set.mean = geometry::OrientationFromNormal(mean_axis);
     set.fisher_k = c.fisher_k;
     const Eigen::Vector3d out_enu = (frame.enu_from_model * out).normalized();
-    set.face_angle_deg = std::acos(std::min(1.0, std::abs(c.mean_axis.normalized().dot(out_enu)))) * 180.0 / M_PI;
+    set.face_angle_deg = std::acos(std::min(1.0, std::abs(mean_axis.normalized().dot(out_enu)))) * 180.0 / M_PI;
     set.face_parallel = set.face_angle_deg < kFaceParallelDeg;
     set.cone63_deg = c.cone63_deg;
     set.rms_angle_deg = c.rms_angle_deg;

@@ -146,6 +146,7 @@ PlanarPatches GrowPlanarPatches(const std::vector<std::vector<int>>& neighbours,
     }
     patch.normal = weighted_normal.normalized();
     patch.centroid = weighted_centroid / patch.area_m2;
+    patch.grown_area_m2 = patch.area_m2;
     for (int f : patch.faces) out.face_patch[f] = static_cast<int>(out.patches.size());
     out.patches.push_back(std::move(patch));
   }

@@ -145,6 +145,37 @@ bool UncoveredSeed(const Members& m, const std::vector<Eigen::Vector3d>& means, 
   return best_mass >= min_weight;
 }
 
+// The densest cap of half a bandwidth (`cap_cos`) among the vectors farther than the merge angle
+// (`merge_cos`) from every mean, when it holds at least `min_weight`. A tight set beside a broad
+// one (on a scanned face a joint set 20 deg from the rough fresh fracture) lies inside the broad
+// one's noise cone, so UncoveredSeed misses it, and is only a shoulder of the density at either
+// bandwidth, so no peak seeds it.
+bool TightSeed(const Members& m, const std::vector<Eigen::Vector3d>& means, double merge_cos,
+               double cap_cos, double min_weight, Eigen::Vector3d* seed) {
+  constexpr std::size_t kMaxCandidates = 500;
+  std::vector<std::size_t> outside;
+  for (std::size_t i = 0; i < m.axes.size(); ++i) {
+    double best = -1;
+    for (const auto& c : means) best = std::max(best, AxialCos(m.axes[i], c));
+    if (best < merge_cos) outside.push_back(i);
+  }
+  if (outside.empty()) return false;
+  const std::size_t stride = std::max<std::size_t>(1, outside.size() / kMaxCandidates);
+  double best_mass = -1;
+  for (std::size_t k = 0; k < outside.size(); k += stride) {
+    const auto& candidate = m.axes[outside[k]];
+    double mass = 0;
+    for (std::size_t j : outside) {
+      if (AxialCos(candidate, m.axes[j]) >= cap_cos) mass += m.weights[j];
+    }
+    if (mass > best_mass) {
+      best_mass = mass;
+      *seed = Upward(candidate);
+    }
+  }
+  return best_mass >= min_weight;
+}
+
 // Gaussian kernel density of the members (both signs) on a Fibonacci grid over the sphere.
 class SphereDensity {
  public:
@@ -194,6 +225,7 @@ std::vector<Eigen::Vector3d> Iterate(const Members& m, const SphereClusterOption
   const double noise_cos = -1.0;
   const double total_weight = std::accumulate(m.weights.begin(), m.weights.end(), 0.0);
   label->assign(m.axes.size(), -2);
+  bool tight_seeded = false;
   for (*iterations = 0; *iterations < o.max_iterations; ++*iterations) {
     bool changed = Assign(m, means, noise_cos, label);
     std::vector<Eigen::Vector3d> next;
@@ -236,6 +268,15 @@ std::vector<Eigen::Vector3d> Iterate(const Members& m, const SphereClusterOption
         if (UncoveredSeed(m, next, std::cos(o.noise_angle_deg * kDeg),
                           std::cos(o.merge_angle_deg * kDeg), o.min_cluster_share * total_weight,
                           &seed)) {
+          next.push_back(seed);
+          means = std::move(next);
+          continue;
+        }
+        // Once per run: a seed that the iterations merge back is not offered again.
+        if (!tight_seeded && TightSeed(m, next, std::cos(o.merge_angle_deg * kDeg),
+                                       std::cos(0.5 * o.bandwidth_deg * kDeg),
+                                       o.min_cluster_share * total_weight, &seed)) {
+          tight_seeded = true;
           next.push_back(seed);
           means = std::move(next);
           continue;

@@ -22,6 +22,9 @@ struct PlanarPatchOptions {
   // on (within max_distance_m of its plane through their neighbour in it, whatever their normal),
   // ring by ring, this many rings (0 = none). A cloud's PCA normals tilt within a neighbourhood
   // radius of every edge, so its rims fail the angle test though their points lie on the plane.
+  // The rims count in the patch's area (and so in its set's share and clustering weight); the
+  // patch normal and its set's mean orientation come from the grown parts only
+  // (grown_area_m2).
   int rim_rings = 0;
   bool Check(std::string* why) const;
 };
@@ -30,6 +33,7 @@ struct PlanarPatch {
   Eigen::Vector3d normal = Eigen::Vector3d::UnitZ();  // area-weighted, unit (winding sign)
   Eigen::Vector3d centroid = Eigen::Vector3d::Zero();
   double area_m2 = 0;
+  double grown_area_m2 = 0;  // of the grown part (area_m2 less the rims that joined)
   std::vector<int> faces;
 };
 
