@@ -30,7 +30,7 @@ int main(int argc, char** argv) {
                                      "database are relative to their folder)")
 ;
     cli.add_option("-o,--output", output, "COLMAP database to write (replaced atomically)");
-    std::string inspect, truth, ratio_on = "angle", select = "strongest";
+    std::string inspect, truth, ratio_on = "angle", select = "largest-scale";
     double truth_px = 2.0;
     cli.add_option("--inspect", inspect,
                    "Print a JSON summary (images, keypoints, inliers per pair) of any COLMAP "
@@ -40,7 +40,14 @@ int main(int argc, char** argv) {
                    "directory (true cameras + mesh): the share within --truth-px of the truth");
     cli.add_option("--truth-px", truth_px, "With --truth: tolerance [px]")->capture_default_str();
     cli.add_option("--max-features", o.features.max_features,
-                   "SIFT detections kept per image (COLMAP's default; with --max-orientations 0 keypoints)")
+                   "SIFT detections kept per image (with --max-orientations 0: keypoints)")
+        ->capture_default_str();
+    cli.add_option("--weak-budget", o.features.weak_budget,
+                   "Detections weaker than --strong-contrast are kept only while the image has "
+                   "fewer than this many in all (--max-features for one budget)")
+        ->capture_default_str();
+    cli.add_option("--strong-contrast", o.features.strong_contrast_threshold,
+                   "The contrast above which a detection counts as strong (see --weak-budget)")
         ->capture_default_str();
     cli.add_option("--select", select,
                    "Which detections --max-features keeps: strongest (DoG response) or "

@@ -81,7 +81,8 @@ bool StrongerKeypoint(const cv::KeyPoint& ka, const cv::KeyPoint& kb) {
 
 // The budget over detections: OpenCV gives a detection with several orientations as copies
 // that differ in the angle only. Groups them, keeps max_features detections (the strongest, or
-// the largest scales first), each with at most max_orientations angles (0: every one, and the
+// the largest scales first), of which the weak ones (below strong_contrast_threshold) only up to
+// a total of weak_budget, each with at most max_orientations angles (0: every one, and the
 // budget then counts keypoints), in a fixed order.
 std::vector<cv::KeyPoint> SelectDetections(std::vector<cv::KeyPoint> all, const FeatureOptions& o) {
   const bool by_scale = o.selection == KeypointSelection::kScale;
@@ -93,23 +94,47 @@ std::vector<cv::KeyPoint> SelectDetections(std::vector<cv::KeyPoint> all, const 
     if (a.octave != b.octave) return a.octave < b.octave;
     return a.angle < b.angle;
   });
-  std::vector<cv::KeyPoint> out;
-  int detections = 0;
+  // Groups of one detection's orientations: [begin, end).
+  std::vector<std::pair<std::size_t, std::size_t>> groups;
   for (std::size_t i = 0; i < all.size();) {
     std::size_t j = i + 1;
     while (j < all.size() && all[j].pt == all[i].pt && all[j].size == all[i].size &&
            all[j].octave == all[i].octave && all[j].response == all[i].response) {
       ++j;
     }
-    if (o.max_orientations == 0) {
-      for (std::size_t k = i; k < j && static_cast<int>(out.size()) < o.max_features; ++k) out.push_back(all[k]);
-      if (static_cast<int>(out.size()) >= o.max_features) break;
-    } else {
-      if (detections >= o.max_features) break;
-      ++detections;
-      for (std::size_t k = i; k < j && static_cast<int>(k - i) < o.max_orientations; ++k) out.push_back(all[k]);
-    }
+    groups.emplace_back(i, j);
     i = j;
+  }
+  // cv::SIFT keeps a detection when |DoG| x octave layers reaches its contrast threshold, and
+  // reports |DoG| as the response.
+  const auto strong = [&](const cv::KeyPoint& k) {
+    return k.response * static_cast<float>(o.octave_layers) >= o.strong_contrast_threshold;
+  };
+  const auto units = [&](const std::pair<std::size_t, std::size_t>& g) {
+    return o.max_orientations == 0 ? static_cast<long>(g.second - g.first) : 1L;
+  };
+  long strong_units = 0;
+  for (const auto& g : groups) {
+    if (strong(all[g.first])) strong_units += units(g);
+  }
+  const long budget = o.max_features;
+  const long strong_slots = std::min(strong_units, budget);
+  const long weak_slots = std::max(0L, std::min<long>(o.weak_budget, budget) - strong_slots);
+  long strong_kept = 0, weak_kept = 0;
+  std::vector<cv::KeyPoint> out;
+  for (const auto& g : groups) {
+    const bool is_strong = strong(all[g.first]);
+    long& kept = is_strong ? strong_kept : weak_kept;
+    const long slots = is_strong ? strong_slots : weak_slots;
+    if (o.max_orientations == 0) {
+      for (std::size_t k = g.first; k < g.second && kept < slots; ++k, ++kept) out.push_back(all[k]);
+    } else if (kept < slots) {
+      ++kept;
+      for (std::size_t k = g.first; k < g.second && static_cast<int>(k - g.first) < o.max_orientations; ++k) {
+        out.push_back(all[k]);
+      }
+    }
+    if (strong_kept >= strong_slots && weak_kept >= weak_slots) break;
   }
   return out;
 }
@@ -796,6 +821,8 @@ bool MatchRunOptions::Check(std::string* why) const {
     return false;
   };
   if (features.max_features < 1) return fail("--max-features must be >= 1");
+  if (features.weak_budget < 0) return fail("--weak-budget must be >= 0");
+  if (!(features.strong_contrast_threshold >= 0)) return fail("--strong-contrast must be >= 0");
   if (features.octave_layers < 1) return fail("--octave-layers must be >= 1");
   if (!(features.contrast_threshold > 0)) return fail("--contrast-threshold must be > 0");
   if (!(features.edge_threshold > 0)) return fail("--edge-threshold must be > 0");

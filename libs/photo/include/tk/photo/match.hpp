@@ -2,7 +2,8 @@
 // test and RANSAC geometric verification ([face-blasting] §2.4.1-2.4.3, Table 2), written as a COLMAP
 // 3.8 database (tk/io/colmap_database.hpp) so `colmap mapper` reconstructs from it.
 //
-// - Features: cv::SIFT (Lowe 2004), the strongest max_features by response; descriptors stored
+// - Features: cv::SIFT (Lowe 2004), max_features detections (the largest scales first, or the
+//   strongest responses), each at up to max_orientations orientations; descriptors stored
 //   as COLMAP stores them (uint8, unit norm x 512): RootSIFT by default (L1-normalise, square
 //   root, x 512; COLMAP's L1_ROOT), plain SIFT optional. Keypoints in COLMAP's pixel convention
 //   (OpenCV's + 0.5), after removing OpenCV 4.6 SIFT's +0.25 px bias (its 2x upsampled first
@@ -52,15 +53,23 @@ enum class PairMode { kExhaustive, kSequential, kList };
 enum class KeypointSelection { kResponse, kScale };
 
 struct FeatureOptions {
-  int max_features = 8192;        // COLMAP's SiftExtraction.max_num_features
+  // The budget in two tiers (docs/match.md "How the defaults were chosen"): up to max_features
+  // detections, of which those weaker than strong_contrast_threshold only while the total stays
+  // within weak_budget. COLMAP's 8192 keeps whole octaves, 12-15 k keypoints on a 1.4 Mpx
+  // photograph, so 8192 detections verified 0.41 of its inliers there; 16384 of any strength
+  // cost 3.4 times the time on 1600 px faces, where weak features filled the budget; 16384
+  // strong ones only lost small images the weak features their initial pair needs.
+  int max_features = 16384;
+  double strong_contrast_threshold = 0.01;
+  int weak_budget = 8192;
   int octave_layers = 3;          // cv::SIFT nOctaveLayers
   // cv::SIFT's contrast threshold (OpenCV's default 0.04; 0.02 equals COLMAP's VLFeat
-  // peak_threshold 0.02 / 3): 0.004 keeps more weak features, which on the bench images add
-  // verified inliers that stay correct, on wide-baseline pairs too (docs/match.md "Benchmark").
+  // peak_threshold 0.02 / 3): 0.004 keeps weak features, which on small images add verified
+  // inliers that stay correct (docs/match.md "Benchmark").
   double contrast_threshold = 0.004;
   double edge_threshold = 10.0;   // cv::SIFT, Lowe's r
   double sigma = 1.6;
-  KeypointSelection selection = KeypointSelection::kResponse;
+  KeypointSelection selection = KeypointSelection::kScale;
   // 0: the budget counts keypoints, each orientation OpenCV assigns is one; N > 0: the budget
   // counts detections (locations and scales), each described at up to N orientations (COLMAP's
   // max_num_orientations is 2). OpenCV gives one orientation per histogram peak within 80 % of
