@@ -208,7 +208,8 @@ TEST_F(MatchTool, BudgetCountsDetectionsWithTheirOrientations) {
     for (const auto& k : db.ReadKeypoints(1)) ++orientations[{k.x, k.y, std::lround(1000.0 * k.ComputeScale())}];
     return orientations;
   };
-  const auto all = run("all.db", {"--max-features", "1000000", "--max-orientations", "16"});
+  const auto all = run("all.db", {"--max-features", "1000000", "--weak-budget", "1000000",
+                                  "--max-orientations", "16"});
   constexpr int kBudget = 300;
   ASSERT_GT(all.size(), 2u * kBudget);
   int with_several = 0;
@@ -241,6 +242,40 @@ TEST_F(MatchTool, BudgetCountsDetectionsWithTheirOrientations) {
   int total = 0;
   for (const auto& [d, n] : keypoints) total += n;
   EXPECT_EQ(total, kBudget);
+}
+
+// The two tiers: detections weaker than --strong-contrast are kept only while the image's total
+// stays within --weak-budget; the strong ones all (within --max-features).
+TEST_F(MatchTool, WeakDetectionsFillOnlyTheWeakBudget) {
+  TempDir dir;
+  const auto run = [&](const std::string& name, std::vector<std::string> extra) {
+    // The test images' texture is crisp: at 0.01 every detection is strong, at 0.03 not.
+    std::vector<std::string> args = {Images().string(), "-o", (dir / name).string(), "-q",
+                                     "--max-features", "1000000", "--strong-contrast", "0.03"};
+    args.insert(args.end(), extra.begin(), extra.end());
+    const auto res = RunTool("match", args);
+    EXPECT_EQ(res.exit_code, 0) << res.err;
+    tk::io::ColmapDatabase db(dir / name, tk::io::ColmapDatabaseMode::kReadOnly);
+    std::set<std::pair<float, float>> at;
+    for (const auto& k : db.ReadKeypoints(1)) at.insert({k.x, k.y});
+    return at;
+  };
+  const auto all = run("all.db", {"--weak-budget", "1000000"});
+  const auto strong = run("strong.db", {"--weak-budget", "0"});
+  // The strong tier is what a detector at that threshold finds (cv::SIFT's candidates below
+  // half its threshold are not even interpolated, so a few may differ).
+  const auto at_strong_threshold = run("threshold.db", {"--contrast-threshold", "0.03", "--weak-budget", "0"});
+  ASSERT_GT(all.size(), strong.size() + 200) << "too few weak detections: the test proves nothing";
+  EXPECT_NEAR(static_cast<double>(strong.size()), static_cast<double>(at_strong_threshold.size()),
+              0.02 * static_cast<double>(strong.size()));
+  for (const auto& p : strong) EXPECT_TRUE(all.count(p));
+  // A weak budget of the strong count + 100 adds 100 weak detections' locations at most, and
+  // keeps every strong one.
+  const int budget = static_cast<int>(strong.size()) + 100;
+  const auto tiered = run("tiered.db", {"--weak-budget", std::to_string(budget)});
+  EXPECT_GT(tiered.size(), strong.size());
+  EXPECT_LE(tiered.size(), static_cast<std::size_t>(budget));
+  for (const auto& p : strong) EXPECT_TRUE(tiered.count(p));
 }
 
 TEST_F(MatchTool, SequentialAndListPairs) {
