@@ -52,12 +52,13 @@ struct MapperOptions {
   // Bundle adjustment stops once an iteration changes the cost by less than this fraction: the
   // local and global adjustments while the model grows at the first (the next registration needs
   // a good model, not a converged one), the global ones after the last registration at the
-  // second; ba.function_tolerance is not used. Chosen on two 12-image synthetic faces and a
-  // 60-image synthetic capture: against 1e-6 for both, the mapper's time fell by 35-45 % and the
-  // camera centres moved by under 0.2 % of their error; a final 1e-4 cost 6 % of centre error
-  // on one face.
+  // second; ba.function_tolerance is not used. The growth tolerance was chosen on two 12-image
+  // synthetic faces and a 60-image synthetic capture (1e-3 against 1e-6: the mapper's time down
+  // by a third to a half, the camera centres within 0.2 % of their error) and held on a third
+  // face. A final 1e-5 saved another 0.4 s on the faces but left a held-out face's centres 33 %
+  // worse (a near-planar face seen straight on converges slowly along its focal-distance valley).
   double growth_ba_function_tolerance = 1e-3;
-  double final_ba_function_tolerance = 1e-5;
+  double final_ba_function_tolerance = 1e-6;
   int retriangulate_rounds = 2;        // final rounds of retriangulation + global BA
   BundleAdjustmentOptions ba;
   std::uint64_t seed = 1;
