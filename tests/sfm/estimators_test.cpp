@@ -236,16 +236,27 @@ TEST(BundleAdjust, RefinesFocalLengthAndDistortion) {
   EXPECT_LT(summary.final_rms_px, 0.5);  // the 0.3 px noise, times sqrt(2) at most
 }
 
-TEST(BuildTracks, JoinsChainsAndSplitsWhereAWrongMatchConflicts) {
+// Three images of one camera with the keypoints `keypoints_of(i)` each.
+template <typename KeypointsOf>
+tk::sfm::Reconstruction ThreeImages(KeypointsOf keypoints_of) {
   tk::sfm::Reconstruction rec;
   rec.cameras[1] = tk::geometry::Camera::Create(tk::geometry::CameraModel::kPinhole, 100, 200, 200);
   for (int i = 0; i < 3; ++i) {
     tk::sfm::SfmImage image;
     image.name = "i" + std::to_string(i);
     image.camera_id = 1;
-    for (int k = 0; k < 5; ++k) image.keypoints.emplace_back(10 + 20 * k, 10 + 5 * i);
+    image.keypoints = keypoints_of(i);
     rec.images.push_back(image);
   }
+  return rec;
+}
+
+TEST(BuildTracks, JoinsChainsAndSplitsWhereAWrongMatchConflicts) {
+  auto rec = ThreeImages([](int i) {
+    std::vector<Eigen::Vector2d> keypoints;
+    for (int k = 0; k < 5; ++k) keypoints.emplace_back(10 + 20 * k, 10 + 5 * i);
+    return keypoints;
+  });
   // Two true tracks over images 0-1-2 (keypoints 0 and 1, every pair matched), a two-view track
   // (keypoint 3 of images 0 and 1), and a wrong match 0:0 - 1:1 that would chain the two true
   // tracks into one holding two keypoints of image 0 (and of 1 and 2).
@@ -274,15 +285,7 @@ TEST(BuildTracks, JoinsChainsAndSplitsWhereAWrongMatchConflicts) {
 // keypoint matched the first orientation, image 2's the second, and images 0 and 2 are matched
 // too: one track of the three images, not two tracks that conflict in image 1.
 TEST(BuildTracks, JoinsTheOrientationsOfOneDetection) {
-  tk::sfm::Reconstruction rec;
-  rec.cameras[1] = tk::geometry::Camera::Create(tk::geometry::CameraModel::kPinhole, 100, 200, 200);
-  for (int i = 0; i < 3; ++i) {
-    tk::sfm::SfmImage image;
-    image.name = "i" + std::to_string(i);
-    image.camera_id = 1;
-    image.keypoints = {{10, 10}, {10, 10}, {50, 10}};
-    rec.images.push_back(image);
-  }
+  auto rec = ThreeImages([](int) { return std::vector<Eigen::Vector2d>{{10, 10}, {10, 10}, {50, 10}}; });
   rec.pairs.push_back({0, 1, {{0, 0}}});
   rec.pairs.push_back({1, 2, {{1, 0}}});
   rec.pairs.push_back({0, 2, {{0, 0}}});

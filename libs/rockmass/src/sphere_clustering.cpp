@@ -112,54 +112,22 @@ double RmsAngle(const Members& m, const std::vector<int>& label, int c,
   return w > 0 ? std::sqrt(sum / w) : 0.0;
 }
 
-// The densest direction among the vectors farther than `noise_cos` from every mean, when they hold
-// at least `min_weight`; used by ISODATA to open a cluster for a set that no seed reached (a set
-// absorbed by a large neighbour keeps that neighbour's spread below the split threshold).
-bool UncoveredSeed(const Members& m, const std::vector<Eigen::Vector3d>& means, double noise_cos,
-                   double merge_cos, double min_weight, Eigen::Vector3d* seed) {
+// Among the members whose axial cosine to every mean is below `outside_cos`: the weight of the
+// densest cap of `cap_cos` around one of them (up to 500 candidates), its axis in `seed`, and
+// the weight of all of them in `outside_weight`; -1 when none lies outside.
+double DensestCapOutside(const Members& m, const std::vector<Eigen::Vector3d>& means, double outside_cos,
+                         double cap_cos, Eigen::Vector3d* seed, double* outside_weight) {
   constexpr std::size_t kMaxCandidates = 500;
   std::vector<std::size_t> outside;
-  double outside_weight = 0;
+  *outside_weight = 0;
   for (std::size_t i = 0; i < m.axes.size(); ++i) {
     double best = -1;
     for (const auto& c : means) best = std::max(best, AxialCos(m.axes[i], c));
-    if (best < noise_cos) {
+    if (best < outside_cos) {
       outside.push_back(i);
-      outside_weight += m.weights[i];
+      *outside_weight += m.weights[i];
     }
   }
-  if (outside.empty() || outside_weight < min_weight) return false;
-  const std::size_t stride = std::max<std::size_t>(1, outside.size() / kMaxCandidates);
-  double best_mass = -1;
-  for (std::size_t k = 0; k < outside.size(); k += stride) {
-    const auto& candidate = m.axes[outside[k]];
-    double mass = 0;
-    for (std::size_t j : outside) {
-      if (AxialCos(candidate, m.axes[j]) >= merge_cos) mass += m.weights[j];
-    }
-    if (mass > best_mass) {
-      best_mass = mass;
-      *seed = Upward(candidate);
-    }
-  }
-  return best_mass >= min_weight;
-}
-
-// The densest cap of half a bandwidth (`cap_cos`) among the vectors farther than the merge angle
-// (`merge_cos`) from every mean, when it holds at least `min_weight`. A tight set beside a broad
-// one (on a scanned face a joint set 20 deg from the rough fresh fracture) lies inside the broad
-// one's noise cone, so UncoveredSeed misses it, and is only a shoulder of the density at either
-// bandwidth, so no peak seeds it.
-bool TightSeed(const Members& m, const std::vector<Eigen::Vector3d>& means, double merge_cos,
-               double cap_cos, double min_weight, Eigen::Vector3d* seed) {
-  constexpr std::size_t kMaxCandidates = 500;
-  std::vector<std::size_t> outside;
-  for (std::size_t i = 0; i < m.axes.size(); ++i) {
-    double best = -1;
-    for (const auto& c : means) best = std::max(best, AxialCos(m.axes[i], c));
-    if (best < merge_cos) outside.push_back(i);
-  }
-  if (outside.empty()) return false;
   const std::size_t stride = std::max<std::size_t>(1, outside.size() / kMaxCandidates);
   double best_mass = -1;
   for (std::size_t k = 0; k < outside.size(); k += stride) {
@@ -173,7 +141,35 @@ bool TightSeed(const Members& m, const std::vector<Eigen::Vector3d>& means, doub
       *seed = Upward(candidate);
     }
   }
-  return best_mass >= min_weight;
+  return best_mass;
+}
+
+// The densest direction among the vectors farther than `noise_cos` from every mean, when they hold
+// at least `min_weight`; used by ISODATA to open a cluster for a set that no seed reached (a set
+// absorbed by a large neighbour keeps that neighbour's spread below the split threshold).
+bool UncoveredSeed(const Members& m, const std::vector<Eigen::Vector3d>& means, double noise_cos,
+                   double merge_cos, double min_weight, Eigen::Vector3d* seed) {
+  double outside_weight = 0;
+  Eigen::Vector3d candidate;
+  const double mass = DensestCapOutside(m, means, noise_cos, merge_cos, &candidate, &outside_weight);
+  if (mass < 0 || outside_weight < min_weight || mass < min_weight) return false;
+  *seed = candidate;
+  return true;
+}
+
+// The densest cap of half a bandwidth (`cap_cos`) among the vectors farther than the merge angle
+// (`merge_cos`) from every mean, when it holds at least `min_weight`. A tight set beside a broad
+// one (on a scanned face a joint set 20 deg from the rough fresh fracture) lies inside the broad
+// one's noise cone, so UncoveredSeed misses it, and is only a shoulder of the density at either
+// bandwidth, so no peak seeds it.
+bool TightSeed(const Members& m, const std::vector<Eigen::Vector3d>& means, double merge_cos,
+               double cap_cos, double min_weight, Eigen::Vector3d* seed) {
+  double outside_weight = 0;
+  Eigen::Vector3d candidate;
+  const double mass = DensestCapOutside(m, means, merge_cos, cap_cos, &candidate, &outside_weight);
+  if (mass < 0 || mass < min_weight) return false;
+  *seed = candidate;
+  return true;
 }
 
 // Gaussian kernel density of the members (both signs) on a Fibonacci grid over the sphere.
