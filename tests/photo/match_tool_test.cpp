@@ -388,6 +388,13 @@ TEST_F(MatchTool, BadInputs) {
   res = RunTool("match", {Images().string(), "-o", (dir / "db.db").string(), "--max-orientations", "-1"});
   EXPECT_EQ(res.exit_code, 2);
   EXPECT_NE(res.err.find("--max-orientations must be >= 0"), std::string::npos) << res.err;
+  res = RunTool("match", {Images().string(), "-o", (dir / "db.db").string(), "--weak-budget", "-1"});
+  EXPECT_EQ(res.exit_code, 2);
+  EXPECT_NE(res.err.find("--weak-budget must be >= 0"), std::string::npos) << res.err;
+  res = RunTool("match", {Images().string(), "-o", (dir / "db.db").string(), "--strong-contrast", "-0.1"});
+  EXPECT_EQ(res.exit_code, 2);
+  EXPECT_NE(res.err.find("--strong-contrast must be >= 0"), std::string::npos) << res.err;
+  EXPECT_FALSE(std::filesystem::exists(dir / "db.db"));
   res = RunTool("match", {Images().string(), "-o", (dir / "db.db").string(), "--select", "biggest"});
   EXPECT_EQ(res.exit_code, 2);
   EXPECT_FALSE(std::filesystem::exists(dir / "db.db"));

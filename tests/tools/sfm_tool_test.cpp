@@ -155,6 +155,13 @@ TEST_F(SfmTool, BadInputsExitWithAClearError) {
   EXPECT_EQ(r.exit_code, 2) << r.err;
   r = RunTool("sfm", {(dir_ / "db.db").string(), "-o", (dir_ / "out").string(), "--scale-bar", "1,2,3"});
   EXPECT_EQ(r.exit_code, 2) << r.err;  // a scale bar needs detections
+  for (const std::string option : {"--ba-growth-tolerance", "--ba-final-tolerance"}) {
+    for (const std::string value : {"0", "1.5"}) {
+      r = RunTool("sfm", {(dir_ / "db.db").string(), "-o", (dir_ / "out").string(), option, value});
+      EXPECT_EQ(r.exit_code, 2) << option << " " << value << ": " << r.err;
+      EXPECT_NE(r.err.find(option), std::string::npos) << r.err;
+    }
+  }
   // Markers from a CSV or from the pixels, not both.
   r = RunTool("sfm", {(dir_ / "db.db").string(), "-o", (dir_ / "out").string(), "--detections",
                       (dir_ / "markers.csv").string(), "--detect-markers", "DICT_4X4_50",
