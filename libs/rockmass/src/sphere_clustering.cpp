@@ -112,24 +112,29 @@ double RmsAngle(const Members& m, const std::vector<int>& label, int c,
   return w > 0 ? std::sqrt(sum / w) : 0.0;
 }
 
-// Among the members whose axial cosine to every mean is below `outside_cos`: the weight of the
-// densest cap of `cap_cos` around one of them (up to 500 candidates), its axis in `seed`, and
-// the weight of all of them in `outside_weight`; -1 when none lies outside.
-double DensestCapOutside(const Members& m, const std::vector<Eigen::Vector3d>& means, double outside_cos,
-                         double cap_cos, Eigen::Vector3d* seed, double* outside_weight) {
+// The axis of the densest cap of `cap_cos` (around one of up to 500 candidates) among the
+// members whose axial cosine to every mean is below `outside_cos`, when the cap holds at least
+// `min_weight`. ISODATA uses it twice:
+// - beyond the noise angle, capped at the merge angle: a set that no seed reached (a set absorbed
+//   by a large neighbour keeps that neighbour's spread below the split threshold);
+// - beyond the merge angle, capped at half a bandwidth: a tight set beside a broad one (on a
+//   scanned face a joint set 20 deg from the rough fresh fracture), which lies inside the broad
+//   one's noise cone and is only a shoulder of the density at either bandwidth, so no peak
+//   seeds it.
+// (The cap is a part of the members outside, so their total weight needs no test of its own.)
+bool SeedOutside(const Members& m, const std::vector<Eigen::Vector3d>& means, double outside_cos,
+                 double cap_cos, double min_weight, Eigen::Vector3d* seed) {
   constexpr std::size_t kMaxCandidates = 500;
   std::vector<std::size_t> outside;
-  *outside_weight = 0;
   for (std::size_t i = 0; i < m.axes.size(); ++i) {
     double best = -1;
     for (const auto& c : means) best = std::max(best, AxialCos(m.axes[i], c));
-    if (best < outside_cos) {
-      outside.push_back(i);
-      *outside_weight += m.weights[i];
-    }
+    if (best < outside_cos) outside.push_back(i);
   }
+  if (outside.empty()) return false;
   const std::size_t stride = std::max<std::size_t>(1, outside.size() / kMaxCandidates);
   double best_mass = -1;
+  Eigen::Vector3d best_axis;
   for (std::size_t k = 0; k < outside.size(); k += stride) {
     const auto& candidate = m.axes[outside[k]];
     double mass = 0;
@@ -138,37 +143,11 @@ double DensestCapOutside(const Members& m, const std::vector<Eigen::Vector3d>& m
     }
     if (mass > best_mass) {
       best_mass = mass;
-      *seed = Upward(candidate);
+      best_axis = candidate;
     }
   }
-  return best_mass;
-}
-
-// The densest direction among the vectors farther than `noise_cos` from every mean, when they hold
-// at least `min_weight`; used by ISODATA to open a cluster for a set that no seed reached (a set
-// absorbed by a large neighbour keeps that neighbour's spread below the split threshold).
-bool UncoveredSeed(const Members& m, const std::vector<Eigen::Vector3d>& means, double noise_cos,
-                   double merge_cos, double min_weight, Eigen::Vector3d* seed) {
-  double outside_weight = 0;
-  Eigen::Vector3d candidate;
-  const double mass = DensestCapOutside(m, means, noise_cos, merge_cos, &candidate, &outside_weight);
-  if (mass < 0 || outside_weight < min_weight || mass < min_weight) return false;
-  *seed = candidate;
-  return true;
-}
-
-// The densest cap of half a bandwidth (`cap_cos`) among the vectors farther than the merge angle
-// (`merge_cos`) from every mean, when it holds at least `min_weight`. A tight set beside a broad
-// one (on a scanned face a joint set 20 deg from the rough fresh fracture) lies inside the broad
-// one's noise cone, so UncoveredSeed misses it, and is only a shoulder of the density at either
-// bandwidth, so no peak seeds it.
-bool TightSeed(const Members& m, const std::vector<Eigen::Vector3d>& means, double merge_cos,
-               double cap_cos, double min_weight, Eigen::Vector3d* seed) {
-  double outside_weight = 0;
-  Eigen::Vector3d candidate;
-  const double mass = DensestCapOutside(m, means, merge_cos, cap_cos, &candidate, &outside_weight);
-  if (mass < 0 || mass < min_weight) return false;
-  *seed = candidate;
+  if (best_mass < min_weight) return false;
+  *seed = Upward(best_axis);
   return true;
 }
 
@@ -261,17 +240,19 @@ std::vector<Eigen::Vector3d> Iterate(const Members& m, const SphereClusterOption
         changed = true;
       } else if (static_cast<int>(next.size()) < o.max_clusters) {
         Eigen::Vector3d seed;
-        if (UncoveredSeed(m, next, std::cos(o.noise_angle_deg * kDeg),
-                          std::cos(o.merge_angle_deg * kDeg), o.min_cluster_share * total_weight,
-                          &seed)) {
+        // A set that no seed reached.
+        if (SeedOutside(m, next, std::cos(o.noise_angle_deg * kDeg),
+                        std::cos(o.merge_angle_deg * kDeg), o.min_cluster_share * total_weight,
+                        &seed)) {
           next.push_back(seed);
           means = std::move(next);
           continue;
         }
-        // Once per run: a seed that the iterations merge back is not offered again.
-        if (!tight_seeded && TightSeed(m, next, std::cos(o.merge_angle_deg * kDeg),
-                                       std::cos(0.5 * o.bandwidth_deg * kDeg),
-                                       o.min_cluster_share * total_weight, &seed)) {
+        // A tight set beside a broad one; once per run: a seed that the iterations merge back is
+        // not offered again.
+        if (!tight_seeded && SeedOutside(m, next, std::cos(o.merge_angle_deg * kDeg),
+                                         std::cos(0.5 * o.bandwidth_deg * kDeg),
+                                         o.min_cluster_share * total_weight, &seed)) {
           tight_seeded = true;
           next.push_back(seed);
           means = std::move(next);

@@ -390,7 +390,7 @@ std::size_t Mapper::Filter(const std::set<int>& tracks) {
 
 // The initial pair's points that no third image ever saw: they started the model, but a track of
 // two images only has no third view to check it, the reason such tracks are not triangulated
-// elsewhere. On a 12-image synthetic face they were 301 of 4,180 points (COLMAP kept 17 two-view
+// elsewhere. On a 12-image synthetic face they were 258 of 4,180 points (COLMAP kept 17 two-view
 // points on the same database).
 void Mapper::DropTwoViewPoints() {
   for (Track& track : rec_.tracks) {

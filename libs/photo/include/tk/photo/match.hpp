@@ -57,8 +57,8 @@ struct FeatureOptions {
   // detections, of which those weaker than strong_contrast_threshold only while the total stays
   // within weak_budget. COLMAP's 8192 keeps whole octaves, 12-15 k keypoints on a 1.4 Mpx
   // photograph, so 8192 detections verified 0.41 of its inliers there; 16384 of any strength
-  // cost 3.4 times the time on 1600 px faces, where weak features filled the budget; 16384
-  // strong ones only lost small images the weak features their initial pair needs.
+  // cost 3.4 times the time on 1600 px faces, where weak features filled the budget; with
+  // strong ones only, 480 px images lost the weak features their initial pair needs.
   int max_features = 16384;
   double strong_contrast_threshold = 0.01;
   int weak_budget = 8192;
