@@ -10,6 +10,8 @@ tk_library(rockmass
     src/planar_patches.cpp
     src/sphere_clustering.cpp
     src/structplanes_run.cpp
+    src/trace_graph.cpp
+    src/trace_skeleton.cpp
     src/traces.cpp
     src/traces_output.cpp
   PUBLIC_DEPS tk_io tk_geometry

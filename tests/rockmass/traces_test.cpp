@@ -108,6 +108,25 @@ TEST(Traces, OneTraceRoundsTheCornerOfAnLShapedRegion) {
   EXPECT_NEAR(cmp.length_ratio, 1.0, kLengthTolRel);
 }
 
+// A ladder of V-grooves: two rails 1.2 m long, 0.3 m apart, and three rungs between them, with
+// the bars. Disabled: precision not met. Measured: recall 0.920, precision 0.760, length ratio
+// 1.085 (--candidates regions 0.895 / 0.790 / 1.002). The rims close into a loop inside each
+// cell, and the paths through the network run from one rail to the other: a rim beside a stretch
+// of rail that no trace covers is kept (docs/traces.md "Where the rest goes").
+TEST(Traces, DISABLED_LadderOfCreases) {
+  std::vector<Crease> creases = {{{-0.6, -0.15}, {0.6, -0.15}}, {{-0.6, 0.15}, {0.6, 0.15}}};
+  for (double x : {-0.4, 0.0, 0.4}) creases.push_back({{x, -0.15}, {x, 0.15}});
+  const io::TriangleMesh mesh = CreasedPlane(creases, 0.03, 0.06);
+  const TraceResult result = ExtractTraces(mesh, TraceOptions{});
+  const auto cmp = CompareWithTruth(mesh, TracePolylines(mesh, result),
+                                    CreaseLines(mesh, creases, 0.03), 2 * result.mean_edge_length_m);
+  std::printf("ladder: %zu traces, recall %.3f, precision %.3f, length ratio %.3f\n",
+              result.traces.size(), cmp.recall, cmp.precision, cmp.length_ratio);
+  EXPECT_GE(cmp.recall, kMinRecall);
+  EXPECT_GE(cmp.precision, kMinPrecision);
+  EXPECT_NEAR(cmp.length_ratio, 1.0, kLengthTolRel);
+}
+
 TEST(Traces, SmoothSurfaceWithoutCreasesGivesNoLongTraces) {
   const io::TriangleMesh mesh = CreasedPlane({}, 0.0, 0.03);
   const TraceResult result = ExtractTraces(mesh, TraceOptions{});
@@ -182,6 +201,18 @@ TEST(Traces, RejectsBadOptionsAndEmptyMeshes) {
   o.path_angle_span_deg = 200;
   EXPECT_FALSE(o.Check(&why));
   EXPECT_NE(why.find("--path-angle-span-deg"), std::string::npos) << why;
+  o = TraceOptions{};
+  o.duplicate_angle_deg = 100;
+  EXPECT_FALSE(o.Check(&why));
+  EXPECT_NE(why.find("--duplicate-angle-deg"), std::string::npos) << why;
+  o = TraceOptions{};
+  o.skeleton_branch_m = -0.05;
+  EXPECT_FALSE(o.Check(&why));
+  EXPECT_NE(why.find("--skeleton-branch-m"), std::string::npos) << why;
+  EXPECT_THROW(TraceCandidatesFromName("everywhere"), tk::UsageError);
+  for (auto c : {TraceCandidates::kBoth, TraceCandidates::kSkeleton, TraceCandidates::kRegions}) {
+    EXPECT_EQ(TraceCandidatesFromName(TraceCandidatesName(c)), c);
+  }
   io::TriangleMesh empty;
   EXPECT_THROW(ExtractTraces(empty, TraceOptions{}), tk::Error);
 }

@@ -80,11 +80,41 @@ TEST(TracesTool, RecoversTheTrueTracesOfASynthFace) {
   EXPECT_NE(dxf_text.find("EOF"), std::string::npos);
 }
 
+// On a face with pull-outs (seed 4, one of the two faces the path options were chosen on), the
+// default candidates (the regions' paths and the thinned skeleton's) with the duplicate test of
+// lines running alongside find more of the true length than the regions' paths alone with a
+// duplicate test in any direction, at no more false length than the bar. Measured: recall 77.3 %
+// against 74.2 %, false 18.4 % against 18.2 %, length ratio 0.852 against 0.816.
+TEST(TracesTool, SkeletonAndAlongsideDuplicatesFindMoreOfAFaceWithPullOuts) {
+  TempDir dir;
+  MakeFace(dir / "face", {"--seed", "4"});
+  auto run = [&](const std::vector<std::string>& extra, const char* name) {
+    std::vector<std::string> args = {(dir / "face/mesh.ply").string(), "--only", "region=0",
+                                     "--truth", (dir / "face/traces.json").string(), "--report",
+                                     (dir / name).string(), "-q"};
+    args.insert(args.end(), extra.begin(), extra.end());
+    const auto res = RunTool("traces", args);
+    EXPECT_EQ(res.exit_code, 0) << res.err;
+    return ReadJson(dir / name)["results"]["truth"];
+  };
+  const nlohmann::json now = run({}, "now.json");
+  const nlohmann::json before =
+      run({"--candidates", "regions", "--duplicate-angle-deg", "90"}, "before.json");
+  std::printf("seed 4: recall %.1f %% (regions, any direction: %.1f %%), false %.1f %% (%.1f %%), "
+              "length ratio %.3f (%.3f)\n",
+              100 * now["recall"].get<double>(), 100 * before["recall"].get<double>(),
+              100 * now["false_share"].get<double>(), 100 * before["false_share"].get<double>(),
+              now["length_ratio"].get<double>(), before["length_ratio"].get<double>());
+  EXPECT_GE(now["recall"].get<double>(), before["recall"].get<double>() + 0.02);
+  EXPECT_GE(now["length_ratio"].get<double>(), before["length_ratio"].get<double>() + 0.02);
+  EXPECT_LE(now["false_share"].get<double>(), kMaxFalseShare);
+}
+
 // The same bars on the default face, whose pull-outs leave the strongest creases (their lines are
 // in the truth, on the mesh next to the exact crease). Disabled: recall and length not met.
-// Measured (seed 1, no markers): recall 77.0 %, false 15.5 %, length ratio 0.841; with the
-// default four markers 76.7 %, 16.5 %, 0.845, and by the true crease's angle 20-40 deg creases
-// 69.0 %, 40-90 deg 79.4 %, the grooves 68.5 % (docs/traces.md "Faces with pull-outs").
+// Measured (seed 1, no markers): recall 78.8 %, false 15.7 %, length ratio 0.865, density ratio
+// 0.870; by the true crease's angle 20-40 deg creases 70 %, 40-90 deg 83 %, the grooves 70 %
+// (docs/traces.md "Faces with pull-outs"). Seeds 2, 4, 5, 6 and 8: recall 72.3-78.6 %.
 TEST(TracesTool, DISABLED_RecoversTheTrueTracesOfAFaceWithPullOuts) {
   TempDir dir;
   MakeFace(dir / "face", {"--seed", "1"});
@@ -129,9 +159,17 @@ TEST(TracesTool, BadInputsGiveExitOneNamingTheFile) {
   EXPECT_EQ(bad_truth.exit_code, 1);
   EXPECT_NE(bad_truth.err.find("traces[0].crease_angles_deg"), std::string::npos) << bad_truth.err;
   EXPECT_FALSE(std::filesystem::exists(dir / "o.json"));
-  const auto usage = RunTool("traces", {(dir / "cloud.ply").string(), "--cost", "cubic", "-o",
-                                        (dir / "o.json").string()});
-  EXPECT_EQ(usage.exit_code, 2);
+  for (const std::vector<std::string>& bad :
+       {std::vector<std::string>{"--cost", "cubic"}, {"--candidates", "everywhere"},
+        {"--duplicate-angle-deg", "100"}}) {
+    std::vector<std::string> args = {(dir / "face/mesh.ply").string(), "-o",
+                                     (dir / "o.json").string()};
+    args.insert(args.end(), bad.begin(), bad.end());
+    const auto usage = RunTool("traces", args);
+    EXPECT_EQ(usage.exit_code, 2) << bad[0];
+    EXPECT_NE(usage.err.find(bad[0]), std::string::npos) << usage.err;
+    EXPECT_FALSE(std::filesystem::exists(dir / "o.json"));
+  }
 }
 
 // A 2 x 2 m grid (5 cm) with one V-groove along y = 1 from x = 0.4 to 1.6 and no vertex or face

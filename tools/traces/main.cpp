@@ -59,9 +59,9 @@ int main(int argc, char** argv) {
         "  traces face.ply --only region=0 -o traces.json --csv traces.csv --png traces.png\n"
         "  traces face.ply --truth synth/traces.json --report traces_report.json");
     tk::rockmass::TraceOptions options;
-    std::string input, output, csv, ply, obj, dxf, png, only, truth, cost = "product",
-                                                                      normalisation = "quantile",
-                                                                      measure = "mean";
+    std::string input, output, csv, ply, obj, dxf, png, only, truth;
+    std::string cost = "product", normalisation = "quantile", candidates = "both",
+                measure = "mean";
     double truth_tolerance_m = 0.0;
     std::vector<double> up_vec = {0, 0, 1};
     auto& cli = app.cli();
@@ -130,14 +130,30 @@ int main(int argc, char** argv) {
                    "count as its duplicate [m] (a groove's responding shoulder lies ~4 cm off "
                    "its bottom)")
         ->capture_default_str();
+    cli.add_option("--duplicate-angle-deg", options.duplicate_angle_deg,
+                   "A path's vertex counts towards its duplicate share only where the trace "
+                   "beside it runs within this angle of the path: a path that crosses or meets "
+                   "a trace is no duplicate of it [deg] (90 = any direction)")
+        ->capture_default_str();
     cli.add_option("--end-trim", options.end_trim,
                    "Trim a path's end vertices whose response is below this share of the path's "
                    "median (the rim of a groove's end cap; 0 = none)")
         ->capture_default_str();
-    cli.add_option("--min-branch-m", options.min_branch_m,
-                   "A skeleton branch must reach at least this far from the rest of it [m]")
+    cli.add_option("--candidates", candidates,
+                   "Where candidate paths are sought: in each high-response region, on the "
+                   "skeleton the high-response set thins to (the loops of a crease network "
+                   "kept), or both, the regions' paths first (the skeleton alone takes the rim "
+                   "loop round a V-groove for the groove)")
         ->capture_default_str();
-    cli.add_option("--max-branches", options.max_branches, "Skeleton branches per region")
+    cli.add_option("--min-branch-m", options.min_branch_m,
+                   "A branch of a region's paths must reach at least this far from the rest of "
+                   "them; also the shortest spur the skeleton keeps [m]")
+        ->capture_default_str();
+    cli.add_option("--skeleton-branch-m", options.skeleton_branch_m,
+                   "The same for the branches along the skeleton [m]")
+        ->capture_default_str();
+    cli.add_option("--max-branches", options.max_branches,
+                   "Branches per region or piece of the skeleton")
         ->capture_default_str();
     cli.add_option("--smooth", options.smooth_half_window,
                    "Half-window (vertices) of the moving average along a path before its length "
@@ -171,6 +187,7 @@ int main(int argc, char** argv) {
     }
     options.cost = tk::rockmass::TraceCostFormFromName(cost);
     options.normalisation = tk::rockmass::TraceNormalisationFromName(normalisation);
+    options.candidates = tk::rockmass::TraceCandidatesFromName(candidates);
     options.curvature.measure = tk::rockmass::CurvatureMeasureFromName(measure);
     options.up = Eigen::Vector3d(up_vec[0], up_vec[1], up_vec[2]);
     if (truth_tolerance_m < 0) throw tk::UsageError("--truth-tolerance-m must be >= 0");

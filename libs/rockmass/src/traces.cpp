@@ -10,56 +10,13 @@
 
 #include "tk/core/error.hpp"
 #include "tk/rockmass/mesh_measures.hpp"
+#include "trace_graph.hpp"
+#include "trace_skeleton.hpp"
 
 namespace tk::rockmass {
 namespace {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
-
-// The mesh as a graph: compressed adjacency, one entry per directed edge.
-struct Graph {
-  std::vector<int> start;      // per vertex, into `to` / `edge`
-  std::vector<int> to, edge;   // neighbour and undirected edge id
-  std::vector<Eigen::Vector2i> edges;
-  std::vector<double> length;  // per undirected edge
-};
-
-Graph BuildGraph(const io::TriangleMesh& mesh) {
-  const int nv = static_cast<int>(mesh.vertices.size());
-  std::vector<std::pair<int, int>> pairs;
-  pairs.reserve(mesh.faces.size() * 3);
-  for (const Eigen::Vector3i& f : mesh.faces) {
-    for (int c = 0; c < 3; ++c) {
-      const int a = f[c], b = f[(c + 1) % 3];
-      if (a == b) continue;
-      pairs.emplace_back(std::min(a, b), std::max(a, b));
-    }
-  }
-  std::sort(pairs.begin(), pairs.end());
-  pairs.erase(std::unique(pairs.begin(), pairs.end()), pairs.end());
-  Graph g;
-  g.edges.reserve(pairs.size());
-  std::vector<int> degree(nv, 0);
-  for (const auto& [a, b] : pairs) {
-    g.edges.emplace_back(a, b);
-    g.length.push_back((mesh.vertices.positions[a] - mesh.vertices.positions[b]).norm());
-    ++degree[a];
-    ++degree[b];
-  }
-  g.start.assign(nv + 1, 0);
-  for (int v = 0; v < nv; ++v) g.start[v + 1] = g.start[v] + degree[v];
-  g.to.resize(g.start[nv]);
-  g.edge.resize(g.start[nv]);
-  std::vector<int> fill(g.start.begin(), g.start.end() - 1);
-  for (int e = 0; e < static_cast<int>(g.edges.size()); ++e) {
-    const int a = g.edges[e][0], b = g.edges[e][1];
-    g.to[fill[a]] = b;
-    g.edge[fill[a]++] = e;
-    g.to[fill[b]] = a;
-    g.edge[fill[b]++] = e;
-  }
-  return g;
-}
 
 // Min-max (eq. 6) or quantile-clipped normalisation to [0, 1], its span at least `floor` and, when
 // `cap` > 0, at most `cap` (values above lo + cap clip to 1).
@@ -86,8 +43,42 @@ std::vector<double> Normalise(const std::vector<double>& x, const TraceOptions& 
 // Dijkstra with reusable arrays: only touched entries are reset between searches.
 class PathSearch {
  public:
-  PathSearch(const Graph& g, const std::vector<double>& cost)
-      : g_(g), cost_(cost), dist_(g.start.size() - 1, kInf), prev_(g.start.size() - 1, -1) {}
+  PathSearch(const TraceGraph& g, const std::vector<double>& cost)
+      : g_(g), cost_(cost), dist_(g.start.size() - 1, kInf), prev_(g.start.size() - 1, -1),
+        allowed_(g.start.size() - 1, 0), target_(g.start.size() - 1, 0) {}
+
+  // The candidate paths of one connected vertex set: the two ends of its longest geodesic joined
+  // by a min-cost path, then, branch by branch, the set's vertex farthest from the paths so far
+  // joined to them, while it lies at least `min_branch_m` away. The paths stay in the set unless
+  // `o.free_paths`.
+  void AddSetPaths(const std::vector<int>& members, double min_branch_m, const TraceOptions& o,
+                   std::vector<std::vector<int>>* paths) {
+    if (members.size() < 3) return;
+    for (int v : members) allowed_[v] = 1;
+    const std::vector<char>* within = o.free_paths ? nullptr : &allowed_;
+    double extent = 0;
+    const int end_a = Farthest({members.front()}, allowed_, &extent);
+    const int end_b = Farthest({end_a}, allowed_, &extent);
+    if (extent >= o.min_length_m) {
+      target_[end_b] = 1;
+      std::vector<int> path = Run(end_a, target_, within);
+      target_[end_b] = 0;
+      std::vector<int> tree = path;
+      if (!path.empty()) paths->push_back(std::move(path));
+      for (int branch = 0; branch < o.max_branches && !tree.empty(); ++branch) {
+        double reach = 0;
+        const int tip = Farthest(tree, allowed_, &reach);
+        if (reach < min_branch_m) break;
+        for (int v : tree) target_[v] = 1;
+        std::vector<int> arm = Run(tip, target_, within);
+        for (int v : tree) target_[v] = 0;
+        if (arm.empty()) break;
+        tree.insert(tree.end(), arm.begin(), arm.end());
+        paths->push_back(std::move(arm));
+      }
+    }
+    for (int v : members) allowed_[v] = 0;
+  }
 
   // Min-cost path from `source` to the first vertex with target[v] set; `allowed` (when given)
   // restricts the vertices entered. Returns the path source..target, empty when unreachable.
@@ -173,24 +164,56 @@ class PathSearch {
     }
     touched_.clear();
   }
-  const Graph& g_;
+  const TraceGraph& g_;
   const std::vector<double>& cost_;
   std::vector<double> dist_;
   std::vector<int> prev_;
   std::vector<int> touched_;
+  std::vector<char> allowed_, target_;  // AddSetPaths' scratch, all 0 between calls
 };
+
+// The connected sets of the vertices with in[v] set (mesh edges join them).
+std::vector<std::vector<int>> ConnectedSets(const TraceGraph& g, const std::vector<char>& in) {
+  const int nv = static_cast<int>(in.size());
+  std::vector<char> seen(nv, 0);
+  std::vector<std::vector<int>> sets;
+  for (int v = 0; v < nv; ++v) {
+    if (!in[v] || seen[v]) continue;
+    std::vector<int> members{v};
+    seen[v] = 1;
+    for (std::size_t q = 0; q < members.size(); ++q) {
+      const int x = members[q];
+      for (int i = g.start[x]; i < g.start[x + 1]; ++i) {
+        const int u = g.to[i];
+        if (in[u] && !seen[u]) {
+          seen[u] = 1;
+          members.push_back(u);
+        }
+      }
+    }
+    sets.push_back(std::move(members));
+  }
+  return sets;
+}
 
 // The vertices within `reach` metres (straight-line) of an accepted trace's vertex, flooded over
 // the mesh from the trace, grown trace by trace.
 class NearTraces {
  public:
-  NearTraces(const Graph& g, const std::vector<Eigen::Vector3d>& pos, double reach)
-      : g_(g), pos_(pos), reach_(reach), dist_(pos.size(), kInf) {}
-  bool Near(int v) const { return dist_[v] <= reach_; }
+  NearTraces(const TraceGraph& g, const std::vector<Eigen::Vector3d>& pos, double reach)
+      : g_(g), pos_(pos), reach_(reach), dist_(pos.size(), kInf),
+        dir_(pos.size(), Eigen::Vector3d::Zero()) {}
+  // Within reach of a trace and running alongside it: the trace's direction at its nearest vertex
+  // within acos(cos_min) of `dir` (either way).
+  bool Alongside(int v, const Eigen::Vector3d& dir, double cos_min) const {
+    return dist_[v] <= reach_ && std::abs(dir_[v].dot(dir)) >= cos_min;
+  }
   void Add(const std::vector<int>& vertices) {
     std::vector<std::pair<int, int>> queue;  // vertex, the trace vertex it was reached from
-    for (int v : vertices) {
+    for (std::size_t k = 0; k < vertices.size(); ++k) {
+      const int v = vertices[k];
       dist_[v] = 0;
+      dir_[v] = Direction(vertices, k);
       queue.emplace_back(v, v);
     }
     for (std::size_t q = 0; q < queue.size(); ++q) {
@@ -200,17 +223,27 @@ class NearTraces {
         const double d = (pos_[u] - pos_[from]).norm();
         if (d <= reach_ && d < dist_[u]) {
           dist_[u] = d;
+          dir_[u] = dir_[from];
           queue.emplace_back(u, from);
         }
       }
     }
   }
+  // Unit direction of `path` at its k-th vertex, over four vertices either side (a path on mesh
+  // edges zigzags from edge to edge).
+  Eigen::Vector3d Direction(const std::vector<int>& path, std::size_t k) const {
+    constexpr std::size_t kSpan = 4;
+    const Eigen::Vector3d d = pos_[path[std::min(path.size() - 1, k + kSpan)]] -
+                              pos_[path[k >= kSpan ? k - kSpan : 0]];
+    return d.norm() > 0 ? Eigen::Vector3d(d.normalized()) : Eigen::Vector3d::Zero();
+  }
 
  private:
-  const Graph& g_;
+  const TraceGraph& g_;
   const std::vector<Eigen::Vector3d>& pos_;
   double reach_;
   std::vector<double> dist_;
+  std::vector<Eigen::Vector3d> dir_;  // the direction of the trace that reached the vertex
 };
 
 double PolylineLength(const std::vector<Eigen::Vector3d>& line) {
@@ -305,7 +338,21 @@ const char* TraceCostFormName(TraceCostForm form) {
 TraceCostForm TraceCostFormFromName(const std::string& name) {
   if (name == "product") return TraceCostForm::kProduct;
   if (name == "inverse") return TraceCostForm::kInverse;
-  throw UsageError("unknown cost form '" + name + "' (product or inverse)");
+  throw UsageError("--cost: unknown form '" + name + "' (product or inverse)");
+}
+const char* TraceCandidatesName(TraceCandidates c) {
+  switch (c) {
+    case TraceCandidates::kSkeleton: return "skeleton";
+    case TraceCandidates::kRegions: return "regions";
+    case TraceCandidates::kBoth: break;
+  }
+  return "both";
+}
+TraceCandidates TraceCandidatesFromName(const std::string& name) {
+  if (name == "both") return TraceCandidates::kBoth;
+  if (name == "skeleton") return TraceCandidates::kSkeleton;
+  if (name == "regions") return TraceCandidates::kRegions;
+  throw UsageError("--candidates: unknown '" + name + "' (both, skeleton or regions)");
 }
 const char* TraceNormalisationName(TraceNormalisation n) {
   return n == TraceNormalisation::kMinMax ? "minmax" : "quantile";
@@ -313,7 +360,7 @@ const char* TraceNormalisationName(TraceNormalisation n) {
 TraceNormalisation TraceNormalisationFromName(const std::string& name) {
   if (name == "minmax") return TraceNormalisation::kMinMax;
   if (name == "quantile") return TraceNormalisation::kQuantile;
-  throw UsageError("unknown normalisation '" + name + "' (minmax or quantile)");
+  throw UsageError("--normalisation: unknown '" + name + "' (minmax or quantile)");
 }
 
 bool TraceOptions::Check(std::string* why) const {
@@ -344,8 +391,12 @@ bool TraceOptions::Check(std::string* why) const {
   }
   if (!(min_length_m >= 0)) return fail("--min-length-m must be >= 0");
   if (!(min_branch_m >= 0)) return fail("--min-branch-m must be >= 0");
+  if (!(skeleton_branch_m >= 0)) return fail("--skeleton-branch-m must be >= 0");
   if (!(min_support >= 0 && min_support <= 1)) return fail("--min-support must be in [0, 1]");
   if (!(duplicate_m >= 0 && duplicate_m <= 10)) return fail("--duplicate-m must be in [0, 10]");
+  if (!(duplicate_angle_deg >= 0 && duplicate_angle_deg <= 90)) {
+    return fail("--duplicate-angle-deg must be in [0, 90]");
+  }
   if (!(duplicate_share > 0 && duplicate_share <= 1)) {
     return fail("--duplicate-share must be in (0, 1]");
   }
@@ -431,7 +482,7 @@ TraceResult ExtractTraces(const io::TriangleMesh& mesh, const TraceOptions& opti
     if (!std::isfinite(k)) k = 0.0;
   }
 
-  const Graph g = BuildGraph(mesh);
+  const TraceGraph g = BuildTraceGraph(mesh);
   result.edges = g.edges.size();
   std::vector<double> theta(g.edges.size(), 0.0);
   for (std::size_t e = 0; e < g.edges.size(); ++e) {
@@ -490,74 +541,49 @@ TraceResult ExtractTraces(const io::TriangleMesh& mesh, const TraceOptions& opti
     }
   }
   for (int v = 0; v < nv; ++v) result.high_vertices += high[v];
-  std::vector<int> region(nv, -1);
-  std::vector<std::vector<int>> regions;
-  for (int v = 0; v < nv; ++v) {
-    if (!high[v] || region[v] >= 0) continue;
-    std::vector<int> members{v};
-    region[v] = static_cast<int>(regions.size());
-    for (std::size_t q = 0; q < members.size(); ++q) {
-      const int x = members[q];
-      for (int i = g.start[x]; i < g.start[x + 1]; ++i) {
-        const int u = g.to[i];
-        if (high[u] && region[u] < 0) {
-          region[u] = region[v];
-          members.push_back(u);
-        }
-      }
-    }
-    regions.push_back(std::move(members));
-  }
+  const std::vector<std::vector<int>> regions = ConnectedSets(g, high);
   result.regions = regions.size();
 
-  // Skeleton endpoints per region and the min-cost paths between them.
-  progress.Start("traces: paths", regions.size());
+  // Candidate paths: in each region, then along the skeleton the high set thins to. The filters
+  // below take the regions' paths first: the skeleton adds what they left out (the chords of a
+  // crease network, a crease beside another), never a loop round a groove's responding rim in
+  // place of the groove itself.
   PathSearch search(g, cost);
-  std::vector<char> allowed(nv, 0), target(nv, 0);
-  const std::vector<char>* within = options.free_paths ? nullptr : &allowed;
   std::vector<std::vector<int>> paths;
-  for (const std::vector<int>& members : regions) {
-    progress.Advance();
-    if (members.size() < 3) continue;
-    for (int v : members) allowed[v] = 1;
-    double extent = 0;
-    const int end_a = search.Farthest({members.front()}, allowed, &extent);
-    const int end_b = search.Farthest({end_a}, allowed, &extent);
-    if (extent >= options.min_length_m) {
-      target[end_b] = 1;
-      std::vector<int> path = search.Run(end_a, target, within);
-      target[end_b] = 0;
-      std::vector<int> skeleton = path;
-      if (!path.empty()) paths.push_back(std::move(path));
-      for (int branch = 0; branch < options.max_branches && !skeleton.empty(); ++branch) {
-        double reach = 0;
-        const int tip = search.Farthest(skeleton, allowed, &reach);
-        if (reach < options.min_branch_m) break;
-        for (int v : skeleton) target[v] = 1;
-        std::vector<int> arm = search.Run(tip, target, within);
-        for (int v : skeleton) target[v] = 0;
-        if (arm.empty()) break;
-        skeleton.insert(skeleton.end(), arm.begin(), arm.end());
-        paths.push_back(std::move(arm));
-      }
+  progress.Start("traces: paths", 2);
+  if (options.candidates != TraceCandidates::kSkeleton) {
+    for (const std::vector<int>& members : regions) {
+      search.AddSetPaths(members, options.min_branch_m, options, &paths);
     }
-    for (int v : members) allowed[v] = 0;
+  }
+  const std::size_t region_paths = paths.size();
+  progress.Advance();
+  if (options.candidates != TraceCandidates::kRegions) {
+    const std::vector<char> skeleton = ThinToSkeleton(g, pos, high, result.response,
+                                                      options.min_length_m, options.min_branch_m);
+    for (const std::vector<int>& members : ConnectedSets(g, skeleton)) {
+      search.AddSetPaths(members, options.skeleton_branch_m, options, &paths);
+    }
   }
   progress.Finish();
   result.candidate_paths = paths.size();
 
-  // Filters: short, unsupported, duplicate (longest first).
+  // Filters: short, unsupported, duplicate (longest first, the regions' paths before the
+  // skeleton's).
   auto path_length = [&](const std::vector<int>& p) {
     double len = 0;
     for (std::size_t i = 1; i < p.size(); ++i) len += (pos[p[i]] - pos[p[i - 1]]).norm();
     return len;
   };
-  std::vector<std::pair<double, std::size_t>> order;
-  for (std::size_t i = 0; i < paths.size(); ++i) order.emplace_back(-path_length(paths[i]), i);
+  std::vector<std::tuple<bool, double, std::size_t>> order;
+  for (std::size_t i = 0; i < paths.size(); ++i) {
+    order.emplace_back(i >= region_paths, -path_length(paths[i]), i);
+  }
   std::sort(order.begin(), order.end());
   std::vector<char> covered(nv, 0);
   NearTraces near_traces(g, pos, options.duplicate_m);
-  for (const auto& [neg_len, i] : order) {
+  const double cos_alongside = std::cos(options.duplicate_angle_deg * M_PI / 180.0);
+  for (const auto& [from_skeleton, neg_len, i] : order) {
     const std::vector<int>& p = paths[i];
     const double len = -neg_len;
     if (len < options.min_length_m || p.size() < 2) {
@@ -565,9 +591,9 @@ TraceResult ExtractTraces(const io::TriangleMesh& mesh, const TraceOptions& opti
       continue;
     }
     std::size_t support = 0, dup = 0;
-    for (int v : p) {
-      support += high[v];
-      dup += near_traces.Near(v);
+    for (int k = 0; k < static_cast<int>(p.size()); ++k) {
+      support += high[p[k]];
+      dup += near_traces.Alongside(p[k], near_traces.Direction(p, k), cos_alongside);
     }
     if (support < options.min_support * p.size()) {
       ++result.removed_unsupported;

@@ -12,13 +12,14 @@
 // with d the edge length and K^ the mean of the two vertices' normalised curvature: paths through
 // high curvature and across orientation breaks are cheap.
 // Candidate endpoints: the combined response per vertex r = 1 - (1 - a K^)(1 - b Theta^max)
-// (Theta^max the largest normalised angle of its edges) is thresholded with hysteresis; each
-// connected high-response region is thinned greedily to its skeleton's terminal points (the two
-// ends of its longest geodesic, then the farthest remaining point from the skeleton, branch by
-// branch).
-// Dijkstra's algorithm joins each endpoint pair (a branch end to the nearest skeleton vertex).
+// (Theta^max the largest normalised angle of its edges) is thresholded with hysteresis. The high
+// set is thinned to a skeleton one vertex wide along its crest (loops kept, short spurs pruned),
+// and both the skeleton's connected sets and the high-response regions themselves are reduced to
+// terminal points greedily (the two ends of the longest geodesic, then the farthest remaining
+// point from the paths so far, branch by branch).
+// Dijkstra's algorithm joins each endpoint pair (a branch end to the nearest path vertex).
 // Paths shorter than the minimum length, paths mostly outside the high-response region, and paths
-// mostly within one edge of a longer path (duplicates) are removed; path ends whose response
+// mostly within a few cm of a longer path (duplicates) are removed; path ends whose response
 // falls off (a groove's end cap) are trimmed.
 // Per trace: ordered vertices, length (eq. 8), best-fit line and its trend / plunge. Overall:
 // count, total length, length statistics and histogram, density = total length projected on the
@@ -39,11 +40,16 @@ namespace tk::rockmass {
 
 enum class TraceCostForm { kProduct, kInverse };
 enum class TraceNormalisation { kMinMax, kQuantile };
+// Where the candidate paths are sought: on the skeleton the high-response set thins to, in each
+// high-response region as a whole, or both (the filters take the regions' paths first).
+enum class TraceCandidates { kBoth, kSkeleton, kRegions };
 
 const char* TraceCostFormName(TraceCostForm form);            // "product", "inverse"
 TraceCostForm TraceCostFormFromName(const std::string& name);  // throws tk::UsageError
 const char* TraceNormalisationName(TraceNormalisation n);      // "minmax", "quantile"
 TraceNormalisation TraceNormalisationFromName(const std::string& name);
+const char* TraceCandidatesName(TraceCandidates c);             // "both", "skeleton", "regions"
+TraceCandidates TraceCandidatesFromName(const std::string& name);  // throws tk::UsageError
 
 struct TraceOptions {
   TraceCostForm cost = TraceCostForm::kProduct;
@@ -75,17 +81,26 @@ struct TraceOptions {
   bool free_paths = false;
   double min_support = 0.6;         // share of a path's vertices in the high-response region
   // A path with more than duplicate_share of its vertices within duplicate_m (straight-line) of a
-  // longer trace is dropped: a second line along one crease, or along a groove's shoulder, whose
-  // convex rim about 1.7 groove half-widths off its bottom also responds.
+  // longer trace, running alongside it (directions within duplicate_angle_deg), is dropped: a
+  // second line along one crease, or along a groove's shoulder, whose convex rim about 1.7 groove
+  // half-widths off its bottom also responds. A path that crosses or meets a trace, such as a
+  // chord between two sides of a crease loop, is no duplicate of it (90 = any direction).
   double duplicate_share = 0.5;
   double duplicate_m = 0.075;
+  double duplicate_angle_deg = 45.0;
   // A path's end vertices with a response below this share of the path's median response are
   // trimmed (the end cap of a groove: its rim is high-response but lies beyond the crease's end).
   double end_trim = 0.9;            // 0 = no trimming
-  // Skeleton branches per region: the crease network of a pull-out is one region with dozens.
+  // Branches per region (or skeleton piece): the crease network of a pull-out is one region with
+  // dozens.
   int max_branches = 100;
-  // A skeleton branch reaches at least this far from the rest (the shortest trace counted).
+  TraceCandidates candidates = TraceCandidates::kBoth;
+  // A branch of a region's paths reaches at least this far from the rest (the shortest trace
+  // counted); also the shortest spur the thinned skeleton keeps.
   double min_branch_m = 0.15;
+  // The same for the paths along the thinned skeleton, whose spurs are already pruned: a chord
+  // of a crease loop is reached by a branch from its middle, half its length away.
+  double skeleton_branch_m = 0.05;
   // Half-window of the moving average along a path before its length is measured: a path on
   // mesh edges zigzags around the true line and is up to ~1.3x longer (0 = raw edges).
   int smooth_half_window = 4;
