@@ -278,6 +278,43 @@ TEST(FaceSceneTest, ShortTracesIncludeThePullOutsJointLines) {
   for (const TracePolyline& line : BuildFaceScene(o).traces) EXPECT_EQ(line.kind, "groove");
 }
 
+// On the default face with short traces, no groove point lies within two groove half-widths of
+// a pull-out line of its own plane: the plane meets the fracture along that rim, so the two are
+// one trace (2.8 m of groove lay there before they were left out). The grooves stay the truth
+// elsewhere.
+TEST(FaceSceneTest, NoGrooveRunsBesideThePullOutRimOfItsOwnPlane) {
+  FaceSceneOptions o;
+  o.trace_population = FaceSceneOptions::TracePopulation::kShort;
+  const FaceScene scene = BuildFaceScene(o);
+  double groove_length = 0;
+  std::size_t checked = 0;
+  for (const TracePolyline& groove : scene.traces) {
+    if (groove.kind != "groove") continue;
+    EXPECT_GE(groove.length_m, o.trace_min_m);
+    groove_length += groove.length_m;
+    for (const TracePolyline& rim : scene.traces) {
+      if (rim.kind != "pullout" || rim.set_id != groove.set_id ||
+          rim.plane_index != groove.plane_index) {
+        continue;
+      }
+      for (const Eigen::Vector3d& p : groove.points) {
+        ++checked;
+        for (std::size_t j = 1; j < rim.points.size(); ++j) {
+          const Eigen::Vector3d ab = rim.points[j] - rim.points[j - 1];
+          const double t = std::clamp(
+              (p - rim.points[j - 1]).dot(ab) / std::max(ab.squaredNorm(), 1e-18), 0.0, 1.0);
+          ASSERT_GE((rim.points[j - 1] + t * ab - p).norm(), 2 * o.trace_width_m)
+              << "groove of set " << groove.set_id << " plane " << groove.plane_index;
+        }
+      }
+    }
+  }
+  std::printf("default face: %.2f m of groove, %zu points checked against their plane's rims\n",
+              groove_length, checked);
+  EXPECT_GT(groove_length, 1.0);
+  EXPECT_GT(checked, 0u);
+}
+
 TEST(FaceSceneTest, PullOutsHaveSteepAndSubHorizontalFacets) {
   // A sub-horizontal set: its facets are the roofs and floors of pull-outs, parallel to the
   // tunnel axis; a depth map along t cannot hold them, the solid's boundary does.

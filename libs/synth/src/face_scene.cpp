@@ -539,6 +539,50 @@ void PulloutTraceTruth(FaceScene& scene, const FaceModel& model, const std::vect
   }
 }
 
+// A groove runs where its plane meets the fracture; where a block bounded by that plane fell out,
+// the plane meets the fracture along the pull-out's rim, so the groove beside the rim is the
+// same trace as the rim line (the two lie apart only by how far the rim's points moved onto the
+// mesh). The groove's points within two groove half-widths of a pull-out line of its own plane
+// are left out; each run that remains is a groove where it is at least `min_length` long.
+void DropGroovesAlongTheirPullouts(FaceScene& scene, double reach, double min_length) {
+  std::map<std::pair<int, std::int64_t>, SegmentsNear> pullouts;
+  for (const TracePolyline& line : scene.traces) {
+    if (line.kind != "pullout") continue;
+    SegmentsNear& near =
+        pullouts.try_emplace({line.set_id, line.plane_index}, reach).first->second;
+    for (std::size_t i = 1; i < line.points.size(); ++i) near.Add(line.points[i - 1], line.points[i]);
+  }
+  std::vector<TracePolyline> kept;
+  for (TracePolyline& line : scene.traces) {
+    const auto it = pullouts.find({line.set_id, line.plane_index});
+    if (line.kind != "groove" || it == pullouts.end()) {
+      kept.push_back(std::move(line));
+      continue;
+    }
+    TracePolyline run = line;
+    run.points.clear();
+    auto flush = [&]() {
+      run.length_m = 0;
+      for (std::size_t i = 1; i < run.points.size(); ++i) {
+        run.length_m += (run.points[i] - run.points[i - 1]).norm();
+      }
+      if (run.points.size() >= 2 && run.length_m >= min_length) kept.push_back(run);
+      run.points.clear();
+    };
+    for (const Eigen::Vector3d& p : line.points) {
+      if (it->second.Near(p)) {
+        flush();
+      } else {
+        run.points.push_back(p);
+      }
+    }
+    flush();
+  }
+  scene.traces = std::move(kept);
+  scene.trace_length_m = 0;
+  for (const TracePolyline& line : scene.traces) scene.trace_length_m += line.length_m;
+}
+
 }  // namespace
 
 JointSetSpec ParseJointSet(const std::string& text) {
@@ -984,6 +1028,7 @@ FaceScene BuildFaceScene(const FaceSceneOptions& options, tk::core::Progress& pr
     model.UsePulledBlocks(&scene.pulled_blocks);
     ShortTraceTruth(scene, model, contour);
     PulloutTraceTruth(scene, model, face_set, vertex_term, face_region, face_faces);
+    DropGroovesAlongTheirPullouts(scene, 2.0 * options.trace_width_m, options.trace_min_m);
     return scene;
   }
   // ---- Traces: iso-lines of each joint set's plane coordinate on the face (region 0), where the
