@@ -65,7 +65,7 @@ std::vector<std::vector<Eigen::Vector3d>> CreaseLines(const io::TriangleMesh& me
 
 // Three V-grooves planted in a mesh that did not come from synth (computed cotangent mean
 // curvature, no field), with the bars. Measured: 3 traces, recall 1.000, precision 1.000,
-// length ratio 1.040 (the groove's end caps add a little length beyond the crease's ends).
+// length ratio 1.065 (the groove's end caps add a little length beyond the crease's ends).
 TEST(Traces, FindsPlantedCreasesOnAnAnalyticMesh) {
   // CreasedPlane spans [-1, 1]^2.
   const std::vector<Crease> creases = {{{-0.8, -0.7}, {0.5, -0.5}},
@@ -109,11 +109,10 @@ TEST(Traces, OneTraceRoundsTheCornerOfAnLShapedRegion) {
 }
 
 // A ladder of V-grooves: two rails 1.2 m long, 0.3 m apart, and three rungs between them, with
-// the bars. Disabled: precision not met. Measured: recall 0.920, precision 0.760, length ratio
-// 1.085 (--candidates regions 0.895 / 0.790 / 1.002). The rims close into a loop inside each
-// cell, and the paths through the network run from one rail to the other: a rim beside a stretch
-// of rail that no trace covers is kept (docs/traces.md "Where the rest goes").
-TEST(Traces, DISABLED_LadderOfCreases) {
+// the bars: a network of creases with loops, whose rims close into a loop inside each cell.
+// Measured: 7 traces, recall 0.877, precision 0.848, length ratio 0.955 (with the 25 deg angle
+// cap of before 0.920 / 0.760 / 1.085: a rim beside a stretch of rail no trace covered was kept).
+TEST(Traces, FindsTheCreasesOfALadder) {
   std::vector<Crease> creases = {{{-0.6, -0.15}, {0.6, -0.15}}, {{-0.6, 0.15}, {0.6, 0.15}}};
   for (double x : {-0.4, 0.0, 0.4}) creases.push_back({{x, -0.15}, {x, 0.15}});
   const io::TriangleMesh mesh = CreasedPlane(creases, 0.03, 0.06);

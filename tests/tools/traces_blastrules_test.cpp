@@ -83,8 +83,8 @@ TEST(TracesTool, RecoversTheTrueTracesOfASynthFace) {
 // On a face with pull-outs (seed 4, one of the two faces the path options were chosen on), the
 // default candidates (the regions' paths and the thinned skeleton's) with the duplicate test of
 // lines running alongside find more of the true length than the regions' paths alone with a
-// duplicate test in any direction, at no more false length than the bar. Measured: recall 77.3 %
-// against 74.2 %, false 18.4 % against 18.2 %, length ratio 0.852 against 0.816.
+// duplicate test in any direction, at no more false length than the bar. Measured: recall 86.2 %
+// against 83.0 %, false 19.3 % against 18.6 %, length ratio 1.027 against 0.981.
 TEST(TracesTool, SkeletonAndAlongsideDuplicatesFindMoreOfAFaceWithPullOuts) {
   TempDir dir;
   MakeFace(dir / "face", {"--seed", "4"});
@@ -110,30 +110,35 @@ TEST(TracesTool, SkeletonAndAlongsideDuplicatesFindMoreOfAFaceWithPullOuts) {
   EXPECT_LE(now["false_share"].get<double>(), kMaxFalseShare);
 }
 
-// The same bars on the default face, whose pull-outs leave the strongest creases (their lines are
-// in the truth, on the mesh next to the exact crease). Disabled: recall and length not met.
-// Measured (seed 1, no markers): recall 78.8 %, false 15.7 %, length ratio 0.865, density ratio
-// 0.870; by the true crease's angle 20-40 deg creases 70 %, 40-90 deg 83 %, the grooves 70 %
-// (docs/traces.md "Faces with pull-outs"). Seeds 2, 4, 5, 6 and 8: recall 72.3-78.6 %.
-TEST(TracesTool, DISABLED_RecoversTheTrueTracesOfAFaceWithPullOuts) {
+// The same bars on faces with pull-outs, whose creases are the strongest of the mesh (their lines
+// are in the truth, on the mesh next to the exact crease): the default face (seed 1) and five
+// more seeds; seeds 4 and 6 are the two the path options and the angle cap were chosen on.
+// Measured (no markers): recall 86.4 / 82.0 / 86.2 / 86.8 / 81.4 / 83.2 %, false 17.1 / 15.5 /
+// 19.3 / 9.5 / 12.7 / 13.4 %, length ratio 0.991 / 0.929 / 1.027 / 0.925 / 0.905 / 0.906 for
+// seeds 1, 2, 4, 5, 6, 8; by the true crease's angle on seed 1: 20-40 deg creases 82 %, 40-90 deg
+// 89 %, the grooves 89 % (docs/traces.md "Faces with pull-outs").
+TEST(TracesTool, RecoversTheTrueTracesOfFacesWithPullOuts) {
   TempDir dir;
-  MakeFace(dir / "face", {"--seed", "1"});
-  const auto res = RunTool("traces", {(dir / "face/mesh.ply").string(), "--only", "region=0",
-                                      "--truth", (dir / "face/traces.json").string(), "--report",
-                                      (dir / "r.json").string(), "-q"});
-  ASSERT_EQ(res.exit_code, 0) << res.err;
-  const nlohmann::json truth = ReadJson(dir / "r.json")["results"]["truth"];
-  std::printf("pull-out face: recall %.1f %%, false %.1f %%, length ratio %.3f\n",
-              100 * truth["recall"].get<double>(), 100 * truth["false_share"].get<double>(),
-              truth["length_ratio"].get<double>());
-  for (const auto& c : truth["by_class"]) {
-    std::printf("  %s: %.2f m, recall %.1f %%\n", c["class"].get<std::string>().c_str(),
-                c["true_length_m"].get<double>(), 100 * c["recall"].get<double>());
+  for (const char* seed : {"1", "2", "4", "5", "6", "8"}) {
+    const std::filesystem::path face = dir / (std::string("face") + seed);
+    MakeFace(face, {"--seed", seed});
+    const auto res = RunTool("traces", {(face / "mesh.ply").string(), "--only", "region=0",
+                                        "--truth", (face / "traces.json").string(), "--report",
+                                        (face / "r.json").string(), "-q"});
+    ASSERT_EQ(res.exit_code, 0) << res.err;
+    const nlohmann::json truth = ReadJson(face / "r.json")["results"]["truth"];
+    std::printf("pull-out face, seed %s: recall %.1f %%, false %.1f %%, length ratio %.3f\n", seed,
+                100 * truth["recall"].get<double>(), 100 * truth["false_share"].get<double>(),
+                truth["length_ratio"].get<double>());
+    for (const auto& c : truth["by_class"]) {
+      std::printf("  %s: %.2f m, recall %.1f %%\n", c["class"].get<std::string>().c_str(),
+                  c["true_length_m"].get<double>(), 100 * c["recall"].get<double>());
+    }
+    EXPECT_GE(truth["recall"].get<double>(), kMinRecall) << "seed " << seed;
+    EXPECT_LE(truth["false_share"].get<double>(), kMaxFalseShare) << "seed " << seed;
+    EXPECT_NEAR(truth["length_ratio"].get<double>(), 1.0, kTotalsTolRel) << "seed " << seed;
+    EXPECT_NEAR(truth["density_ratio"].get<double>(), 1.0, kTotalsTolRel) << "seed " << seed;
   }
-  EXPECT_GE(truth["recall"].get<double>(), kMinRecall);
-  EXPECT_LE(truth["false_share"].get<double>(), kMaxFalseShare);
-  EXPECT_NEAR(truth["length_ratio"].get<double>(), 1.0, kTotalsTolRel);
-  EXPECT_NEAR(truth["density_ratio"].get<double>(), 1.0, kTotalsTolRel);
 }
 
 TEST(TracesTool, BadInputsGiveExitOneNamingTheFile) {

@@ -66,7 +66,7 @@ struct TraceOptions {
   // Most span of the angle normalisation (0 = none): a break of this many degrees counts in full,
   // so the 90 deg steps of a pull-out do not push the 20-30 deg creases of other joints below the
   // threshold.
-  double max_angle_span_deg = 25.0;
+  double max_angle_span_deg = 20.0;
   // The same cap for the edge costs the paths follow (0 = none): inside a high-response region,
   // where the response of a pull-out's crease is 1 all across its chamfer, a wider span keeps the
   // path on the sharpest edges instead of the shortest way through the band.
