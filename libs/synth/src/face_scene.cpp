@@ -280,6 +280,16 @@ class SegmentsNear {
   std::map<Cell, std::vector<std::size_t>> cells_;
 };
 
+// A run of a line's points is a line of its own where it is at least `min_length` long: appended
+// to `out` with its length.
+void KeepRun(TracePolyline run, double min_length, std::vector<TracePolyline>* out) {
+  run.length_m = 0;
+  for (std::size_t i = 1; i < run.points.size(); ++i) {
+    run.length_m += (run.points[i] - run.points[i - 1]).norm();
+  }
+  if (run.points.size() >= 2 && run.length_m >= min_length) out->push_back(std::move(run));
+}
+
 // Pull-out lines closer than `near` to a longer one (or to their own course farther along) are
 // the two sides of a facet narrower than a grid cell, or a line folding back across one: the mesh
 // holds one crease there, so only the longer line's points stay. Each run of a line's points
@@ -299,11 +309,7 @@ std::vector<TracePolyline> MergeCoincidentLines(std::vector<TracePolyline> lines
     run.plane_index = line.plane_index;
     run.kind = line.kind;
     auto flush = [&]() {
-      run.length_m = 0;
-      for (std::size_t i = 1; i < run.points.size(); ++i) {
-        run.length_m += (run.points[i] - run.points[i - 1]).norm();
-      }
-      if (run.points.size() >= 2 && run.length_m >= min_length) out.push_back(run);
+      KeepRun(run, min_length, &out);
       run.points.clear();
       run.crease_angles_deg.clear();
       run.crease_points.clear();
@@ -562,11 +568,7 @@ void DropGroovesAlongTheirPullouts(FaceScene& scene, double reach, double min_le
     TracePolyline run = line;
     run.points.clear();
     auto flush = [&]() {
-      run.length_m = 0;
-      for (std::size_t i = 1; i < run.points.size(); ++i) {
-        run.length_m += (run.points[i] - run.points[i - 1]).norm();
-      }
-      if (run.points.size() >= 2 && run.length_m >= min_length) kept.push_back(run);
+      KeepRun(run, min_length, &kept);
       run.points.clear();
     };
     for (const Eigen::Vector3d& p : line.points) {
