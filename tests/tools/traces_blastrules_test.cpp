@@ -141,6 +141,35 @@ TEST(TracesTool, RecoversTheTrueTracesOfFacesWithPullOuts) {
   }
 }
 
+// The same bars on eight more seeds with pull-outs, tried after the options were chosen.
+// Disabled: seeds 13 and 16 miss the false-share bar. Measured: recall 83.5 / 84.0 / 80.5 / 85.2 /
+// 83.0 / 85.7 / 85.4 / 87.8 %, false 7.2 / 18.7 / 15.3 / 25.4 / 18.9 / 12.9 / 23.9 / 11.3 %,
+// length ratio 0.857-1.093 for seeds 10-17. 88-97 % of the length counted false on these faces
+// lies within 2 cm of a joint plane (25 % of the face's other surface does): creases where a
+// joint plane meets the surface without a facet the mesh labels (a wall lower than a grid cell,
+// a step between two pulled-out blocks), which the truth of `synth face` does not hold yet
+// (docs/traces.md "Faces with pull-outs").
+TEST(TracesTool, DISABLED_RecoversTheTrueTracesOfEightMoreFacesWithPullOuts) {
+  TempDir dir;
+  for (int seed = 10; seed <= 17; ++seed) {
+    const std::string s = std::to_string(seed);
+    const std::filesystem::path face = dir / ("face" + s);
+    MakeFace(face, {"--seed", s});
+    const auto res = RunTool("traces", {(face / "mesh.ply").string(), "--only", "region=0",
+                                        "--truth", (face / "traces.json").string(), "--report",
+                                        (face / "r.json").string(), "-q"});
+    ASSERT_EQ(res.exit_code, 0) << res.err;
+    const nlohmann::json truth = ReadJson(face / "r.json")["results"]["truth"];
+    std::printf("pull-out face, seed %d: recall %.1f %%, false %.1f %%, length ratio %.3f\n", seed,
+                100 * truth["recall"].get<double>(), 100 * truth["false_share"].get<double>(),
+                truth["length_ratio"].get<double>());
+    EXPECT_GE(truth["recall"].get<double>(), kMinRecall) << "seed " << seed;
+    EXPECT_LE(truth["false_share"].get<double>(), kMaxFalseShare) << "seed " << seed;
+    EXPECT_NEAR(truth["length_ratio"].get<double>(), 1.0, kTotalsTolRel) << "seed " << seed;
+    EXPECT_NEAR(truth["density_ratio"].get<double>(), 1.0, kTotalsTolRel) << "seed " << seed;
+  }
+}
+
 TEST(TracesTool, BadInputsGiveExitOneNamingTheFile) {
   TempDir dir;
   tk::testing::WriteBytes(dir / "garbage.ply", "this is not a ply file\n");
