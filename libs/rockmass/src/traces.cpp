@@ -546,8 +546,7 @@ TraceResult ExtractTraces(const io::TriangleMesh& mesh, const TraceOptions& opti
 
   // Candidate paths: in each region, then along the skeleton the high set thins to. The filters
   // below take the regions' paths first: the skeleton adds what they left out (the chords of a
-  // crease network, a crease beside another), never a loop round a groove's responding rim in
-  // place of the groove itself.
+  // crease network), never a loop round a groove's responding rim in place of the groove itself.
   PathSearch search(g, cost);
   std::vector<std::vector<int>> paths;
   progress.Start("traces: paths", 2);
@@ -583,7 +582,7 @@ TraceResult ExtractTraces(const io::TriangleMesh& mesh, const TraceOptions& opti
   std::vector<char> covered(nv, 0);
   NearTraces near_traces(g, pos, options.duplicate_m);
   const double cos_alongside = std::cos(options.duplicate_angle_deg * M_PI / 180.0);
-  for (const auto& [from_skeleton, neg_len, i] : order) {
+  for (const auto& [skeleton_path, neg_len, i] : order) {
     const std::vector<int>& p = paths[i];
     const double len = -neg_len;
     if (len < options.min_length_m || p.size() < 2) {
@@ -591,7 +590,7 @@ TraceResult ExtractTraces(const io::TriangleMesh& mesh, const TraceOptions& opti
       continue;
     }
     std::size_t support = 0, dup = 0;
-    for (int k = 0; k < static_cast<int>(p.size()); ++k) {
+    for (std::size_t k = 0; k < p.size(); ++k) {
       support += high[p[k]];
       dup += near_traces.Alongside(p[k], near_traces.Direction(p, k), cos_alongside);
     }
