@@ -117,28 +117,34 @@ TEST(TracesTool, SkeletonAndAlongsideDuplicatesFindMoreOfAFaceWithPullOuts) {
 // 19.3 / 9.5 / 12.7 / 13.4 %, length ratio 0.991 / 0.929 / 1.027 / 0.925 / 0.905 / 0.906 for
 // seeds 1, 2, 4, 5, 6, 8; by the true crease's angle on seed 1: 20-40 deg creases 82 %, 40-90 deg
 // 89 %, the grooves 89 % (docs/traces.md "Faces with pull-outs").
+// traces on the synth face of `seed` (with pull-outs) against its truth, with the bars;
+// by class of true line too where `by_class`.
+void ExpectTheBarsOnAFaceWithPullOuts(const std::filesystem::path& dir, int seed, bool by_class) {
+  const std::string s = std::to_string(seed);
+  const std::filesystem::path face = dir / ("face" + s);
+  MakeFace(face, {"--seed", s});
+  const auto res = RunTool("traces", {(face / "mesh.ply").string(), "--only", "region=0",
+                                      "--truth", (face / "traces.json").string(), "--report",
+                                      (face / "r.json").string(), "-q"});
+  ASSERT_EQ(res.exit_code, 0) << res.err;
+  const nlohmann::json truth = ReadJson(face / "r.json")["results"]["truth"];
+  std::printf("pull-out face, seed %d: recall %.1f %%, false %.1f %%, length ratio %.3f\n", seed,
+              100 * truth["recall"].get<double>(), 100 * truth["false_share"].get<double>(),
+              truth["length_ratio"].get<double>());
+  for (const auto& c : truth["by_class"]) {
+    if (!by_class) break;
+    std::printf("  %s: %.2f m, recall %.1f %%\n", c["class"].get<std::string>().c_str(),
+                c["true_length_m"].get<double>(), 100 * c["recall"].get<double>());
+  }
+  EXPECT_GE(truth["recall"].get<double>(), kMinRecall) << "seed " << seed;
+  EXPECT_LE(truth["false_share"].get<double>(), kMaxFalseShare) << "seed " << seed;
+  EXPECT_NEAR(truth["length_ratio"].get<double>(), 1.0, kTotalsTolRel) << "seed " << seed;
+  EXPECT_NEAR(truth["density_ratio"].get<double>(), 1.0, kTotalsTolRel) << "seed " << seed;
+}
+
 TEST(TracesTool, RecoversTheTrueTracesOfFacesWithPullOuts) {
   TempDir dir;
-  for (const char* seed : {"1", "2", "4", "5", "6", "8"}) {
-    const std::filesystem::path face = dir / (std::string("face") + seed);
-    MakeFace(face, {"--seed", seed});
-    const auto res = RunTool("traces", {(face / "mesh.ply").string(), "--only", "region=0",
-                                        "--truth", (face / "traces.json").string(), "--report",
-                                        (face / "r.json").string(), "-q"});
-    ASSERT_EQ(res.exit_code, 0) << res.err;
-    const nlohmann::json truth = ReadJson(face / "r.json")["results"]["truth"];
-    std::printf("pull-out face, seed %s: recall %.1f %%, false %.1f %%, length ratio %.3f\n", seed,
-                100 * truth["recall"].get<double>(), 100 * truth["false_share"].get<double>(),
-                truth["length_ratio"].get<double>());
-    for (const auto& c : truth["by_class"]) {
-      std::printf("  %s: %.2f m, recall %.1f %%\n", c["class"].get<std::string>().c_str(),
-                  c["true_length_m"].get<double>(), 100 * c["recall"].get<double>());
-    }
-    EXPECT_GE(truth["recall"].get<double>(), kMinRecall) << "seed " << seed;
-    EXPECT_LE(truth["false_share"].get<double>(), kMaxFalseShare) << "seed " << seed;
-    EXPECT_NEAR(truth["length_ratio"].get<double>(), 1.0, kTotalsTolRel) << "seed " << seed;
-    EXPECT_NEAR(truth["density_ratio"].get<double>(), 1.0, kTotalsTolRel) << "seed " << seed;
-  }
+  for (int seed : {1, 2, 4, 5, 6, 8}) ExpectTheBarsOnAFaceWithPullOuts(dir.path(), seed, true);
 }
 
 // The same bars on eight more seeds with pull-outs, tried after the options were chosen.
@@ -151,23 +157,7 @@ TEST(TracesTool, RecoversTheTrueTracesOfFacesWithPullOuts) {
 // (docs/traces.md "Faces with pull-outs").
 TEST(TracesTool, DISABLED_RecoversTheTrueTracesOfEightMoreFacesWithPullOuts) {
   TempDir dir;
-  for (int seed = 10; seed <= 17; ++seed) {
-    const std::string s = std::to_string(seed);
-    const std::filesystem::path face = dir / ("face" + s);
-    MakeFace(face, {"--seed", s});
-    const auto res = RunTool("traces", {(face / "mesh.ply").string(), "--only", "region=0",
-                                        "--truth", (face / "traces.json").string(), "--report",
-                                        (face / "r.json").string(), "-q"});
-    ASSERT_EQ(res.exit_code, 0) << res.err;
-    const nlohmann::json truth = ReadJson(face / "r.json")["results"]["truth"];
-    std::printf("pull-out face, seed %d: recall %.1f %%, false %.1f %%, length ratio %.3f\n", seed,
-                100 * truth["recall"].get<double>(), 100 * truth["false_share"].get<double>(),
-                truth["length_ratio"].get<double>());
-    EXPECT_GE(truth["recall"].get<double>(), kMinRecall) << "seed " << seed;
-    EXPECT_LE(truth["false_share"].get<double>(), kMaxFalseShare) << "seed " << seed;
-    EXPECT_NEAR(truth["length_ratio"].get<double>(), 1.0, kTotalsTolRel) << "seed " << seed;
-    EXPECT_NEAR(truth["density_ratio"].get<double>(), 1.0, kTotalsTolRel) << "seed " << seed;
-  }
+  for (int seed = 10; seed <= 17; ++seed) ExpectTheBarsOnAFaceWithPullOuts(dir.path(), seed, false);
 }
 
 TEST(TracesTool, BadInputsGiveExitOneNamingTheFile) {
