@@ -49,4 +49,27 @@ TraceGraph BuildTraceGraph(const io::TriangleMesh& mesh) {
   return g;
 }
 
+std::vector<std::vector<int>> ConnectedSets(const TraceGraph& g, const std::vector<char>& in) {
+  const int nv = static_cast<int>(in.size());
+  std::vector<char> seen(nv, 0);
+  std::vector<std::vector<int>> sets;
+  for (int v = 0; v < nv; ++v) {
+    if (!in[v] || seen[v]) continue;
+    std::vector<int> members{v};
+    seen[v] = 1;
+    for (std::size_t q = 0; q < members.size(); ++q) {
+      const int x = members[q];
+      for (int i = g.start[x]; i < g.start[x + 1]; ++i) {
+        const int u = g.to[i];
+        if (in[u] && !seen[u]) {
+          seen[u] = 1;
+          members.push_back(u);
+        }
+      }
+    }
+    sets.push_back(std::move(members));
+  }
+  return sets;
+}
+
 }  // namespace tk::rockmass

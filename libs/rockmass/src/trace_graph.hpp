@@ -19,4 +19,7 @@ struct TraceGraph {
 
 TraceGraph BuildTraceGraph(const io::TriangleMesh& mesh);
 
+// The connected sets of the vertices with in[v] set (mesh edges join them).
+std::vector<std::vector<int>> ConnectedSets(const TraceGraph& g, const std::vector<char>& in);
+
 }  // namespace tk::rockmass

@@ -36,27 +36,15 @@ int RingGroups(const TraceGraph& g, int v, const std::vector<char>& in, bool wan
 void FillSmallHoles(const TraceGraph& g, const std::vector<Eigen::Vector3d>& pos, double min_hole_m,
                     std::vector<char>* high) {
   std::vector<char>& in = *high;
-  const int nv = static_cast<int>(in.size());
-  std::vector<char> seen(nv, 0);
-  std::vector<int> members;
-  for (int s = 0; s < nv; ++s) {
-    if (in[s] || seen[s]) continue;
-    members.assign(1, s);
-    seen[s] = 1;
-    Eigen::Vector3d lo = pos[s], hi = pos[s];
+  std::vector<char> outside(in.size());
+  for (std::size_t v = 0; v < in.size(); ++v) outside[v] = !in[v];
+  for (const std::vector<int>& members : ConnectedSets(g, outside)) {
+    Eigen::Vector3d lo = pos[members.front()], hi = lo;
     bool open = false;  // reaches the mesh border: outside, not a hole
-    for (std::size_t q = 0; q < members.size(); ++q) {
-      const int x = members[q];
+    for (int x : members) {
       open = open || g.border[x];
       lo = lo.cwiseMin(pos[x]);
       hi = hi.cwiseMax(pos[x]);
-      for (int i = g.start[x]; i < g.start[x + 1]; ++i) {
-        const int u = g.to[i];
-        if (!in[u] && !seen[u]) {
-          seen[u] = 1;
-          members.push_back(u);
-        }
-      }
     }
     if (!open && (hi - lo).norm() < min_hole_m) {
       for (int x : members) in[x] = 1;
