@@ -6,6 +6,7 @@ tk_library(synth
     src/face_model.cpp
     src/face_output.cpp
     src/face_render.cpp
+    src/face_pullout_truth.cpp
     src/face_scene.cpp
     src/face_volume.cpp
     src/rasterizer.cpp

@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <memory>
 #include <vector>
 
 #include "tk/core/error.hpp"
@@ -313,6 +314,50 @@ TEST(FaceSceneTest, NoGrooveRunsBesideThePullOutRimOfItsOwnPlane) {
               groove_length, checked);
   EXPECT_GT(groove_length, 1.0);
   EXPECT_GT(checked, 0u);
+}
+
+// A plane also meets the surface where it holds no labelled facet: a wall lower than a grid cell,
+// a step between two blocks. On the default face with short traces, part of the pull-out truth
+// lies farther than two cells from every facet of its set, each point on its set's plane. Without
+// the planes' own boundaries (the facets' lines alone) that part is 0.16 m of 43.3 m; with them
+// 4.24 m of 47.4 m.
+TEST(FaceSceneTest, PullOutTruthReachesCreasesWithoutAFacet) {
+  FaceSceneOptions o;
+  o.trace_population = FaceSceneOptions::TracePopulation::kShort;
+  const FaceScene scene = BuildFaceScene(o);
+  const auto* set_id = scene.mesh.FindFaceField("set_id");
+  ASSERT_NE(set_id, nullptr);
+  std::vector<std::vector<Eigen::Vector3i>> facets(scene.sets.size());
+  for (std::size_t f = 0; f < scene.mesh.faces.size(); ++f) {
+    const int k = static_cast<int>(set_id->values[f]);
+    if (k >= 1) facets[k - 1].push_back(scene.mesh.faces[f]);
+  }
+  std::vector<std::unique_ptr<tk::geometry::NearestOnTriangles>> near_facet;
+  for (const auto& triangles : facets) {
+    near_facet.push_back(std::make_unique<tk::geometry::NearestOnTriangles>(
+        scene.mesh.vertices.positions, triangles));
+  }
+  double pullout = 0, away = 0;
+  for (const TracePolyline& line : scene.traces) {
+    if (line.kind != "pullout") continue;
+    const JointSetTruth& set = scene.sets[line.set_id - 1];
+    for (std::size_t i = 1; i < line.points.size(); ++i) {
+      const double length = (line.points[i] - line.points[i - 1]).norm();
+      pullout += length;
+      const Eigen::Vector3d mid = 0.5 * (line.points[i] + line.points[i - 1]);
+      if ((near_facet[line.set_id - 1]->Nearest(mid) - mid).norm() <= 2 * o.mesh_step_m) continue;
+      away += length;
+      if (line.crease_angles_deg[i] < 0) continue;  // the mesh's crease point
+      const double planes =
+          (set.normal.dot(line.crease_points[i]) - set.offset_m) / set.spec.spacing_m;
+      EXPECT_LT(std::abs(planes - std::round(planes)) * set.spec.spacing_m, 1e-6);
+    }
+  }
+  std::printf(
+      "default face: %.2f m of %.2f m of pull-out truth farther than two cells from a facet of its "
+      "set\n",
+      away, pullout);
+  EXPECT_GT(away, 0.05 * pullout);
 }
 
 TEST(FaceSceneTest, PullOutsHaveSteepAndSubHorizontalFacets) {

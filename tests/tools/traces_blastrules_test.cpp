@@ -113,10 +113,10 @@ TEST(TracesTool, SkeletonAndAlongsideDuplicatesFindMoreOfAFaceWithPullOuts) {
 // The same bars on faces with pull-outs, whose creases are the strongest of the mesh (their lines
 // are in the truth, on the mesh next to the exact crease): the default face (seed 1) and five
 // more seeds; seeds 4 and 6 are the two the path options and the angle cap were chosen on.
-// Measured (no markers): recall 86.4 / 82.0 / 86.2 / 86.8 / 81.4 / 83.2 %, false 17.1 / 15.5 /
-// 19.3 / 9.5 / 12.7 / 13.4 %, length ratio 0.991 / 0.929 / 1.027 / 0.925 / 0.905 / 0.906 for
-// seeds 1, 2, 4, 5, 6, 8; by the true crease's angle on seed 1: 20-40 deg creases 82 %, 40-90 deg
-// 89 %, the grooves 89 % (docs/traces.md "Faces with pull-outs").
+// Measured (no markers): recall 84.1 / 80.3 / 81.9 / 85.5 / 81.0 / 82.3 %, false 13.0 / 13.1 /
+// 13.9 / 7.7 / 11.4 / 10.9 %, length ratio 0.910 / 0.884 / 0.909 / 0.890 / 0.886 / 0.871 for
+// seeds 1, 2, 4, 5, 6, 8; by the true crease's angle on seed 1: 20-40 deg creases 77 %, 40-90 deg
+// 88 %, the grooves 89 % (docs/traces.md "Faces with pull-outs").
 // traces on the synth face of `seed` (with pull-outs) against its truth, with the bars;
 // by class of true line too where `by_class`.
 void ExpectTheBarsOnAFaceWithPullOuts(const std::filesystem::path& dir, int seed, bool by_class) {
@@ -147,17 +147,18 @@ TEST(TracesTool, RecoversTheTrueTracesOfFacesWithPullOuts) {
   for (int seed : {1, 2, 4, 5, 6, 8}) ExpectTheBarsOnAFaceWithPullOuts(dir.path(), seed, true);
 }
 
-// The same bars on eight more seeds with pull-outs, tried after the options were chosen.
-// Disabled: seeds 13 and 16 miss the false-share bar. Measured: recall 83.5 / 84.0 / 80.5 / 85.2 /
-// 83.0 / 85.7 / 85.4 / 87.8 %, false 7.2 / 18.7 / 15.3 / 25.4 / 18.9 / 12.9 / 23.9 / 11.3 %,
-// length ratio 0.857-1.093 for seeds 10-17. 88-97 % of the length counted false on these faces
-// lies within 2 cm of a joint plane (25 % of the face's other surface does): creases where a
-// joint plane meets the surface without a facet the mesh labels (a wall lower than a grid cell,
-// a step between two pulled-out blocks), which the truth of `synth face` does not hold yet
+// The same bars on eleven more faces with pull-outs, tried after the options were chosen (seeds
+// 3, 7 and 9 are faces without pull-outs elsewhere). Disabled: four miss a bar. Measured: recall
+// 84.3 / 78.8 / 79.3 / 82.0 / 81.7 / 78.3 / 81.1 / 82.6 / 82.9 / 81.5 / 85.8 %, false 12.3 /
+// 22.0 / 20.2 / 6.7 / 15.5 / 14.2 / 18.3 / 12.9 / 10.4 / 16.8 / 8.4 %, length ratio 0.940 /
+// 0.952 / 0.955 / 0.834 / 0.909 / 0.868 / 0.944 / 0.891 / 0.885 / 0.930 / 0.906 for seeds 3, 7,
+// 9, 10-17: seeds 7 and 9 miss recall and false share, seed 12 recall, seed 10 the length
 // (docs/traces.md "Faces with pull-outs").
-TEST(TracesTool, DISABLED_RecoversTheTrueTracesOfEightMoreFacesWithPullOuts) {
+TEST(TracesTool, DISABLED_RecoversTheTrueTracesOfElevenMoreFacesWithPullOuts) {
   TempDir dir;
-  for (int seed = 10; seed <= 17; ++seed) ExpectTheBarsOnAFaceWithPullOuts(dir.path(), seed, false);
+  for (int seed : {3, 7, 9, 10, 11, 12, 13, 14, 15, 16, 17}) {
+    ExpectTheBarsOnAFaceWithPullOuts(dir.path(), seed, false);
+  }
 }
 
 TEST(TracesTool, BadInputsGiveExitOneNamingTheFile) {
