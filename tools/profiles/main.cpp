@@ -48,6 +48,9 @@ int main(int argc, char** argv) {
     cli.add_option("--sor-std-ratio", o.preprocess.sor_std_ratio, "SOR: keep mean k-NN distance <= mean + ratio * std")
         ->capture_default_str();
     cli.add_option("--voxel", o.preprocess.voxel_m, "Voxel down-sampling size [m] (0 = off)")->capture_default_str();
+    cli.add_option("--section-voxel", o.preprocess.section_voxel_m,
+                   "Down-sampling of each section's slab points [m] (0 = off: one point per --voxel/2 cell)")
+        ->capture_default_str();
     cli.add_option("--crop", crop, "Crop box in global coordinates: xmin,ymin,zmin,xmax,ymax,zmax")
         ->delimiter(',')->expected(6);
     // Centreline.

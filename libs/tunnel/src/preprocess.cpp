@@ -20,6 +20,7 @@ bool PreprocessOptions::Check(std::string* why) const {
   if (sor_k < 0) return fail("--sor-k must be >= 0");
   if (!(sor_std_ratio > 0)) return fail("--sor-std-ratio must be > 0");
   if (!(voxel_m >= 0)) return fail("--voxel must be >= 0");
+  if (!(section_voxel_m >= 0)) return fail("--section-voxel must be >= 0");
   if (crop_min.has_value() != crop_max.has_value()) return fail("--crop needs both corners");
   if (crop_min && ((*crop_max - *crop_min).array() <= 0).any()) {
     return fail("--crop: the maximum corner must exceed the minimum in x, y and z");

@@ -25,8 +25,8 @@ using detail::Fmt;
 
 constexpr std::size_t kChunkPoints = 1 << 20;
 // Pass 1 keeps one point per voxel-size cell for the centreline (then the spacing subsampling
-// runs on those); pass 2 one per cell of voxel / kSlabCellDivisions in each slab, so that the
-// spacing subsampling of a section sees nearly the full-density choice. The cells bound the
+// runs on those); pass 2 one per cell of voxel / kSlabCellDivisions in each slab, which the
+// section keeps (or subsamples at --section-voxel): nearly the full density. The cells bound the
 // memory by the wall area, not the point count.
 constexpr double kSlabCellDivisions = 2.0;
 // Pass 2 collects each section's slab this much thicker on both sides, so the outlier removal of
@@ -268,9 +268,9 @@ std::vector<std::vector<Eigen::Vector2d>> SectionPoints(const detail::ChunkSourc
       }
     }
     slabs[k] = {};
-    if (o.voxel_m > 0) {
-      kept = o.downsample == PreprocessOptions::Downsample::kVoxel ? VoxelDownsample(kept, o.voxel_m)
-                                                                   : SpacingDownsample(kept, o.voxel_m);
+    if (o.section_voxel_m > 0) {
+      kept = o.downsample == PreprocessOptions::Downsample::kVoxel ? VoxelDownsample(kept, o.section_voxel_m)
+                                                                   : SpacingDownsample(kept, o.section_voxel_m);
     }
     out[k] = ProjectSlab(frames[k], kept, options.fit.along_axis);
   }

@@ -4,6 +4,7 @@
 #include <Eigen/Dense>
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include "tk/core/error.hpp"
 #include "tk/core/statistics.hpp"
@@ -29,15 +30,30 @@ constexpr double kMaxSlope = 1.0;
 // wall that does not change along the axis the fitted slopes are noise, and undoing them would
 // add that noise (a few millimetres per sector on a 1 cm range noise) to the profile.
 constexpr double kSignificance = 4.0;
+// The kink of the wall at the plane (half the change of slope across it, the part of the slopes
+// that moves the slab's mean off the wall at the station) is pooled over the sectors within this
+// angle on each side (inverse-variance weights) before its significance test: a lookout step
+// spans the whole wall, so its kink is the same over neighbouring sectors, while one sector's 80
+// points leave the lookout's kink only 2-3 standard errors out of 1 cm of noise and the
+// roughness across the sector. The common slope (no bias on a slab symmetric about the plane)
+// stays per sector.
+constexpr double kKinkPool_rad = 30.0 * kPi / 180.0;
 
 struct Slopes {
   double below = 0, above = 0;  // dr/ds for s < 0 and s > 0
 };
 
-// Least squares r = a0 + a1 t + a2 t^2 + b_ min(s, 0) + b+ max(s, 0) over the wall points of a
-// sector (t: the angle from the sector's middle, so the wall's shape across the sector does not
-// leak into the slopes), or with one slope b s when one side has too few points.
-Slopes FitSector(const std::vector<double>& r, const std::vector<double>& t, const std::vector<double>& s) {
+// One sector's common slope b and kink k (r = ... + b s + k |s|, so dr/ds = b - k below the
+// plane and b + k above) with their standard errors (infinite: not estimated).
+struct SlopeFit {
+  double slope = 0, kink = 0;
+  double se_slope = std::numeric_limits<double>::infinity(), se_kink = std::numeric_limits<double>::infinity();
+};
+
+// Least squares r = a0 + a1 t + a2 t^2 + b s + k |s| over the wall points of a sector (t: the
+// angle from the sector's middle, so the wall's shape across the sector does not leak into the
+// slopes), or with the slope b s alone when one side has too few points.
+SlopeFit FitSector(const std::vector<double>& r, const std::vector<double>& t, const std::vector<double>& s) {
   if (r.size() < static_cast<std::size_t>(2 * kMinPerSide)) return {};
   const double med = core::Percentile(r, 0.5);
   using Vec5 = Eigen::Matrix<double, 5, 1>;
@@ -73,22 +89,48 @@ Slopes FitSector(const std::vector<double>& r, const std::vector<double>& t, con
     *se = cov.diagonal().cwiseMax(0.0).cwiseSqrt();
     return se->allFinite();
   };
-  auto significant = [](double b, double se) {
-    return std::abs(b) > kSignificance * se ? std::clamp(b, -kMaxSlope, kMaxSlope) : 0.0;
-  };
-  Slopes out;
+  // s = min(s, 0) + max(s, 0), |s| = max(s, 0) - min(s, 0).
+  Eigen::MatrixXd J = Eigen::MatrixXd::Zero(5, 5);
+  J.topLeftCorner(3, 3).setIdentity();
+  J(3, 3) = J(4, 3) = 1.0;
+  J(3, 4) = -1.0;
+  J(4, 4) = 1.0;
+  SlopeFit out;
   Eigen::VectorXd c, se;
   if (below >= kMinPerSide && above >= kMinPerSide) {
-    if (!solve(Eigen::MatrixXd::Identity(5, 5), &c, &se)) return {};
-    out.below = significant(c(3), se(3));
-    out.above = significant(c(4), se(4));
-  } else if (below + above >= 2 * kMinPerSide) {
-    // One slope: the last two columns summed (min(s, 0) + max(s, 0) = s).
-    Eigen::MatrixXd J = Eigen::MatrixXd::Zero(5, 4);
-    J.topLeftCorner(3, 3).setIdentity();
-    J(3, 3) = J(4, 3) = 1.0;
     if (!solve(J, &c, &se)) return {};
-    out.below = out.above = significant(c(3), se(3));
+    out = {c(3), c(4), se(3), se(4)};
+  } else if (below + above >= 2 * kMinPerSide) {
+    if (!solve(J.leftCols(4), &c, &se)) return {};
+    out.slope = c(3);
+    out.se_slope = se(3);
+  }
+  return out;
+}
+
+// Each sector's slopes: its own common slope and the kink pooled over the sectors within
+// kKinkPool_rad (around the circle), each kept only where it stands kSignificance standard errors
+// out of its noise.
+std::vector<Slopes> SectorSlopes(const std::vector<SlopeFit>& fits) {
+  const int n = static_cast<int>(fits.size());
+  const int reach = std::min(static_cast<int>(kKinkPool_rad / (2 * kPi / n)), (n - 1) / 2);
+  auto significant = [](double b, double se) {
+    return std::abs(b) > kSignificance * se ? b : 0.0;
+  };
+  std::vector<Slopes> out(fits.size());
+  for (int k = 0; k < n; ++k) {
+    double sw = 0, swk = 0;
+    for (int j = k - reach; j <= k + reach; ++j) {
+      const SlopeFit& f = fits[static_cast<std::size_t>((j % n + n) % n)];
+      if (!(f.se_kink > 0) || !std::isfinite(f.se_kink)) continue;
+      sw += 1 / (f.se_kink * f.se_kink);
+      swk += f.kink / (f.se_kink * f.se_kink);
+    }
+    const SlopeFit& f = fits[static_cast<std::size_t>(k)];
+    const double slope = f.se_slope > 0 && std::isfinite(f.se_slope) ? significant(f.slope, f.se_slope) : 0.0;
+    const double kink = sw > 0 ? significant(swk / sw, 1 / std::sqrt(sw)) : 0.0;
+    out[static_cast<std::size_t>(k)] = {std::clamp(slope - kink, -kMaxSlope, kMaxSlope),
+                                        std::clamp(slope + kink, -kMaxSlope, kMaxSlope)};
   }
   return out;
 }
@@ -132,11 +174,12 @@ std::vector<Eigen::Vector2d> ProjectSlab(const SectionFrame& frame, const std::v
       t[static_cast<std::size_t>(k)].push_back(a - (k + 0.5) * width);
       s[static_cast<std::size_t>(k)].push_back(along[i]);
     }
-    std::vector<Slopes> slopes(static_cast<std::size_t>(sectors));
+    std::vector<SlopeFit> fits(static_cast<std::size_t>(sectors));
     for (int k = 0; k < sectors; ++k) {
       const auto u = static_cast<std::size_t>(k);
-      slopes[u] = FitSector(r[u], t[u], s[u]);
+      fits[u] = FitSector(r[u], t[u], s[u]);
     }
+    const std::vector<Slopes> slopes = SectorSlopes(fits);
     for (std::size_t i = 0; i < n; ++i) {
       if (radius[i] <= 0) continue;
       // Slopes interpolated between the two nearest sector centres (around the circle).

@@ -24,6 +24,10 @@ struct PreprocessOptions {
   // isotropic. kVoxel: the paper's voxel-grid centroids, whose density along a thin wall depends
   // on how the wall crosses the grid (measured: 2-4 cm bias of a 2.5 m ring's geometric median).
   enum class Downsample { kSpacing, kVoxel } downsample = Downsample::kSpacing;
+  // The points of each section slab are subsampled at this size (0 = not subsampled: the slab
+  // keeps one point per cell of voxel_m / 2, which the streamed pass 2 collects). Every point
+  // counts against the range noise in the over-/under-break areas (docs/profiles.md).
+  double section_voxel_m = 0.0;
   // Crop box in global coordinates (both or neither).
   std::optional<Eigen::Vector3d> crop_min, crop_max;
 

@@ -62,8 +62,8 @@ struct ProfileFitOptions {
   double thickness_m = 0.3;        // slab thickness ([tunnel-pointnet] §2.3.4)
   double search_radius_m = 15.0;   // candidate radius about the section origin (§2.3.4)
   int min_points = 100;            // fewer points in the slab: the section is skipped
-  double control_spacing_m = 0.1;  // spline control points every so many metres of perimeter
-  double smoothing = 0.005;        // lambda = smoothing * number of points
+  double control_spacing_m = 0.07;  // spline control points every so many metres of perimeter
+  double smoothing = 0.002;         // lambda = smoothing * number of points
   double max_gap_deg = 30.0;       // a wider angular gap makes the profile open (not bridged)
   double rmse_threshold_m = 0.05;  // §3.6.2: roughness vs structural backbone
   int sectors = 12;                // clock-position sectors for the sector RMSE
