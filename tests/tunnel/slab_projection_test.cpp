@@ -50,8 +50,8 @@ double MeanRadius(const std::vector<Eigen::Vector2d>& points) {
 // back from 5 cm outside over 0.2 m (slope 0.25), ahead of it the new round starts on the line.
 TEST(SlabProjection, HingeUndoesAStepAtTheStation) {
   const auto slab = Slab([](double s) { return s < 0 ? std::min(0.05, -0.25 * s) : 0.0; }, 3);
-  const double plain = MeanRadius(ProjectSlab(Frame(), slab, AlongAxis::kNone)) - kRadius;
-  const double hinge = MeanRadius(ProjectSlab(Frame(), slab, AlongAxis::kHinge)) - kRadius;
+  const double plain = MeanRadius(ProjectSlab(Frame(), slab, AlongAxis::kNone).points) - kRadius;
+  const double hinge = MeanRadius(ProjectSlab(Frame(), slab, AlongAxis::kHinge).points) - kRadius;
   EXPECT_GT(plain, 0.008);  // the plain slab sees the step: ~1.4 cm outside
   EXPECT_LT(std::abs(hinge), 0.001);
 }
@@ -69,8 +69,8 @@ double RadiusSpread(const std::vector<Eigen::Vector2d>& points) {
 // than 4 standard errors out of the noise in sectors of 80 points and is left in.
 TEST(SlabProjection, HingeTakesARampOutOfTheSpread) {
   const auto slab = Slab([](double s) { return 0.25 * (s + 0.15); }, 4);
-  const auto plain = ProjectSlab(Frame(), slab, AlongAxis::kNone);
-  const auto hinge = ProjectSlab(Frame(), slab, AlongAxis::kHinge);
+  const auto plain = ProjectSlab(Frame(), slab, AlongAxis::kNone).points;
+  const auto hinge = ProjectSlab(Frame(), slab, AlongAxis::kHinge).points;
   EXPECT_NEAR(MeanRadius(plain) - kRadius, 0.0375, 0.001);
   EXPECT_NEAR(MeanRadius(hinge) - kRadius, 0.0375, 0.001);
   EXPECT_GT(RadiusSpread(plain), 0.02);
@@ -81,8 +81,8 @@ TEST(SlabProjection, HingeTakesARampOutOfTheSpread) {
 // so the points are those of the plain projection.
 TEST(SlabProjection, WallWithoutGradientIsLeftAsItIs) {
   const auto slab = Slab([](double) { return 0.0; }, 5);
-  const auto plain = ProjectSlab(Frame(), slab, AlongAxis::kNone);
-  const auto hinge = ProjectSlab(Frame(), slab, AlongAxis::kHinge);
+  const auto plain = ProjectSlab(Frame(), slab, AlongAxis::kNone).points;
+  const auto hinge = ProjectSlab(Frame(), slab, AlongAxis::kHinge).points;
   ASSERT_EQ(plain.size(), hinge.size());
   double worst = 0;
   for (std::size_t i = 0; i < plain.size(); ++i) worst = std::max(worst, (plain[i] - hinge[i]).norm());

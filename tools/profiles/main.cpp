@@ -98,6 +98,12 @@ int main(int argc, char** argv) {
                    "each side of the plane and undo it, so a step within the slab does not shift the "
                    "profile) or none (project them as they are)")
         ->capture_default_str();
+    std::string along_weight = "triangle";
+    cli.add_option("--along-weight", along_weight,
+                   "Weight of a slab point in the profile fit by its distance s from the plane: triangle "
+                   "(1 - |s| / (thickness / 2): half the slab's averaging of a wall curved along the "
+                   "tunnel) or uniform")
+        ->capture_default_str();
     cli.add_option("--search-radius", o.fit.search_radius_m, "Slab candidate radius [m]")->capture_default_str();
     cli.add_option("--min-points", o.fit.min_points, "Skip sections with fewer slab points")->capture_default_str();
     cli.add_option("--profile-control-spacing", o.fit.control_spacing_m, "Profile spline control spacing [m]")
@@ -136,6 +142,7 @@ int main(int argc, char** argv) {
     }
     o.centreline.method = CentrelineMethodFromName(method);
     o.fit.along_axis = tk::tunnel::AlongAxisFromName(along_axis);
+    o.fit.along_weight = tk::tunnel::AlongWeightFromName(along_weight);
     if (spacing == "adaptive") o.sections.mode = SpacingMode::kAdaptive;
     else if (spacing == "fixed") o.sections.mode = SpacingMode::kFixed;
     else if (spacing == "list") o.sections.mode = SpacingMode::kList;

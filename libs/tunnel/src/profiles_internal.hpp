@@ -109,9 +109,9 @@ std::vector<SectionFrame> LocateSections(const std::string& source, const Profil
                                          std::optional<AlignmentLine>* alignment,
                                          ProfilesResult* result, core::Progress& progress);
 
-// Section points (section coordinates, sorted) of frame i for epoch A, and for epoch B (nullopt
-// when there is no second epoch).
-using SlabFunction = std::function<std::vector<Eigen::Vector2d>(std::size_t)>;
+// Section points (section coordinates, sorted, with their distances from the plane) of frame i
+// for epoch A, and for epoch B (nullopt when there is no second epoch).
+using SlabFunction = std::function<ProjectedSlab(std::size_t)>;
 
 // Fits every section, compares it with the design and the second epoch, and fills
 // result->sections, warnings and skipped_sections. Throws naming `source` when nothing fits.

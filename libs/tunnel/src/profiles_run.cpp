@@ -169,7 +169,7 @@ void detail::FitSections(const std::vector<SectionFrame>& frames, const Profiles
     const auto pts = slab_a(static_cast<std::size_t>(i));
     try {
       SectionResult r;
-      r.profile = FitProfile(f, pts, options.fit, options.keep_points);
+      r.profile = FitProfile(f, pts.points, options.fit, options.keep_points, pts.along_m);
       if (alignment) {
         Eigen::Vector3d q;
         double c = 0;
@@ -185,7 +185,7 @@ void detail::FitSections(const std::vector<SectionFrame>& frames, const Profiles
       if (slab_b) {
         const auto pb = (*slab_b)(static_cast<std::size_t>(i));
         try {
-          r.epoch_b = FitProfile(f, pb, options.fit, options.keep_points);
+          r.epoch_b = FitProfile(f, pb.points, options.fit, options.keep_points, pb.along_m);
           r.deformation = CompareEpochs(r.profile, *r.epoch_b, options.fit.sectors);
         } catch (const Error& e) {
           auto& err = errors[static_cast<std::size_t>(i)];
@@ -242,9 +242,9 @@ void detail::RefineAxis(const std::vector<Eigen::Vector3d>& points, const Profil
       const double s = lo + (hi - lo) * static_cast<double>(i) / n;
       const SectionFrame f = FrameAt(line, s, 0.0);
       const auto pts = SlabPoints(points, index, f, options.fit);
-      if (pts.size() >= static_cast<std::size_t>(options.fit.min_points)) {
+      if (pts.points.size() >= static_cast<std::size_t>(options.fit.min_points)) {
         try {
-          const Profile p = FitProfile(f, pts, options.fit);
+          const Profile p = FitProfile(f, pts.points, options.fit, false, pts.along_m);
           Eigen::Vector2d lo2 = p.curve.front(), hi2 = p.curve.front();
           for (const auto& c : p.curve) {
             lo2 = lo2.cwiseMin(c);

@@ -197,7 +197,7 @@ PreparedCloud ReducedCloud(const detail::ChunkSource& for_each_chunk, const std:
 
 // Pass 2: the points of every section slab (with margins), one per fine cell per section; then per
 // section the outlier removal, the slab proper and the subsampling.
-std::vector<std::vector<Eigen::Vector2d>> SectionPoints(const detail::ChunkSource& for_each_chunk,
+std::vector<ProjectedSlab> SectionPoints(const detail::ChunkSource& for_each_chunk,
                                                         const std::string& source,
                                                         const ProfilesOptions& options,
                                                         const Centreline& line,
@@ -257,7 +257,7 @@ std::vector<std::vector<Eigen::Vector2d>> SectionPoints(const detail::ChunkSourc
   progress.Finish();
   cells = {};
   *input_points = stats.input_points;
-  std::vector<std::vector<Eigen::Vector2d>> out(frames.size());
+  std::vector<ProjectedSlab> out(frames.size());
   const double half = 0.5 * options.fit.thickness_m;
   for (std::size_t k = 0; k < frames.size(); ++k) {
     const auto keep = StatisticalOutliers(slabs[k], o.sor_k, o.sor_std_ratio);
@@ -292,7 +292,7 @@ ProfilesResult detail::RunProfilesChunks(const ChunkSource& a, const std::string
   const Centreline& line = result.centreline.centreline;
   std::size_t read = 0;
   const auto slabs_a = SectionPoints(a, source, options, line, frames, result.cloud.origin, &read, progress);
-  std::vector<std::vector<Eigen::Vector2d>> slabs_b;
+  std::vector<ProjectedSlab> slabs_b;
   if (b) {
     slabs_b = SectionPoints(*b, source_b, options, line, frames, result.cloud.origin, &result.epoch_b_points,
                             progress);

@@ -102,7 +102,7 @@ std::vector<SectionFrame> PlaceSections(const Centreline& line,
   return out;
 }
 
-std::vector<Eigen::Vector2d> SlabPoints(const std::vector<Eigen::Vector3d>& points,
+ProjectedSlab SlabPoints(const std::vector<Eigen::Vector3d>& points,
                                         const geometry::PointIndex& index,
                                         const SectionFrame& frame,
                                         const ProfileFitOptions& options) {
@@ -231,11 +231,19 @@ double WindowDistance(const std::vector<Eigen::Vector2d>& curve, bool closed, co
 }  // namespace
 
 Profile FitProfile(const SectionFrame& frame, const std::vector<Eigen::Vector2d>& points,
-                   const ProfileFitOptions& options, bool keep_points) {
+                   const ProfileFitOptions& options, bool keep_points, const std::vector<double>& along_m) {
   const int n = static_cast<int>(points.size());
   if (n < options.min_points) {
     throw Error("only " + std::to_string(n) + " points in the slab (need " +
                 std::to_string(options.min_points) + ")");
+  }
+  if (!along_m.empty() && along_m.size() != points.size()) {
+    throw Error("FitProfile: " + std::to_string(along_m.size()) + " distances for " + std::to_string(n) + " points");
+  }
+  std::vector<double> weights;
+  if (options.along_weight == AlongWeight::kTriangle && !along_m.empty()) {
+    const double half = 0.5 * options.thickness_m;
+    for (double s : along_m) weights.push_back(std::max(0.0, 1.0 - std::abs(s) / half));
   }
   Profile prof;
   prof.frame = frame;
@@ -277,8 +285,10 @@ Profile FitProfile(const SectionFrame& frame, const std::vector<Eigen::Vector2d>
   const double perimeter_guess = core::Percentile(radii, 0.5) * span * kPi / 180.0;
   const int k = std::clamp(static_cast<int>(std::ceil(perimeter_guess / options.control_spacing_m)), 8, 600) +
                 (prof.closed ? 0 : 3);
-  const double lambda = options.smoothing * n;
-  CubicBSpline spline = CubicBSpline::Fit(t, values, k, lambda, prof.closed);
+  // The penalty balances the data's total weight (the point count when unweighted).
+  const double lambda =
+      options.smoothing * (weights.empty() ? n : std::accumulate(weights.begin(), weights.end(), 0.0));
+  CubicBSpline spline = CubicBSpline::Fit(t, values, k, lambda, prof.closed, weights);
   const int m = options.curve_samples;
   const int window = std::max(4, m / 24);
   auto sample = [&](const CubicBSpline& s) {
@@ -311,7 +321,7 @@ Profile FitProfile(const SectionFrame& frame, const std::vector<Eigen::Vector2d>
     }
     const int k2 = std::clamp(static_cast<int>(std::ceil(total / options.control_spacing_m)), 8, 600) +
                    (prof.closed ? 0 : 3);
-    spline = CubicBSpline::Fit(t, values, k2, lambda, prof.closed);
+    spline = CubicBSpline::Fit(t, values, k2, lambda, prof.closed, weights);
     curve = sample(spline);
   }
   prof.curve = curve;

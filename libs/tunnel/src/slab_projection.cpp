@@ -145,8 +145,15 @@ AlongAxis AlongAxisFromName(const std::string& name) {
   throw UsageError("--along-axis must be hinge or none, not '" + name + "'");
 }
 
-std::vector<Eigen::Vector2d> ProjectSlab(const SectionFrame& frame, const std::vector<Eigen::Vector3d>& points,
-                                         AlongAxis mode) {
+const char* AlongWeightName(AlongWeight w) { return w == AlongWeight::kTriangle ? "triangle" : "uniform"; }
+
+AlongWeight AlongWeightFromName(const std::string& name) {
+  if (name == "triangle") return AlongWeight::kTriangle;
+  if (name == "uniform") return AlongWeight::kUniform;
+  throw UsageError("--along-weight must be triangle or uniform, not '" + name + "'");
+}
+
+ProjectedSlab ProjectSlab(const SectionFrame& frame, const std::vector<Eigen::Vector3d>& points, AlongAxis mode) {
   const std::size_t n = points.size();
   std::vector<Eigen::Vector2d> out(n);
   std::vector<double> along(n);
@@ -193,10 +200,20 @@ std::vector<Eigen::Vector2d> ProjectSlab(const SectionFrame& frame, const std::v
       out[i] = c + (out[i] - c) * (moved / radius[i]);
     }
   }
-  std::sort(out.begin(), out.end(), [](const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
-    return a.x() < b.x() || (a.x() == b.x() && a.y() < b.y());
+  std::vector<std::size_t> order(n);
+  for (std::size_t i = 0; i < n; ++i) order[i] = i;
+  std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
+    return out[a].x() < out[b].x() || (out[a].x() == out[b].x() && (out[a].y() < out[b].y() ||
+                                                                   (out[a].y() == out[b].y() && along[a] < along[b])));
   });
-  return out;
+  ProjectedSlab slab;
+  slab.points.reserve(n);
+  slab.along_m.reserve(n);
+  for (std::size_t i : order) {
+    slab.points.push_back(out[i]);
+    slab.along_m.push_back(along[i]);
+  }
+  return slab;
 }
 
 }  // namespace tk::tunnel

@@ -57,6 +57,11 @@ std::vector<SectionFrame> PlaceSections(const Centreline& line,
 // How the slab's points reach the section plane (tk/tunnel/slab_projection.hpp): moved along the
 // wall's change on each side of the plane (kHinge), or projected as they are (kNone).
 enum class AlongAxis { kNone, kHinge };
+// Weight of a slab point in the profile fit by its distance s from the plane: kUniform 1;
+// kTriangle 1 - |s| / (thickness / 2), which halves what the slab's mean takes from a wall
+// curved along the axis (its second moment is h^2 / 6 against h^2 / 3 for h the half-thickness)
+// for a 15 % larger noise (effective points 3/4 of the slab's).
+enum class AlongWeight { kUniform, kTriangle };
 
 struct ProfileFitOptions {
   double thickness_m = 0.3;        // slab thickness ([tunnel-pointnet] §2.3.4)
@@ -69,6 +74,7 @@ struct ProfileFitOptions {
   int sectors = 12;                // clock-position sectors for the sector RMSE
   int curve_samples = 720;         // samples of the fitted curve
   AlongAxis along_axis = AlongAxis::kHinge;  // slab points to the plane
+  AlongWeight along_weight = AlongWeight::kTriangle;  // slab points' weights in the fit
 
   bool Check(std::string* why) const;
 };
@@ -92,8 +98,15 @@ struct Profile {
   std::vector<Eigen::Vector2d> points;  // the slab points (section coordinates), kept on request
 };
 
+// A section's slab points in section coordinates (h, v) and their signed distances from the
+// plane along its normal (m), in the same order.
+struct ProjectedSlab {
+  std::vector<Eigen::Vector2d> points;
+  std::vector<double> along_m;
+};
+
 // The slab points of a section: |(p - c).t| < thickness / 2 and |p - c| < search radius.
-std::vector<Eigen::Vector2d> SlabPoints(const std::vector<Eigen::Vector3d>& points,
+ProjectedSlab SlabPoints(const std::vector<Eigen::Vector3d>& points,
                                         const geometry::PointIndex& index,
                                         const SectionFrame& frame,
                                         const ProfileFitOptions& options);
@@ -102,9 +115,12 @@ std::vector<Eigen::Vector2d> SlabPoints(const std::vector<Eigen::Vector3d>& poin
 // points far off the wall). `points` must not be empty.
 Eigen::Vector2d PolarCentre(const std::vector<Eigen::Vector2d>& points);
 
-// Fits the profile to section points. Throws tk::Error when there are fewer than min_points.
+// Fits the profile to section points; `along_m` (empty, or one per point: the distance from the
+// plane) weighs them as options.along_weight says. Throws tk::Error when there are fewer than
+// min_points.
 Profile FitProfile(const SectionFrame& frame, const std::vector<Eigen::Vector2d>& points,
-                   const ProfileFitOptions& options, bool keep_points = false);
+                   const ProfileFitOptions& options, bool keep_points = false,
+                   const std::vector<double>& along_m = {});
 
 // Polar angle in degrees [0, 360) of q about c.
 double PolarDeg(const Eigen::Vector2d& q, const Eigen::Vector2d& c);

@@ -22,10 +22,12 @@ namespace tk::tunnel {
 
 const char* AlongAxisName(AlongAxis a);
 AlongAxis AlongAxisFromName(const std::string& name);  // throws tk::UsageError
+const char* AlongWeightName(AlongWeight w);
+AlongWeight AlongWeightFromName(const std::string& name);  // throws tk::UsageError
 
 // `points` in the frame's local coordinates (the same as frame.origin), all within the slab.
-// Returns their section coordinates (h, v), sorted (for a deterministic fit).
-std::vector<Eigen::Vector2d> ProjectSlab(const SectionFrame& frame, const std::vector<Eigen::Vector3d>& points,
-                                         AlongAxis mode);
+// Returns their section coordinates (h, v), sorted (for a deterministic fit), with each one's
+// signed distance from the plane.
+ProjectedSlab ProjectSlab(const SectionFrame& frame, const std::vector<Eigen::Vector3d>& points, AlongAxis mode);
 
 }  // namespace tk::tunnel
