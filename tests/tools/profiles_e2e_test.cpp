@@ -266,17 +266,20 @@ TEST_F(ProfilesOnSynthTunnel, FitsMeasuresAndBreakMatchTheTruth) {
 
 // On the steps (9, 12, 21 m) the 0.3 m slab spans the lookout's 0.2 m ramp back to the design
 // line; profiles undoes the wall's change along the axis on each side of the plane (the hinge of
-// docs/profiles.md). Measured: over-break +0.8 / +1.3 / +1.3 %, under-break -0.4 / -2.8 / -1.0 %
-// (with --along-axis none: +4.6 / +5.0 / +7.0 % and -7.4 / -10.7 / -9.1 %).
+// docs/profiles.md). Measured: over-break +0.2 / +0.2 / +1.0 %, under-break -0.3 / -0.4 / +0.3 %
+// (with --along-axis none: +2.9 / +3.0 / +4.3 % and -5.1 / -7.0 / -5.5 %).
 TEST_F(ProfilesOnSynthTunnel, BreakOnTheLookoutStepsMatchesTheTruth) {
   CheckAgainstTruth(dir(), "out", kDesignWidth_m, kDesignHeight_m, 0.3, BreakAt::kOnSteps);
 }
 
-// Disabled, the bar is not met yet: against the tunnel's own design (only roughness, lookout and
-// pockets break the line; areas of 0.01-0.5 m^2) measured between the steps over-break -7.4 %
-// (7 m) and under-break -7.2 % (7 m), +8.8 % (10 m), +7.7 % (16 m); on the steps over-break
-// +3.8 / +11.4 / +3.2 % and under-break -1.6 / -3.9 / -9.0 % (9 / 12 / 21 m) (bar 5 %). Before
-// the hinge the steps measured +24 / +39 / +45 % and -66 / -28 / -41 %, and 16 m +1.3 %.
+// Disabled, the bar is not met: against the tunnel's own design (only roughness, lookout and
+// pockets break the line; areas of 0.013-0.56 m^2) measured between the steps (7 / 10 / 16 / 25 m)
+// over-break -5.0 / -0.2 / +0.5 / -1.4 % and under-break -4.2 / +15.3 / +0.0 / -0.3 %, on the steps
+// (9 / 12 / 21 m) over-break +1.1 / +1.5 / +2.3 % and under-break -3.1 / -1.0 / -3.0 % (bar 5 %).
+// What is left is the range noise and the slab's averaging along the axis, not a setting
+// (docs/profiles.md, "Break against the tunnel's own design"): on 8 draws of 1 cm noise on this
+// wall the 10 m under-break (0.013 m^2, where 5 % is 0.4 mm of mean radial error over 1.6 m of
+// crown) scatters by 6.9 % and the 7 m over-break sits 2.0 % low with 1.9 % scatter.
 TEST_F(ProfilesOnSynthTunnel, DISABLED_BreakAgainstTheTunnelsOwnDesignMatchesTheTruth) {
   CheckAgainstTruth(dir(), "out_own", kWidth_m, kHeight_m, 0.01, BreakAt::kAll);
 }

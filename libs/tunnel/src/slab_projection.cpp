@@ -34,9 +34,10 @@ constexpr double kSignificance = 4.0;
 // that moves the slab's mean off the wall at the station) is pooled over the sectors within this
 // angle on each side (inverse-variance weights) before its significance test: a lookout step
 // spans the whole wall, so its kink is the same over neighbouring sectors, while one sector's 80
-// points leave the lookout's kink only 2-3 standard errors out of 1 cm of noise and the
-// roughness across the sector. The common slope (no bias on a slab symmetric about the plane)
-// stays per sector.
+// points leave the lookout's kink (0.125) only about 3-4 standard errors out of 1 cm of noise
+// and the roughness across the sector. The common slope (no bias on a slab symmetric about the
+// plane) stays per sector. Measured on the own-design break of the synth tunnel (8 noise draws,
+// docs/profiles.md): 6.6 % RMS error unpooled, 4.4 / 4.2 / 4.0 % pooled over 15 / 30 / 60 deg.
 constexpr double kKinkPool_rad = 30.0 * kPi / 180.0;
 
 struct Slopes {

@@ -5,11 +5,13 @@
 // at the lookout step that starts each drill-and-blast round (the wall comes back to the design
 // line over a few decimetres) a 0.3 m slab centred on the step sees the end of the last round
 // 1 cm outside the new one. kHinge fits, per angular sector about the slab's centre, the wall's
-// radius r against the signed distance s of each point from the plane, with one slope on each
-// side of it (r = a + b_ min(s, 0) + b+ max(s, 0)), and moves each point radially by the fitted
-// change back to s = 0. That is exact for a wall linear on either side of the station (a kink
-// there, as where a round starts on the station), the linear correction where the slopes agree,
-// and no change on a wall that does not vary along the axis.
+// radius r against the signed distance s of each point from the plane, with a common slope and a
+// kink at the plane (r = a + b s + k |s|: slope b - k behind it, b + k ahead), pools the kink over
+// the sectors within 30 deg (a lookout spans the whole wall; one sector's points leave it close
+// to its noise), keeps each only where it stands 4 standard errors out, and moves each point
+// radially by the fitted change back to s = 0. That is exact for a wall linear on either side of
+// the station (a kink there, as where a round starts on the station), the linear correction
+// where there is no kink, and no change on a wall that does not vary along the axis.
 #pragma once
 
 #include <Eigen/Core>
