@@ -108,7 +108,9 @@ int main(int argc, char** argv) {
     cli.add_option("--min-points", o.fit.min_points, "Skip sections with fewer slab points")->capture_default_str();
     cli.add_option("--profile-control-spacing", o.fit.control_spacing_m, "Profile spline control spacing [m]")
         ->capture_default_str();
-    cli.add_option("--profile-smoothing", o.fit.smoothing, "Profile spline penalty per point")->capture_default_str();
+    cli.add_option("--profile-smoothing", o.fit.smoothing,
+                   "Profile spline penalty per point (per unit of the points' --along-weight)")
+        ->capture_default_str();
     cli.add_option("--max-gap", o.fit.max_gap_deg, "Wider angular gaps make an open profile [deg]")->capture_default_str();
     cli.add_option("--rmse-threshold", o.fit.rmse_threshold_m, "Filtered RMSE threshold [m] (§3.6.2)")
         ->capture_default_str();
