@@ -21,7 +21,8 @@ constexpr double kRadius = 2.5;
 // random over a 0.3 m slab with 1 cm of radial noise; `extra(s)` is added to the radius at the
 // signed distance s from the plane.
 template <class F>
-std::vector<Eigen::Vector3d> Slab(F extra, std::uint64_t seed, int count = 6000, double noise_m = 0.01) {
+std::vector<Eigen::Vector3d> Slab(F extra, std::uint64_t seed, int count = 6000,
+                                  double noise_m = 0.01) {
   tk::core::Rng rng(seed);
   std::vector<Eigen::Vector3d> out;
   for (int i = 0; i < count; ++i) {

@@ -49,7 +49,8 @@ int main(int argc, char** argv) {
         ->capture_default_str();
     cli.add_option("--voxel", o.preprocess.voxel_m, "Voxel down-sampling size [m] (0 = off)")->capture_default_str();
     cli.add_option("--section-voxel", o.preprocess.section_voxel_m,
-                   "Down-sampling of each section's slab points [m] (0 = off: one point per --voxel/2 cell)")
+                   "Down-sampling of each section's slab points [m] (0 = off: one point per "
+                   "--voxel/2 cell)")
         ->capture_default_str();
     cli.add_option("--crop", crop, "Crop box in global coordinates: xmin,ymin,zmin,xmax,ymax,zmax")
         ->delimiter(',')->expected(6);
@@ -99,10 +100,11 @@ int main(int argc, char** argv) {
                    "profile) or none (project them as they are)")
         ->capture_default_str();
     std::string along_weight = "triangle";
-    cli.add_option("--along-weight", along_weight,
-                   "Weight of a slab point in the profile fit by its distance s from the plane: triangle "
-                   "(1 - |s| / (thickness / 2): half the slab's averaging of a wall curved along the "
-                   "tunnel) or uniform")
+    cli.add_option(
+           "--along-weight", along_weight,
+           "Weight of a slab point in the profile fit by its distance s from the plane: triangle "
+           "(1 - |s| / (thickness / 2): half the slab's averaging of a wall curved along the "
+           "tunnel) or uniform")
         ->capture_default_str();
     cli.add_option("--search-radius", o.fit.search_radius_m, "Slab candidate radius [m]")->capture_default_str();
     cli.add_option("--min-points", o.fit.min_points, "Skip sections with fewer slab points")->capture_default_str();

@@ -198,13 +198,11 @@ PreparedCloud ReducedCloud(const detail::ChunkSource& for_each_chunk, const std:
 // Pass 2: the points of every section slab (with margins), one per fine cell per section; then per
 // section the outlier removal, the slab proper and the subsampling.
 std::vector<ProjectedSlab> SectionPoints(const detail::ChunkSource& for_each_chunk,
-                                                        const std::string& source,
-                                                        const ProfilesOptions& options,
-                                                        const Centreline& line,
-                                                        const std::vector<SectionFrame>& frames,
-                                                        const Eigen::Vector3d& origin,
-                                                        std::size_t* input_points,
-                                                        core::Progress& progress) {
+                                         const std::string& source, const ProfilesOptions& options,
+                                         const Centreline& line,
+                                         const std::vector<SectionFrame>& frames,
+                                         const Eigen::Vector3d& origin, std::size_t* input_points,
+                                         core::Progress& progress) {
   const auto& o = options.preprocess;
   const double cell = o.voxel_m > 0 ? o.voxel_m / kSlabCellDivisions : 0.0;
   const double half_keep = 0.5 * options.fit.thickness_m + kSlabMargin_m;
@@ -269,8 +267,9 @@ std::vector<ProjectedSlab> SectionPoints(const detail::ChunkSource& for_each_chu
     }
     slabs[k] = {};
     if (o.section_voxel_m > 0) {
-      kept = o.downsample == PreprocessOptions::Downsample::kVoxel ? VoxelDownsample(kept, o.section_voxel_m)
-                                                                   : SpacingDownsample(kept, o.section_voxel_m);
+      kept = o.downsample == PreprocessOptions::Downsample::kVoxel
+                 ? VoxelDownsample(kept, o.section_voxel_m)
+                 : SpacingDownsample(kept, o.section_voxel_m);
     }
     out[k] = ProjectSlab(frames[k], kept, options.fit.along_axis);
   }

@@ -103,9 +103,8 @@ std::vector<SectionFrame> PlaceSections(const Centreline& line,
 }
 
 ProjectedSlab SlabPoints(const std::vector<Eigen::Vector3d>& points,
-                                        const geometry::PointIndex& index,
-                                        const SectionFrame& frame,
-                                        const ProfileFitOptions& options) {
+                         const geometry::PointIndex& index, const SectionFrame& frame,
+                         const ProfileFitOptions& options) {
   std::vector<int> idx;
   index.Radius(frame.origin, options.search_radius_m, &idx);
   // Radius order depends on the tree; sorted by index so the slab's order is the points' own.
@@ -231,14 +230,16 @@ double WindowDistance(const std::vector<Eigen::Vector2d>& curve, bool closed, co
 }  // namespace
 
 Profile FitProfile(const SectionFrame& frame, const std::vector<Eigen::Vector2d>& points,
-                   const ProfileFitOptions& options, bool keep_points, const std::vector<double>& along_m) {
+                   const ProfileFitOptions& options, bool keep_points,
+                   const std::vector<double>& along_m) {
   const int n = static_cast<int>(points.size());
   if (n < options.min_points) {
     throw Error("only " + std::to_string(n) + " points in the slab (need " +
                 std::to_string(options.min_points) + ")");
   }
   if (!along_m.empty() && along_m.size() != points.size()) {
-    throw Error("FitProfile: " + std::to_string(along_m.size()) + " distances for " + std::to_string(n) + " points");
+    throw Error("FitProfile: " + std::to_string(along_m.size()) + " distances for " +
+                std::to_string(n) + " points");
   }
   std::vector<double> weights;
   if (options.along_weight == AlongWeight::kTriangle && !along_m.empty()) {
@@ -287,7 +288,8 @@ Profile FitProfile(const SectionFrame& frame, const std::vector<Eigen::Vector2d>
                 (prof.closed ? 0 : 3);
   // The penalty balances the data's total weight (the point count when unweighted).
   const double lambda =
-      options.smoothing * (weights.empty() ? n : std::accumulate(weights.begin(), weights.end(), 0.0));
+      options.smoothing *
+      (weights.empty() ? n : std::accumulate(weights.begin(), weights.end(), 0.0));
   CubicBSpline spline = CubicBSpline::Fit(t, values, k, lambda, prof.closed, weights);
   const int m = options.curve_samples;
   const int window = std::max(4, m / 24);

@@ -48,13 +48,15 @@ struct Slopes {
 // plane and b + k above) with their standard errors (infinite: not estimated).
 struct SlopeFit {
   double slope = 0, kink = 0;
-  double se_slope = std::numeric_limits<double>::infinity(), se_kink = std::numeric_limits<double>::infinity();
+  double se_slope = std::numeric_limits<double>::infinity(),
+         se_kink = std::numeric_limits<double>::infinity();
 };
 
 // Least squares r = a0 + a1 t + a2 t^2 + b s + k |s| over the wall points of a sector (t: the
 // angle from the sector's middle, so the wall's shape across the sector does not leak into the
 // slopes), or with the slope b s alone when one side has too few points.
-SlopeFit FitSector(const std::vector<double>& r, const std::vector<double>& t, const std::vector<double>& s) {
+SlopeFit FitSector(const std::vector<double>& r, const std::vector<double>& t,
+                   const std::vector<double>& s) {
   if (r.size() < static_cast<std::size_t>(2 * kMinPerSide)) return {};
   const double med = core::Percentile(r, 0.5);
   using Vec5 = Eigen::Matrix<double, 5, 1>;
@@ -115,9 +117,7 @@ SlopeFit FitSector(const std::vector<double>& r, const std::vector<double>& t, c
 std::vector<Slopes> SectorSlopes(const std::vector<SlopeFit>& fits) {
   const int n = static_cast<int>(fits.size());
   const int reach = std::min(static_cast<int>(kKinkPool_rad / (2 * kPi / n)), (n - 1) / 2);
-  auto significant = [](double b, double se) {
-    return std::abs(b) > kSignificance * se ? b : 0.0;
-  };
+  auto significant = [](double b, double se) { return std::abs(b) > kSignificance * se ? b : 0.0; };
   std::vector<Slopes> out(fits.size());
   for (int k = 0; k < n; ++k) {
     double sw = 0, swk = 0;
@@ -128,7 +128,8 @@ std::vector<Slopes> SectorSlopes(const std::vector<SlopeFit>& fits) {
       swk += f.kink / (f.se_kink * f.se_kink);
     }
     const SlopeFit& f = fits[static_cast<std::size_t>(k)];
-    const double slope = f.se_slope > 0 && std::isfinite(f.se_slope) ? significant(f.slope, f.se_slope) : 0.0;
+    const double slope =
+        f.se_slope > 0 && std::isfinite(f.se_slope) ? significant(f.slope, f.se_slope) : 0.0;
     const double kink = sw > 0 ? significant(swk / sw, 1 / std::sqrt(sw)) : 0.0;
     out[static_cast<std::size_t>(k)] = {std::clamp(slope - kink, -kMaxSlope, kMaxSlope),
                                         std::clamp(slope + kink, -kMaxSlope, kMaxSlope)};
@@ -146,7 +147,9 @@ AlongAxis AlongAxisFromName(const std::string& name) {
   throw UsageError("--along-axis must be hinge or none, not '" + name + "'");
 }
 
-const char* AlongWeightName(AlongWeight w) { return w == AlongWeight::kTriangle ? "triangle" : "uniform"; }
+const char* AlongWeightName(AlongWeight w) {
+  return w == AlongWeight::kTriangle ? "triangle" : "uniform";
+}
 
 AlongWeight AlongWeightFromName(const std::string& name) {
   if (name == "triangle") return AlongWeight::kTriangle;
@@ -154,7 +157,8 @@ AlongWeight AlongWeightFromName(const std::string& name) {
   throw UsageError("--along-weight must be triangle or uniform, not '" + name + "'");
 }
 
-ProjectedSlab ProjectSlab(const SectionFrame& frame, const std::vector<Eigen::Vector3d>& points, AlongAxis mode) {
+ProjectedSlab ProjectSlab(const SectionFrame& frame, const std::vector<Eigen::Vector3d>& points,
+                          AlongAxis mode) {
   const std::size_t n = points.size();
   std::vector<Eigen::Vector2d> out(n);
   std::vector<double> along(n);
@@ -204,8 +208,9 @@ ProjectedSlab ProjectSlab(const SectionFrame& frame, const std::vector<Eigen::Ve
   std::vector<std::size_t> order(n);
   for (std::size_t i = 0; i < n; ++i) order[i] = i;
   std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
-    return out[a].x() < out[b].x() || (out[a].x() == out[b].x() && (out[a].y() < out[b].y() ||
-                                                                   (out[a].y() == out[b].y() && along[a] < along[b])));
+    return out[a].x() < out[b].x() ||
+           (out[a].x() == out[b].x() &&
+            (out[a].y() < out[b].y() || (out[a].y() == out[b].y() && along[a] < along[b])));
   });
   ProjectedSlab slab;
   slab.points.reserve(n);

@@ -107,9 +107,8 @@ struct ProjectedSlab {
 
 // The slab points of a section: |(p - c).t| < thickness / 2 and |p - c| < search radius.
 ProjectedSlab SlabPoints(const std::vector<Eigen::Vector3d>& points,
-                                        const geometry::PointIndex& index,
-                                        const SectionFrame& frame,
-                                        const ProfileFitOptions& options);
+                         const geometry::PointIndex& index, const SectionFrame& frame,
+                         const ProfileFitOptions& options);
 
 // The profile's polar centre: the middle of the 2-98 % box of the points (robust to a few
 // points far off the wall). `points` must not be empty.

@@ -30,6 +30,7 @@ AlongWeight AlongWeightFromName(const std::string& name);  // throws tk::UsageEr
 // `points` in the frame's local coordinates (the same as frame.origin), all within the slab.
 // Returns their section coordinates (h, v), sorted (for a deterministic fit), with each one's
 // signed distance from the plane.
-ProjectedSlab ProjectSlab(const SectionFrame& frame, const std::vector<Eigen::Vector3d>& points, AlongAxis mode);
+ProjectedSlab ProjectSlab(const SectionFrame& frame, const std::vector<Eigen::Vector3d>& points,
+                          AlongAxis mode);
 
 }  // namespace tk::tunnel
