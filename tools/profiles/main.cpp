@@ -48,6 +48,10 @@ int main(int argc, char** argv) {
     cli.add_option("--sor-std-ratio", o.preprocess.sor_std_ratio, "SOR: keep mean k-NN distance <= mean + ratio * std")
         ->capture_default_str();
     cli.add_option("--voxel", o.preprocess.voxel_m, "Voxel down-sampling size [m] (0 = off)")->capture_default_str();
+    cli.add_option("--section-voxel", o.preprocess.section_voxel_m,
+                   "Down-sampling of each section's slab points [m] (0 = off: one point per "
+                   "--voxel/2 cell)")
+        ->capture_default_str();
     cli.add_option("--crop", crop, "Crop box in global coordinates: xmin,ymin,zmin,xmax,ymax,zmax")
         ->delimiter(',')->expected(6);
     // Centreline.
@@ -95,11 +99,20 @@ int main(int argc, char** argv) {
                    "each side of the plane and undo it, so a step within the slab does not shift the "
                    "profile) or none (project them as they are)")
         ->capture_default_str();
+    std::string along_weight = "triangle";
+    cli.add_option(
+           "--along-weight", along_weight,
+           "Weight of a slab point in the profile fit by its distance s from the plane: triangle "
+           "(1 - |s| / (thickness / 2): half the slab's averaging of a wall curved along the "
+           "tunnel) or uniform")
+        ->capture_default_str();
     cli.add_option("--search-radius", o.fit.search_radius_m, "Slab candidate radius [m]")->capture_default_str();
     cli.add_option("--min-points", o.fit.min_points, "Skip sections with fewer slab points")->capture_default_str();
     cli.add_option("--profile-control-spacing", o.fit.control_spacing_m, "Profile spline control spacing [m]")
         ->capture_default_str();
-    cli.add_option("--profile-smoothing", o.fit.smoothing, "Profile spline penalty per point")->capture_default_str();
+    cli.add_option("--profile-smoothing", o.fit.smoothing,
+                   "Profile spline penalty per point (per unit of the points' --along-weight)")
+        ->capture_default_str();
     cli.add_option("--max-gap", o.fit.max_gap_deg, "Wider angular gaps make an open profile [deg]")->capture_default_str();
     cli.add_option("--rmse-threshold", o.fit.rmse_threshold_m, "Filtered RMSE threshold [m] (§3.6.2)")
         ->capture_default_str();
@@ -133,6 +146,7 @@ int main(int argc, char** argv) {
     }
     o.centreline.method = CentrelineMethodFromName(method);
     o.fit.along_axis = tk::tunnel::AlongAxisFromName(along_axis);
+    o.fit.along_weight = tk::tunnel::AlongWeightFromName(along_weight);
     if (spacing == "adaptive") o.sections.mode = SpacingMode::kAdaptive;
     else if (spacing == "fixed") o.sections.mode = SpacingMode::kFixed;
     else if (spacing == "list") o.sections.mode = SpacingMode::kList;

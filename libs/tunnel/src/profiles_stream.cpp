@@ -25,8 +25,8 @@ using detail::Fmt;
 
 constexpr std::size_t kChunkPoints = 1 << 20;
 // Pass 1 keeps one point per voxel-size cell for the centreline (then the spacing subsampling
-// runs on those); pass 2 one per cell of voxel / kSlabCellDivisions in each slab, so that the
-// spacing subsampling of a section sees nearly the full-density choice. The cells bound the
+// runs on those); pass 2 one per cell of voxel / kSlabCellDivisions in each slab, which the
+// section keeps (or subsamples at --section-voxel): nearly the full density. The cells bound the
 // memory by the wall area, not the point count.
 constexpr double kSlabCellDivisions = 2.0;
 // Pass 2 collects each section's slab this much thicker on both sides, so the outlier removal of
@@ -197,14 +197,12 @@ PreparedCloud ReducedCloud(const detail::ChunkSource& for_each_chunk, const std:
 
 // Pass 2: the points of every section slab (with margins), one per fine cell per section; then per
 // section the outlier removal, the slab proper and the subsampling.
-std::vector<std::vector<Eigen::Vector2d>> SectionPoints(const detail::ChunkSource& for_each_chunk,
-                                                        const std::string& source,
-                                                        const ProfilesOptions& options,
-                                                        const Centreline& line,
-                                                        const std::vector<SectionFrame>& frames,
-                                                        const Eigen::Vector3d& origin,
-                                                        std::size_t* input_points,
-                                                        core::Progress& progress) {
+std::vector<ProjectedSlab> SectionPoints(const detail::ChunkSource& for_each_chunk,
+                                         const std::string& source, const ProfilesOptions& options,
+                                         const Centreline& line,
+                                         const std::vector<SectionFrame>& frames,
+                                         const Eigen::Vector3d& origin, std::size_t* input_points,
+                                         core::Progress& progress) {
   const auto& o = options.preprocess;
   const double cell = o.voxel_m > 0 ? o.voxel_m / kSlabCellDivisions : 0.0;
   const double half_keep = 0.5 * options.fit.thickness_m + kSlabMargin_m;
@@ -257,7 +255,7 @@ std::vector<std::vector<Eigen::Vector2d>> SectionPoints(const detail::ChunkSourc
   progress.Finish();
   cells = {};
   *input_points = stats.input_points;
-  std::vector<std::vector<Eigen::Vector2d>> out(frames.size());
+  std::vector<ProjectedSlab> out(frames.size());
   const double half = 0.5 * options.fit.thickness_m;
   for (std::size_t k = 0; k < frames.size(); ++k) {
     const auto keep = StatisticalOutliers(slabs[k], o.sor_k, o.sor_std_ratio);
@@ -268,9 +266,10 @@ std::vector<std::vector<Eigen::Vector2d>> SectionPoints(const detail::ChunkSourc
       }
     }
     slabs[k] = {};
-    if (o.voxel_m > 0) {
-      kept = o.downsample == PreprocessOptions::Downsample::kVoxel ? VoxelDownsample(kept, o.voxel_m)
-                                                                   : SpacingDownsample(kept, o.voxel_m);
+    if (o.section_voxel_m > 0) {
+      kept = o.downsample == PreprocessOptions::Downsample::kVoxel
+                 ? VoxelDownsample(kept, o.section_voxel_m)
+                 : SpacingDownsample(kept, o.section_voxel_m);
     }
     out[k] = ProjectSlab(frames[k], kept, options.fit.along_axis);
   }
@@ -292,7 +291,7 @@ ProfilesResult detail::RunProfilesChunks(const ChunkSource& a, const std::string
   const Centreline& line = result.centreline.centreline;
   std::size_t read = 0;
   const auto slabs_a = SectionPoints(a, source, options, line, frames, result.cloud.origin, &read, progress);
-  std::vector<std::vector<Eigen::Vector2d>> slabs_b;
+  std::vector<ProjectedSlab> slabs_b;
   if (b) {
     slabs_b = SectionPoints(*b, source_b, options, line, frames, result.cloud.origin, &result.epoch_b_points,
                             progress);
