@@ -65,9 +65,11 @@ int main(int argc, char** argv) {
         ->capture_default_str();
     cli.add_option("--octave-layers", o.features.octave_layers, "cv::SIFT layers per octave")
         ->capture_default_str();
+    // CLI11 writes "--no-root-sift{false}" (the value the negation sets), which reads like an
+    // "off" default: the text says the default.
     cli.add_flag("--root-sift,!--no-root-sift", o.features.root_sift,
-                 "RootSIFT descriptors (Arandjelovic 2012; COLMAP's default), or plain SIFT")
-        ->capture_default_str();
+                 "RootSIFT descriptors (Arandjelovic 2012; COLMAP's default; on unless "
+                 "--no-root-sift), or plain SIFT");
     cli.add_option("--max-image-size", o.features.max_image_size_px,
                    "Downscale images to this longer side [px] for extraction (0 = full size; "
                    "keypoints are stored in full-size pixels)")
