@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <functional>
 #include <map>
 
 #include "tk/core/parallel.hpp"
@@ -11,6 +12,11 @@
 
 namespace tk::synth::detail {
 namespace {
+
+// A truth point may move up to this many grid cells onto its exact crease: a crease between
+// surfaces a few tens of degrees apart lies that far across the chamfer from the last vertex on
+// the facet (with two, 24 % of the points found none).
+constexpr double kMaxMoveCells = 4.0;
 
 // The mesh's labels of the face solid (face_volume.hpp): faces [0, face_faces) are the face's.
 struct FaceSolidLabels {
@@ -86,6 +92,37 @@ void KeepRun(TracePolyline run, double min_length, std::vector<TracePolyline>* o
   if (run.points.size() >= 2 && run.length_m >= min_length) out->push_back(std::move(run));
 }
 
+// KeepRun, then `run` empty for the next run of the same line (its ids and kind kept).
+void FlushRun(TracePolyline* run, double min_length, std::vector<TracePolyline>* out) {
+  KeepRun(*run, min_length, out);
+  run->points.clear();
+  run->crease_angles_deg.clear();
+  run->crease_points.clear();
+}
+
+// The runs of `line`'s points i with keep(i) (with their crease angles and points, where the line
+// has them), each a line where it is at least `min_length` long.
+void KeepRunsWhere(const TracePolyline& line, const std::function<bool(std::size_t)>& keep,
+                   double min_length, std::vector<TracePolyline>* out) {
+  const bool creases = line.crease_points.size() == line.points.size();
+  TracePolyline run = line;
+  run.points.clear();
+  run.crease_angles_deg.clear();
+  run.crease_points.clear();
+  for (std::size_t i = 0; i < line.points.size(); ++i) {
+    if (!keep(i)) {
+      FlushRun(&run, min_length, out);
+      continue;
+    }
+    run.points.push_back(line.points[i]);
+    if (creases) {
+      run.crease_angles_deg.push_back(line.crease_angles_deg[i]);
+      run.crease_points.push_back(line.crease_points[i]);
+    }
+  }
+  FlushRun(&run, min_length, out);
+}
+
 // Pull-out lines closer than `near` to a longer one (or to their own course farther along) are
 // the two sides of a facet narrower than a grid cell, or a line folding back across one: the mesh
 // holds one crease there, so only the longer line's points stay. Each run of a line's points
@@ -105,17 +142,11 @@ std::vector<TracePolyline> MergeCoincidentLines(std::vector<TracePolyline> lines
     run.set_id = line.set_id;
     run.plane_index = line.plane_index;
     run.kind = line.kind;
-    auto flush = [&]() {
-      KeepRun(run, min_length, &out);
-      run.points.clear();
-      run.crease_angles_deg.clear();
-      run.crease_points.clear();
-    };
     double along = 0;
     for (std::size_t i = 0; i < line.points.size(); ++i) {
       if (i > 0) along += (line.points[i] - line.points[i - 1]).norm();
       if (kept.Near(line.points[i], l, along, own_reach)) {
-        flush();
+        FlushRun(&run, min_length, &out);
         continue;
       }
       if (!run.points.empty()) kept.Add(run.points.back(), line.points[i], l, along);
@@ -123,7 +154,7 @@ std::vector<TracePolyline> MergeCoincidentLines(std::vector<TracePolyline> lines
       run.crease_angles_deg.push_back(line.crease_angles_deg[i]);
       run.crease_points.push_back(line.crease_points[i]);
     }
-    flush();
+    FlushRun(&run, min_length, &out);
   }
   return out;
 }
@@ -188,10 +219,7 @@ std::vector<TracePolyline> FacetBoundaryLines(const FaceScene& scene, const Face
   // boundary vertex lies on) with the surface across the chamfer. Mesh points alone (a boundary
   // vertex moved half-way to its neighbours off the facet) make a staircase of the grid's cells
   // where the line runs across the grid; they stay the fallback where no intersection is found.
-  // A truth point may move up to four grid cells: a crease between surfaces a few tens of degrees
-  // apart lies that far across the chamfer from the last vertex on the facet (with two, 24 % of
-  // the points found none).
-  const double max_move = 4 * scene.options.mesh_step_m;
+  const double max_move = kMaxMoveCells * scene.options.mesh_step_m;
   struct CreasePoint {
     Eigen::Vector3d mesh, exact;
     Eigen::Vector3d facet_side = Eigen::Vector3d::Zero(), other_side = Eigen::Vector3d::Zero();
@@ -229,9 +257,6 @@ std::vector<TracePolyline> FacetBoundaryLines(const FaceScene& scene, const Face
           if (face_set[g] != k) out.other_side += face_normal(g);
         }
       }
-    }
-    if (out.facet_side.isZero()) {  // on no facet: the plane's air side is the surface's there
-      for (int f : vertex_faces[v]) out.facet_side += face_normal(f);
     }
     out.mesh = n > 0 ? Eigen::Vector3d(0.5 * (positions[v] + sum / n)) : positions[v];
     out.term = vertex_term[v];
@@ -307,10 +332,7 @@ std::vector<TracePolyline> FacetBoundaryLines(const FaceScene& scene, const Face
         coordinate += model.PlaneCoordinate(static_cast<int>(k), positions[chain[i]]);
       }
       line.plane_index = std::llround(coordinate / static_cast<double>(chain.size()));
-      for (std::size_t i = 1; i < line.points.size(); ++i) {
-        line.length_m += (line.points[i] - line.points[i - 1]).norm();
-      }
-      if (line.length_m >= scene.options.trace_min_m) found.push_back(std::move(line));
+      KeepRun(std::move(line), scene.options.trace_min_m, &found);
     };
     for (int pass = 0; pass < 2; ++pass) {
       for (const auto& [v, ids] : at) {
@@ -343,7 +365,7 @@ std::vector<TracePolyline> PlaneBoundaryLines(const FaceScene& scene, const Face
     for (int c = 0; c < 3; ++c) on_face[mesh.faces[f][c]] = 1;
   }
   std::vector<TracePolyline> lines;
-  const double step = scene.options.mesh_step_m, max_move = 4 * step;
+  const double max_move = kMaxMoveCells * scene.options.mesh_step_m;
   // A plane's two sides are one surface: the side bit of its term is dropped.
   auto surface_of = [](std::int64_t term) {
     return FaceModel::IsPlaneTerm(term)
@@ -406,12 +428,6 @@ std::vector<TracePolyline> PlaneBoundaryLines(const FaceScene& scene, const Face
     line.set_id = k + 1;
     line.kind = "pullout";
     line.plane_index = FaceModel::TermPlane(plane);
-    auto flush = [&]() {
-      KeepRun(line, scene.options.trace_min_m, &lines);
-      line.points.clear();
-      line.crease_angles_deg.clear();
-      line.crease_points.clear();
-    };
     auto add = [&](const Node& n) {
       Eigen::Vector3d q;
       const bool exact = model.CreasePointWith(plane, n.partner, n.seed, max_move, &q);
@@ -451,12 +467,12 @@ std::vector<TracePolyline> PlaneBoundaryLines(const FaceScene& scene, const Face
         int votes = 0;
         for (int j = std::max(0, i - 2); j <= std::min(m - 1, i + 2); ++j) votes += earlier[j];
         if (votes >= 3) {
-          flush();
+          FlushRun(&line, scene.options.trace_min_m, &lines);
         } else {
           add(plane_nodes.at(chain[i]));
         }
       }
-      flush();
+      FlushRun(&line, scene.options.trace_min_m, &lines);
     };
     for (int pass = 0; pass < 2; ++pass) {
       for (const auto& [node, id] : at) {
@@ -490,26 +506,9 @@ void PulloutTraceTruth(FaceScene& scene, const FaceModel& model, const std::vect
     }
   }
   for (const TracePolyline& line : PlaneBoundaryLines(scene, model, labels, onto_mesh)) {
-    TracePolyline run = line;
-    auto flush = [&]() {
-      KeepRun(run, scene.options.trace_min_m, &found);
-      run.points.clear();
-      run.crease_angles_deg.clear();
-      run.crease_points.clear();
-    };
-    run.points.clear();
-    run.crease_angles_deg.clear();
-    run.crease_points.clear();
-    for (std::size_t i = 0; i < line.points.size(); ++i) {
-      if (facet_creases.Near(line.crease_points[i])) {
-        flush();
-        continue;
-      }
-      run.points.push_back(line.points[i]);
-      run.crease_angles_deg.push_back(line.crease_angles_deg[i]);
-      run.crease_points.push_back(line.crease_points[i]);
-    }
-    flush();
+    KeepRunsWhere(
+        line, [&](std::size_t i) { return !facet_creases.Near(line.crease_points[i]); },
+        scene.options.trace_min_m, &found);
   }
   std::vector<double> moved;
   for (TracePolyline& line :
@@ -547,20 +546,8 @@ void DropGroovesAlongTheirPullouts(FaceScene& scene, double reach, double min_le
       kept.push_back(std::move(line));
       continue;
     }
-    TracePolyline run = line;
-    run.points.clear();
-    auto flush = [&]() {
-      KeepRun(run, min_length, &kept);
-      run.points.clear();
-    };
-    for (const Eigen::Vector3d& p : line.points) {
-      if (it->second.Near(p)) {
-        flush();
-      } else {
-        run.points.push_back(p);
-      }
-    }
-    flush();
+    KeepRunsWhere(
+        line, [&](std::size_t i) { return !it->second.Near(line.points[i]); }, min_length, &kept);
   }
   scene.traces = std::move(kept);
   scene.trace_length_m = 0;
