@@ -6,6 +6,7 @@ tk_library(sfm
   SOURCES
     src/bundle_adjustment.cpp
     src/incremental_mapper.cpp
+    src/marginal_covariance.cpp
     src/marker_tables.cpp
     src/point_colours.cpp
     src/reconstruction.cpp

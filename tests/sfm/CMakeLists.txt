@@ -4,7 +4,7 @@ target_link_libraries(tk_sfm_testing PUBLIC tk_io tk_core)
 tk_apply_warnings(tk_sfm_testing)
 
 tk_test(sfm_test
-  SOURCES estimators_test.cpp marker_tables_test.cpp sfm_run_test.cpp
+  SOURCES estimators_test.cpp marginal_covariance_test.cpp marker_tables_test.cpp sfm_run_test.cpp
   DEPS tk_sfm tk_sfm_testing nlohmann_json::nlohmann_json
   LABELS unit)
 

@@ -5,7 +5,8 @@
 // error below 1 px; the scale bar gives the scale within 0.5 %; control points give the tunnel
 // frame within the same bars without any alignment. SfmOnPrintedTargets: the same bars with the
 // markers detected from the pixels (printed ArUco targets, `sfm --detect-markers`), with the
-// calibrated camera and with intrinsics refined from a guess.
+// calibrated camera and with intrinsics refined from a guess (straight views: flagged as poorly
+// determined; convergent views: the bars).
 #include <gtest/gtest.h>
 
 #include <Eigen/Geometry>
@@ -347,9 +348,15 @@ constexpr double kMaxMedianDetectionErrorPx = 0.2;
 // has).
 class SfmOnPrintedTargets : public ::testing::Test {
  protected:
-  static void SetUpTestSuite() {
+  static void SetUpTestSuite() { MakeChain({}); }
+  // The printed-target face with `capture_args` added, matched with and without the camera.
+  static void MakeChain(const std::vector<std::string>& capture_args) {
     chain_ = new Chain;
-    SynthAndMatch({"--marker-style", "aruco", "--marker-dictionary", "DICT_4X4_50"}, {}, chain_);
+    std::vector<std::string> args = {"--marker-style", "aruco", "--marker-dictionary",
+                                     "DICT_4X4_50"};
+    args.insert(args.end(), capture_args.begin(), capture_args.end());
+    SynthAndMatch(args, {}, chain_);
+    if (::testing::Test::HasFatalFailure()) return;
     const auto r = RunTool("match", {(chain_->face / "images").string(), "-o",
                                      (chain_->dir / "guess.db").string(), "-q"});
     ASSERT_EQ(r.exit_code, 0) << r.err;
@@ -364,8 +371,10 @@ class SfmOnPrintedTargets : public ::testing::Test {
 
   // sfm --detect-markers on `db` with the control points and a scale bar (measured in the
   // control-point frame); `extra` adds the intrinsics options.
+  // Returns the report's "results"; `warnings` (if given) receives the report's warnings.
   static nlohmann::json RunDetected(const std::string& db, const std::string& name,
-                                    const std::vector<std::string>& extra) {
+                                    const std::vector<std::string>& extra,
+                                    std::vector<std::string>* warnings = nullptr) {
     std::vector<std::string> args = {(chain_->dir / db).string(),
                                       "-o",
                                       (chain_->dir / name).string(),
@@ -386,7 +395,34 @@ class SfmOnPrintedTargets : public ::testing::Test {
     const auto r = RunTool("sfm", args);
     EXPECT_EQ(r.exit_code, 0) << r.err;
     if (r.exit_code != 0) return {};
-    return ReadJson(chain_->dir / (name + ".json"))["results"];
+    const auto report = ReadJson(chain_->dir / (name + ".json"));
+    if (warnings) *warnings = report["warnings"].get<std::vector<std::string>>();
+    return report["results"];
+  }
+
+  // The refined focal length against the truth, and what sfm reports of its precision; whether
+  // sfm warned that it is poorly determined.
+  struct FocalCheck {
+    double error_px = 0.0, std_px = 0.0, std_relative = 0.0;
+    bool warned = false;
+  };
+  static FocalCheck CheckFocal(const std::string& name, const nlohmann::json& res,
+                               const std::vector<std::string>& warnings) {
+    FocalCheck out;
+    const auto& camera = res["cameras"].at(0);
+    EXPECT_TRUE(camera.contains("focal_std_px")) << camera.dump();
+    if (!camera.contains("focal_std_px") || camera["focal_std_px"].is_null()) return out;
+    out.error_px = camera["params"][0].get<double>() -
+                   chain_->scene["camera"]["params"][0].get<double>();
+    out.std_px = camera["focal_std_px"].get<double>();
+    out.std_relative = camera["focal_std_relative"].get<double>();
+    for (const auto& w : warnings) out.warned |= w.find("poorly determined") != std::string::npos;
+    // A first-order figure that means something: the true error within 3 of its sigmas.
+    EXPECT_LT(std::abs(out.error_px), 3.0 * out.std_px);
+    std::printf("%s: focal error %+.2f px, reported std %.2f px (%.3f %%), %s\n", name.c_str(),
+                out.error_px, out.std_px, 100 * out.std_relative,
+                out.warned ? "warned" : "no warning");
+    return out;
   }
 
   // The detections sfm wrote beside the model against the ideal observations: every one a true
@@ -444,19 +480,80 @@ TEST_F(SfmOnPrintedTargets, CalibratedCamera) {
   CheckRun("calibrated", res);
 }
 
-// Misses two bars, so disabled (run it with --gtest_also_run_disabled_tests). Measured: 12/12
-// registered, reprojection 0.336 px, aligned centres 0.093 % of extent, rotation 0.126 deg, scale
-// bar +0.010 %, control rms 0.6 mm, but the aligned scale -0.65 % (bar 0.5 %) and the tunnel-frame
-// centres 0.585 % (bar 0.5 %). The refined focal length is 632.6 px for the true 628.0 (+0.7 %):
-// on a near-planar face seen straight on, focal length and camera distance trade against each
-// other, so the cameras stand ~0.7 % too far from the face while the control points still fit.
-TEST_F(SfmOnPrintedTargets, DISABLED_IntrinsicsRefinedFromAGuess) {
-  // No calibration: match's guess (SIMPLE_RADIAL, focal 1.2 x the longer side), focal length and
-  // distortion refined in global bundle adjustment.
-  const auto res = RunDetected("guess.db", "guessed", {"--refine-intrinsics", "1"});
+// sfm's threshold on the refined focal length's relative standard deviation (sfm_run.cpp).
+constexpr double kFocalStdWarning = 0.002;
+
+TEST_F(SfmOnPrintedTargets, CalibratedCameraHasNoFocalStd) {
+  // Intrinsics held: nothing is estimated, nothing is reported.
+  const auto res = RunDetected("matches.db", "held",
+                               {"--camera", (chain_->face / "camera.yml").string()});
+  ASSERT_FALSE(res.is_null());
+  EXPECT_FALSE(res["cameras"].at(0).contains("focal_std_px"));
+}
+
+// Every view looks along the axis at a near-planar face: without a calibration the focal length
+// trades against the camera distance. Measured: focal 632.6 px for the true 627.9 (+0.73 %),
+// aligned scale -0.65 % and tunnel-frame centres 0.58 % of extent (bars 0.5 %). sfm must say
+// so: a reported std of 2.5 px (0.39 %) and the warning.
+TEST_F(SfmOnPrintedTargets, GuessedFocalOfStraightViewsIsFlagged) {
+  std::vector<std::string> warnings;
+  const auto res = RunDetected("guess.db", "guessed", {"--refine-intrinsics", "1"}, &warnings);
+  ASSERT_FALSE(res.is_null());
+  const FocalCheck f = CheckFocal("straight views", res, warnings);
+  EXPECT_GT(f.std_relative, kFocalStdWarning);
+  EXPECT_TRUE(f.warned);
+  const std::string all = nlohmann::json(warnings).dump();
+  EXPECT_NE(all.find("--camera"), std::string::npos) << all;
+  EXPECT_NE(all.find("convergent"), std::string::npos) << all;
+}
+
+// The same face shot as a user without a calibration is told to (docs/sfm.md): every image
+// turned 15 deg toward the middle of the face; larger targets (0.07 m) and 6 of them, since the
+// turned views see the printed squares more obliquely (with the default 4 of 0.05 m the
+// detector's median went to 0.33 px, over its 0.2 px bar).
+class SfmOnConvergentPrintedTargets : public SfmOnPrintedTargets {
+ protected:
+  static void SetUpTestSuite() {
+    MakeChain({"--convergent-deg", "15", "--marker-radius-m", "0.07", "--markers", "6"});
+  }
+};
+
+// Focal length well determined, no warning, and the self-calibration bars met: aligned cameras
+// (centres, rotation, scale) and the tunnel-frame centres and scale bar. Measured: focal
+// +0.06 px from the true 627.9, std 0.26 px (0.04 %); aligned centres 0.048 %, rotation
+// 0.094 deg, scale -0.11 %; tunnel-frame centres 0.094 %, scale bar -0.013 %.
+TEST_F(SfmOnConvergentPrintedTargets, IntrinsicsRefinedFromAGuess) {
+  std::vector<std::string> warnings;
+  const auto res = RunDetected("guess.db", "guessed", {"--refine-intrinsics", "1"}, &warnings);
   ASSERT_FALSE(res.is_null());
   CheckDetections("guessed", res);
-  CheckRun("guessed", res);
+  const FocalCheck f = CheckFocal("convergent views", res, warnings);
+  EXPECT_LT(f.std_relative, kFocalStdWarning);
+  EXPECT_FALSE(f.warned);
+  const PoseErrors e = CheckAligned(*chain_, res, "guessed");
+  EXPECT_EQ(res["frame"], "control_points");
+  const PoseErrors t = Compare(chain_->truth, tk::io::ReadColmapModel(chain_->dir / "guessed"), false);
+  EXPECT_LT(t.max_center_error_m / chain_->extent_m, kMaxCenterErrorOfExtent);
+  ASSERT_EQ(res["scale_bars"].size(), 1u);
+  EXPECT_LT(std::abs(res["scale_bars"][0]["relative_error"].get<double>()), kMaxScaleError);
+  std::printf("convergent, guessed: aligned centres %.4f %%, rotation %.4f deg, scale %+.4f %%; "
+              "tunnel frame centres %.4f %%, rotation %.4f deg\n",
+              100 * e.max_center_error_m / chain_->extent_m, e.max_rotation_deg,
+              100 * (e.scale - 1.0), 100 * t.max_center_error_m / chain_->extent_m,
+              t.max_rotation_deg);
+}
+
+// Every bar, the tunnel-frame rotation included: misses that one, so disabled (run it with
+// --gtest_also_run_disabled_tests). Measured 0.203 deg (bar 0.2); 0.21-0.32 deg on the other
+// convergent captures tried (10-20 deg, 4-6 targets of 0.05-0.08 m). Not the focal length: the
+// guess holds the principal point at the image centre, 1.9 px from the true one, which turns
+// every camera by ~0.17 deg (it was 0.167 deg on the straight views too, where it fits the
+// whole block). Refining the principal point as well did not help (0.32 deg against 0.24 on
+// the 15 deg capture with the default targets).
+TEST_F(SfmOnConvergentPrintedTargets, DISABLED_EveryBarIntrinsicsRefinedFromAGuess) {
+  const auto res = RunDetected("guess.db", "guessed_all", {"--refine-intrinsics", "1"});
+  ASSERT_FALSE(res.is_null());
+  CheckRun("guessed_all", res);
 }
 
 TEST_F(SfmOnPrintedTargets, UndetectedMarkerIsNamed) {

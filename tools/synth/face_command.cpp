@@ -128,6 +128,10 @@ void AddFaceCommand(tk::core::ToolApp& app, SceneRunner* run) {
                   "Least overlap of neighbouring images at the first station (0.3-0.5)");
   sub->add_option("--jitter-deg", cap.jitter_deg, "Random view direction deviation [deg]");
   sub->add_option("--jitter-m", cap.jitter_m, "Random camera position deviation [m]");
+  sub->add_option("--convergent-deg", cap.convergent_deg,
+                  "Turn each image off the middle of its station's grid this far toward it "
+                  "[deg] (convergent views for self-calibration without a camera file; 0 = "
+                  "straight along the axis)");
   sub->add_option("--light-offset-m", cap.light_offset_m, "Lamp height above the camera [m]");
   sub->add_option("--ambient", cap.ambient, "Ambient light share");
   sub->add_option("--haze-per-m", cap.haze_per_m, "Dust haze attenuation [1/m]");

@@ -8,11 +8,13 @@
 #include <array>
 #include <chrono>
 #include <cmath>
+#include <limits>
 #include <map>
 #include <set>
 
 #include "tk/core/error.hpp"
 #include "tk/core/timing.hpp"
+#include "tk/sfm/marginal_covariance.hpp"
 
 namespace tk::sfm {
 namespace {
@@ -210,6 +212,65 @@ struct PoseBlock {
   double t[3];
 };
 
+// The standard deviation of every refined intrinsic at the solution (marginal_covariance.hpp),
+// the robust loss applied (its weights are the solution's); held blocks are left out of the
+// Jacobian, so the gauge is the one the problem holds.
+std::map<std::uint32_t, std::vector<double>> IntrinsicsStd(
+    ceres::Problem* problem, const std::vector<double*>& point_blocks,
+    std::map<int, PoseBlock>& poses, std::map<std::uint32_t, std::vector<double>>* intrinsics,
+    const Reconstruction& rec, const BundleAdjustmentOptions& options) {
+  ceres::Problem::EvaluateOptions eval;
+  eval.parameter_blocks = point_blocks;
+  for (auto& [i, pose] : poses) {
+    for (double* block : {pose.q, pose.t}) {
+      if (!problem->IsParameterBlockConstant(block)) eval.parameter_blocks.push_back(block);
+    }
+  }
+  int first_col = 0;
+  for (double* block : eval.parameter_blocks) first_col += problem->ParameterBlockTangentSize(block);
+  // Where each camera's refined intrinsics start among the columns, and which they are.
+  std::map<std::uint32_t, std::pair<int, std::vector<int>>> columns;
+  for (auto& [camera_id, params] : *intrinsics) {
+    if (problem->IsParameterBlockConstant(params.data())) continue;
+    const std::vector<int> held = ConstantIntrinsics(rec.cameras.at(camera_id).model, options);
+    std::vector<int> refined;
+    for (int i = 0; i < static_cast<int>(params.size()); ++i) {
+      if (std::find(held.begin(), held.end(), i) == held.end()) refined.push_back(i);
+    }
+    columns[camera_id] = {first_col, refined};
+    first_col += static_cast<int>(refined.size());
+    eval.parameter_blocks.push_back(params.data());
+  }
+  std::map<std::uint32_t, std::vector<double>> out;
+  for (const auto& [camera_id, params] : *intrinsics) {
+    out[camera_id].assign(params.size(), 0.0);
+  }
+  if (columns.empty()) return out;
+  std::vector<double> residuals;
+  ceres::CRSMatrix crs;
+  if (!problem->Evaluate(eval, nullptr, &residuals, nullptr, &crs)) return out;
+  CompressedRows J;
+  J.num_rows = crs.num_rows;
+  J.num_cols = crs.num_cols;
+  J.row_starts = std::move(crs.rows);
+  J.cols = std::move(crs.cols);
+  J.values = std::move(crs.values);
+  CameraCovariance cov;
+  const bool ok =
+      ReducedCameraCovariance(J, residuals, static_cast<int>(point_blocks.size()), &cov);
+  const int camera_col0 = 3 * static_cast<int>(point_blocks.size());
+  for (const auto& [camera_id, where] : columns) {
+    const auto& [col, refined] = where;
+    for (std::size_t k = 0; k < refined.size(); ++k) {
+      const int c = col + static_cast<int>(k) - camera_col0;
+      out[camera_id][static_cast<std::size_t>(refined[k])] =
+          ok ? std::sqrt(std::max(0.0, cov.covariance(c, c)))
+             : std::numeric_limits<double>::infinity();
+    }
+  }
+  return out;
+}
+
 
 }  // namespace
 
@@ -297,6 +358,7 @@ BundleAdjustmentSummary BundleAdjust(const BundleAdjustmentConfig& config,
   ceres::Problem problem(problem_options);
   double initial_sq = 0.0;
   std::set<int> constant_pose_images;
+  std::vector<double*> point_blocks;  // the points in the problem, not held
   for (int t : track_set) {
     Track& track = rec.tracks[static_cast<std::size_t>(t)];
     if (!track.triangulated) continue;
@@ -335,7 +397,12 @@ BundleAdjustmentSummary BundleAdjust(const BundleAdjustmentConfig& config,
                                MakeLoss(options.loss, options.loss_scale_px), pose.q, pose.t,
                                track.point_in_world.data(), params.data());
     }
-    if (constant_tracks.count(t)) problem.SetParameterBlockConstant(track.point_in_world.data());
+    if (!problem.HasParameterBlock(track.point_in_world.data())) continue;
+    if (constant_tracks.count(t)) {
+      problem.SetParameterBlockConstant(track.point_in_world.data());
+    } else {
+      point_blocks.push_back(track.point_in_world.data());
+    }
   }
   if (summary.num_residuals == 0) {
     summary.message = "no observations to adjust";
@@ -400,6 +467,11 @@ BundleAdjustmentSummary BundleAdjust(const BundleAdjustmentConfig& config,
   solver_options.logging_type = ceres::SILENT;
   ceres::Solver::Summary ceres_summary;
   ceres::Solve(solver_options, &problem, &ceres_summary);
+  if (options.estimate_intrinsics_std && refine_intrinsics && ceres_summary.IsSolutionUsable()) {
+    const auto std_start = std::chrono::steady_clock::now();
+    summary.intrinsics_std = IntrinsicsStd(&problem, point_blocks, poses, &intrinsics, rec, options);
+    summary.std_seconds = core::Seconds(std_start);
+  }
 
   for (const auto& [i, pose] : poses) {
     SfmImage& image = rec.images[static_cast<std::size_t>(i)];

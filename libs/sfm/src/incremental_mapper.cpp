@@ -57,7 +57,8 @@ class Mapper {
   void LocalBundleAdjust(int i);
   // `final`: the adjustments after the last registration (final_ba_function_tolerance), else
   // the ones while the model grows (growth_ba_function_tolerance).
-  void GlobalBundleAdjust(bool final = false);
+  // `last`: the final adjustment, which also estimates the intrinsics' standard deviations.
+  void GlobalBundleAdjust(bool final = false, bool last = false);
   double MaxTriangulationAngleDeg(const Track& track);
   std::set<int> TracksOf(const std::vector<int>& images);
 
@@ -465,7 +466,7 @@ void Mapper::LocalBundleAdjust(int i) {
   summary_.triangulation_seconds += Seconds(start);
 }
 
-void Mapper::GlobalBundleAdjust(bool final) {
+void Mapper::GlobalBundleAdjust(bool final, bool last) {
   BundleAdjustmentConfig config;
   for (std::size_t i = 0; i < rec_.images.size(); ++i) {
     if (rec_.images[i].registered) config.variable_images.push_back(static_cast<int>(i));
@@ -476,7 +477,12 @@ void Mapper::GlobalBundleAdjust(bool final) {
   ba.max_iterations = options_.global_ba_max_iterations;
   ba.function_tolerance =
       final ? options_.final_ba_function_tolerance : options_.growth_ba_function_tolerance;
+  ba.estimate_intrinsics_std = last;
   const auto result = BundleAdjust(config, ba, &rec_);
+  if (last) {
+    summary_.intrinsics_std = result.intrinsics_std;
+    summary_.intrinsics_std_seconds = result.std_seconds;
+  }
   ++summary_.global_ba_runs;
   summary_.global_ba_iterations += result.iterations;
   summary_.global_ba_seconds += result.seconds;
@@ -532,7 +538,7 @@ MapperSummary Mapper::Run() {
     FilterAll();
     summary_.triangulation_seconds += Seconds(start);
   }
-  GlobalBundleAdjust(true);
+  GlobalBundleAdjust(true, true);
   for (Track& track : rec_.tracks) {
     if (!track.triangulated) continue;
     double sum = 0.0;

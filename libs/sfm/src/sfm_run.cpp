@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <map>
 #include <nlohmann/json.hpp>
 
@@ -358,6 +359,34 @@ std::vector<double> AllErrors(const Reconstruction& rec) {
   return errors;
 }
 
+// The refined focal length is poorly determined above this relative standard deviation.
+// THRESHOLD_WHY
+constexpr double kMaxFocalStdRelative = 0.002;
+
+// A warning for every camera whose refined focal length the images determine poorly.
+std::vector<std::string> FocalPrecisionWarnings(const SfmRun& run) {
+  std::vector<std::string> out;
+  for (const auto& [id, std_of] : run.mapper.intrinsics_std) {
+    if (std_of.empty()) continue;
+    const double focal = run.reconstruction.cameras.at(id).params[0];
+    const double relative = std_of[0] / focal;
+    if (relative <= kMaxFocalStdRelative) continue;
+    char figure[96];
+    if (std::isfinite(relative)) {
+      std::snprintf(figure, sizeof figure, "+-%.2f px (%.2f %%)", std_of[0], 100 * relative);
+    } else {
+      std::snprintf(figure, sizeof figure, "not determined at all");
+    }
+    out.push_back("camera " + std::to_string(id) + ": the refined focal length is poorly "
+                  "determined by these images (" + figure + "): with views that all look the "
+                  "same way at a near-flat face, focal length and camera distance trade against "
+                  "each other and the model's scale follows the focal length's error; give "
+                  "--camera camera.yml from `calibrate`, or take convergent views (turned "
+                  "10-20 deg toward the middle of the face, synth face --convergent-deg)");
+  }
+  return out;
+}
+
 }  // namespace
 
 ScaleBar ParseScaleBar(const std::string& text) {
@@ -463,6 +492,7 @@ SfmRun RunSfm(const SfmOptions& options, core::Progress& progress) {
   run.mapper = RunIncrementalMapper(mapper, progress, &run.reconstruction);
   run.stage_seconds.emplace_back("mapper", Seconds(start));
   for (const auto& w : run.mapper.warnings) run.warnings.push_back(w);
+  for (const auto& w : FocalPrecisionWarnings(run)) run.warnings.push_back(w);
   run.images_in_no_model = run.mapper.unregistered_images;
   if (!run.mapper.unregistered_images.empty()) {
     if (options.split_models) {
@@ -586,7 +616,8 @@ nlohmann::json SfmResultsJson(const SfmRun& run) {
                             {"local_seconds", m.local_ba_seconds},
                             {"global_runs", m.global_ba_runs},
                             {"global_iterations", m.global_ba_iterations},
-                            {"global_seconds", m.global_ba_seconds}};
+                            {"global_seconds", m.global_ba_seconds},
+                            {"intrinsics_std_seconds", m.intrinsics_std_seconds}};
   r["filtered_observations"] = m.num_filtered_observations;
   r["retriangulated_points"] = m.num_retriangulated;
   r["two_view_points_dropped"] = m.num_two_view_points_dropped;
@@ -594,6 +625,15 @@ nlohmann::json SfmResultsJson(const SfmRun& run) {
   for (const auto& [id, c] : rec.cameras) {
     cameras.push_back({{"camera_id", id}, {"model", geometry::CameraModelName(c.model)},
                        {"width", c.width}, {"height", c.height}, {"params", c.params}});
+    const auto it = run.mapper.intrinsics_std.find(id);
+    if (it != run.mapper.intrinsics_std.end() && !it->second.empty()) {
+      // The standard deviation of the refined focal length (the first intrinsic of every model).
+      const double std_px = it->second[0];
+      cameras.back()["focal_std_px"] = std::isfinite(std_px) ? json(std_px) : json(nullptr);
+      cameras.back()["focal_std_relative"] =
+          std::isfinite(std_px) ? json(std_px / c.params[0]) : json(nullptr);
+      cameras.back()["params_std"] = it->second;
+    }
   }
   r["cameras"] = cameras;
   json markers = json::array();

@@ -82,6 +82,7 @@ json CaptureParameters(const FaceCaptureOptions& c) {
           {"overlap", c.overlap},
           {"jitter_deg", c.jitter_deg},
           {"jitter_m", c.jitter_m},
+          {"convergent_deg", c.convergent_deg},
           {"light_offset_m", c.light_offset_m},
           {"ambient", c.ambient},
           {"haze_per_m", c.haze_per_m},

@@ -190,6 +190,9 @@ bool FaceCaptureOptions::Check(std::string* why) const {
   if (!(overlap >= 0 && overlap <= 0.9)) return fail("--overlap must be in [0, 0.9]");
   if (!(jitter_deg >= 0 && jitter_deg <= 10)) return fail("--jitter-deg must be in [0, 10]");
   if (!(jitter_m >= 0 && jitter_m <= 1)) return fail("--jitter-m must be in [0, 1]");
+  if (!(convergent_deg >= 0 && convergent_deg <= 30)) {
+    return fail("--convergent-deg must be in [0, 30]");
+  }
   if (!(light_offset_m >= 0 && light_offset_m <= 3)) return fail("--light-offset-m in [0, 3]");
   if (!(ambient >= 0 && ambient <= 1)) return fail("--ambient must be in [0, 1]");
   if (!(haze_per_m >= 0 && haze_per_m <= 1)) return fail("--haze-per-m must be in [0, 1]");
@@ -244,6 +247,9 @@ FaceCapturePlan PlanFaceCapture(const FaceSceneOptions& scene, const FaceCapture
   cam_from_tunnel.row(0) = r.transpose();
   cam_from_tunnel.row(1) = -u.transpose();
   cam_from_tunnel.row(2) = t.transpose();
+  double a_mid = 0.0, h_mid = 0.0;  // the centre of a station's grid
+  for (double a : a_c) a_mid += a / static_cast<double>(a_c.size());
+  for (double h : h_c) h_mid += h / static_cast<double>(h_c.size());
   tk::core::Rng rng = tk::core::Rng::ForStream(seed, 0x43414d53ULL);  // "CAMS"
   for (int s = 0; s < capture.stations; ++s) {
     const double d = d0 + s * capture.station_spacing_m;
@@ -266,10 +272,19 @@ FaceCapturePlan PlanFaceCapture(const FaceSceneOptions& scene, const FaceCapture
              Eigen::AngleAxisd(rng.Uniform(-j, j), Vec3::UnitY()) *
              Eigen::AngleAxisd(rng.Uniform(-j, j), Vec3::UnitZ()))
                 .toRotationMatrix();
-        const Eigen::Matrix3d R = jitter * cam_from_tunnel;
+        Eigen::Matrix3d R = jitter * cam_from_tunnel;
         const Vec3 centre = a_c[col] * r - d * t + h_c[row] * u +
                             capture.jitter_m * Vec3(rng.Uniform(-1, 1), rng.Uniform(-1, 1),
                                                     rng.Uniform(-1, 1));
+        const Vec3 offset = (a_c[col] - a_mid) * r + (h_c[row] - h_mid) * u;
+        if (capture.convergent_deg > 0 && offset.norm() > 1e-9) {
+          // Turn the view direction t toward the grid's centre: the world rotation about
+          // t x -offset. The camera stays put (a step outward would put it near the walls).
+          const Eigen::Matrix3d turn =
+              Eigen::AngleAxisd(capture.convergent_deg * kDeg, t.cross(-offset).normalized())
+                  .toRotationMatrix();
+          R = jitter * cam_from_tunnel * turn.transpose();
+        }
         shot.cam_from_world = geometry::Rigid3d(Eigen::Quaterniond(R), -(R * centre));
         plan.shots.push_back(shot);
       }

@@ -9,6 +9,8 @@
 // solve: the summary says so (`usable` false) and the reconstruction keeps Ceres' last iterate.
 #pragma once
 
+#include <cstdint>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -35,6 +37,10 @@ struct BundleAdjustmentOptions {
   double parameter_tolerance = 1e-8;
   BaLinearSolver linear_solver = BaLinearSolver::kAuto;  // auto: dense Schur up to 50 images
   int threads = 1;
+  // After the solve, the standard deviation of every refined intrinsic (marginal_covariance.hpp:
+  // the points eliminated, the gauge held as the config holds it). Costs one Jacobian
+  // evaluation and a small dense inverse.
+  bool estimate_intrinsics_std = false;
 
   bool Check(std::string* why) const;
 };
@@ -57,6 +63,11 @@ struct BundleAdjustmentSummary {
   std::size_t num_residuals = 0;
   std::string solver;           // the linear solver used
   std::string message;          // Ceres' termination message
+  // With estimate_intrinsics_std: camera id -> the standard deviation of each intrinsic in its
+  // own unit (pixels for focal length and principal point), 0 for held ones; a camera whose
+  // reduced system was singular gets +inf for its refined ones.
+  std::map<std::uint32_t, std::vector<double>> intrinsics_std;
+  double std_seconds = 0.0;
 };
 
 BundleAdjustmentSummary BundleAdjust(const BundleAdjustmentConfig& config,

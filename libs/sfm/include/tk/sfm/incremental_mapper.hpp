@@ -11,6 +11,7 @@
 #pragma once
 
 #include <cstdint>
+#include <map>
 #include <optional>
 #include <string>
 #include <utility>
@@ -89,6 +90,10 @@ struct MapperSummary {
   std::size_t num_filtered_observations = 0;
   std::size_t num_retriangulated = 0;
   std::size_t num_two_view_points_dropped = 0;  // the initial pair's, at the end (ignore_two_view_tracks)
+  // When intrinsics are refined: after the last global adjustment, camera id -> the standard
+  // deviation of each intrinsic (BundleAdjustmentSummary::intrinsics_std).
+  std::map<std::uint32_t, std::vector<double>> intrinsics_std;
+  double intrinsics_std_seconds = 0.0;
   std::vector<std::string> warnings;
 };
 

@@ -5,8 +5,11 @@
 // Capture plan: stations along the tunnel axis every `station_spacing_m` (1.5-2.0 m in the paper),
 // the nearest at the distance where `cols` x `rows` images translated across the face cover it
 // with at least `overlap` (30-50 %) between neighbours; at each station the camera looks along
-// the axis (near-perpendicular to the face) with a small random jitter. One camera (COLMAP
-// OPENCV model: fx fy cx cy k1 k2 p1 p2) for all images.
+// the axis (near-perpendicular to the face) with a small random jitter, or, with
+// `convergent_deg`, turned toward the middle of the face: parallel views of a near-planar face
+// leave focal length and camera distance correlated in self-calibration, convergent ones do not
+// ([fraser-selfcal], [remondino-calib]). One camera (COLMAP OPENCV model: fx fy cx cy k1 k2 p1
+// p2) for all images.
 //
 // Rendering (CPU): mesh vertices are projected through the camera model (Camera::ImgFromCam,
 // tk/geometry/camera.hpp: the same projection the truth uses), rasterized with a z-buffer
@@ -57,6 +60,10 @@ struct FaceCaptureOptions {
   double overlap = 0.4;        // least overlap between neighbouring images at the first station
   double jitter_deg = 1.0;     // random deviation of the view direction and roll
   double jitter_m = 0.03;      // random deviation of the camera position
+  // Convergent views for self-calibration: every image off the centre of its station's grid is
+  // turned by this angle toward the grid's centre (the camera stays where it is, so its footprint
+  // moves inward by about distance x tan). 0 = every image looks along the axis.
+  double convergent_deg = 0.0;
   double light_offset_m = 0.3; // the lamp sits this far above the camera
   double ambient = 0.05;       // share of light that reaches everything
   double haze_per_m = 0.01;    // dust: attenuation per metre (0 = clear air)
