@@ -1,5 +1,6 @@
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <opencv2/calib3d.hpp>
 #include <opencv2/features2d.hpp>
@@ -268,6 +269,35 @@ TEST(FaceCaptureTest, PlanFollowsTheCaptureDesign) {
   }
   FaceCaptureOptions bad;
   bad.cols = 0;
+  EXPECT_THROW(PlanFaceCapture(SceneOptions(), bad, 1), tk::UsageError);
+}
+
+TEST(FaceCaptureTest, ConvergentViewsTurnTowardTheMiddle) {
+  // Default seed and options but the turn: the same cameras (positions), each view turned by
+  // the angle (within the jitter) toward the middle of the station's grid.
+  const Fixture& f = Small();
+  FaceCaptureOptions capture = f.capture;
+  capture.convergent_deg = 15.0;
+  const FaceCapturePlan plan = PlanFaceCapture(SceneOptions(), capture, 5);
+  ASSERT_EQ(plan.shots.size(), f.plan.shots.size());
+  constexpr double kJitterDeg = 1.0 * 1.8;  // three random turns of up to 1 deg
+  for (std::size_t k = 0; k < plan.shots.size(); ++k) {
+    const Eigen::Vector3d c = geometry::CameraCenterInWorld(plan.shots[k].cam_from_world);
+    const Eigen::Vector3d c0 = geometry::CameraCenterInWorld(f.plan.shots[k].cam_from_world);
+    EXPECT_LT((c - c0).norm(), 1e-12);
+    const Eigen::Vector3d view =
+        plan.shots[k].cam_from_world.rotation.inverse() * Eigen::Vector3d::UnitZ();
+    const Eigen::Vector3d straight =
+        f.plan.shots[k].cam_from_world.rotation.inverse() * Eigen::Vector3d::UnitZ();
+    EXPECT_NEAR(std::acos(std::clamp(view.dot(straight), -1.0, 1.0)) * 180 / M_PI, 15.0,
+                kJitterDeg);
+    // Toward the middle: the turned view moves against the camera's offset from the grid's
+    // centre (x across the face, z up; the middle at x = 0, z = half the height).
+    const Eigen::Vector3d offset(c.x(), 0.0, c.z() - 0.5 * SceneOptions().height_m);
+    EXPECT_LT((view - straight).dot(offset), 0.0) << plan.shots[k].name;
+  }
+  FaceCaptureOptions bad;
+  bad.convergent_deg = 45;
   EXPECT_THROW(PlanFaceCapture(SceneOptions(), bad, 1), tk::UsageError);
 }
 
