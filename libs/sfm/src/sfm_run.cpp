@@ -385,7 +385,7 @@ std::vector<std::string> FocalPrecisionWarnings(const SfmRun& run) {
                   "same way at a near-flat face, focal length and camera distance trade against "
                   "each other and the model's scale follows the focal length's error; give "
                   "--camera camera.yml from `calibrate`, or take convergent views (turned "
-                  "10-20 deg toward the middle of the face, synth face --convergent-deg)");
+                  "10-20 deg toward the middle of the face)");
   }
   return out;
 }
