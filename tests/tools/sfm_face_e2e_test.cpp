@@ -478,18 +478,12 @@ TEST_F(SfmOnPrintedTargets, CalibratedCamera) {
   ASSERT_FALSE(res.is_null());
   CheckDetections("calibrated", res);
   CheckRun("calibrated", res);
+  // Intrinsics held: nothing is estimated, no precision is reported.
+  EXPECT_FALSE(res["cameras"].at(0).contains("focal_std_px"));
 }
 
 // sfm's threshold on the refined focal length's relative standard deviation (sfm_run.cpp).
 constexpr double kFocalStdWarning = 0.002;
-
-TEST_F(SfmOnPrintedTargets, CalibratedCameraHasNoFocalStd) {
-  // Intrinsics held: nothing is estimated, nothing is reported.
-  const auto res = RunDetected("matches.db", "held",
-                               {"--camera", (chain_->face / "camera.yml").string()});
-  ASSERT_FALSE(res.is_null());
-  EXPECT_FALSE(res["cameras"].at(0).contains("focal_std_px"));
-}
 
 // Every view looks along the axis at a near-planar face: without a calibration the focal length
 // trades against the camera distance. Measured: focal 632.6 px for the true 627.9 (+0.73 %),
