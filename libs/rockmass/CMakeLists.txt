@@ -1,6 +1,7 @@
 tk_library(rockmass
   SOURCES
     src/cloud_elements.cpp
+    src/local_plane.cpp
     src/curvature.cpp
     src/curvature_run.cpp
     src/discontinuity_sets.cpp

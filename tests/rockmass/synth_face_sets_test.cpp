@@ -6,6 +6,9 @@
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <array>
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
 #include <cmath>
 #include <map>
 #include <set>
@@ -202,8 +205,9 @@ constexpr double kReportedSetShare = 0.02;          // sets compared between the
 // 5 mm across the face, three round holes, an occluded strip without points, and a far corner
 // with a quarter of the density at 5 mm.
 std::vector<Eigen::Vector3d> ScannedCloud(const io::TriangleMesh& face, std::uint64_t seed,
-                                          double* sampled_area_m2) {
+                                          double* sampled_area_m2, std::vector<int>* set_of_point = nullptr) {
   *sampled_area_m2 = 0;
+  const io::ScalarField* set_id = face.FindFaceField("set_id");
   const auto& v = face.vertices.positions;
   Eigen::Vector3d mean = Eigen::Vector3d::Zero();
   for (const auto& p : v) mean += p;
@@ -221,7 +225,8 @@ std::vector<Eigen::Vector3d> ScannedCloud(const io::TriangleMesh& face, std::uin
                                                 Eigen::Vector2d(0.8, 0.25)};
   core::Rng rng(seed);
   std::vector<Eigen::Vector3d> out;
-  for (const auto& f : face.faces) {
+  for (std::size_t fi = 0; fi < face.faces.size(); ++fi) {
+    const auto& f = face.faces[fi];
     const Eigen::Vector3d a = v[f[0]], b = v[f[1]], c = v[f[2]];
     const double area = 0.5 * (b - a).cross(c - a).norm();
     const Eigen::Vector3d g = (a + b + c) / 3.0 - mean;
@@ -242,15 +247,19 @@ std::vector<Eigen::Vector3d> ScannedCloud(const io::TriangleMesh& face, std::uin
       if (r1 + r2 > 1) r1 = 1 - r1, r2 = 1 - r2;
       out.push_back(a + r1 * (b - a) + r2 * (c - a) +
                     noise * Eigen::Vector3d(rng.Normal(), rng.Normal(), rng.Normal()));
+      if (set_of_point) set_of_point->push_back(static_cast<int>(set_id->values[fi]));
     }
   }
   return out;
 }
 
 StructPlanesResult AnalyseCloud(const std::vector<Eigen::Vector3d>& cloud, CloudElements* elements) {
-  *elements = ComputeCloudElements(cloud, CloudElementOptions{}, "scan");
+  CloudElementOptions co;
+  if (const char* e = std::getenv("TK_TMP_NORMALS")) co.estimator = NormalEstimatorFromName(e);
+  *elements = ComputeCloudElements(cloud, co, "scan");
   StructPlaneOptions options;
   options.patches.max_angle_deg = DefaultPatchAngleDeg(elements->normal_noise_deg);
+  if (const char* e = std::getenv("TK_TMP_PATCH")) options.patches.max_angle_deg = std::atof(e);
   core::Rng rng(1);
   auto frame = geometry::ModelFrame();
   frame.georeferenced = true;
@@ -371,6 +380,43 @@ TEST(SynthFaceSets, ScannedCloudFindsTheTrueSetsOnEveryScan) {
       ASSERT_NE(Nearest(r, t.normal, &angle), nullptr);
       EXPECT_LT(angle, kOrientationToleranceDeg);
     }
+  }
+}
+
+TEST(SynthFaceSets, DISABLED_TmpTable) {
+  const auto& s = DefaultScene();
+  const auto& mesh = ScannedFace().mesh;
+  for (const std::uint64_t seed : {1, 2, 3, 5, 7, 11}) {
+    double sampled_area = 0;
+    CloudElements elements;
+    std::vector<int> labels;
+    const auto cloud = ScannedCloud(s.face, seed, &sampled_area, &labels);
+    CloudElementOptions co;
+    if (const char* e = std::getenv("TK_TMP_NORMALS")) co.estimator = NormalEstimatorFromName(e);
+    const auto t0 = std::chrono::steady_clock::now();
+    elements = ComputeCloudElements(cloud, co, "scan");
+    const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    const auto r = AnalyseCloud(cloud, &elements);
+    std::printf("seed %2d: noise %.2f mm, normal noise %.2f deg, patch %.2f deg, normals %.2f s |", int(seed),
+                1000 * elements.noise_m, elements.normal_noise_deg, DefaultPatchAngleDeg(elements.normal_noise_deg), secs);
+    for (const auto& t : s.scene.sets) {
+      double a = 0, am = 0;
+      const auto* b = Nearest(r, t.normal, &a);
+      const auto* bm = Nearest(mesh, t.normal, &am);
+      double a2 = AxialAngleDeg(geometry::NormalFromOrientation(b->mean), geometry::NormalFromOrientation(bm->mean));
+      std::printf(" %.2f/%.2f (%.2f / %.2f) %.1f%% |", b->mean.dip_deg, b->mean.dip_direction_deg, a, a2,
+                  100 * b->area_share);
+    }
+    std::vector<double> err;
+    for (std::size_t i = 0; i < cloud.size(); ++i) {
+      for (const auto& t : s.scene.sets) {
+        if (t.id == labels[i]) err.push_back(AxialAngleDeg(elements.measures.face_normals[i], t.normal));
+      }
+    }
+    std::sort(err.begin(), err.end());
+    std::printf(" joint-pt err q50 %.1f q75 %.1f q90 %.1f |", err[err.size() / 2], err[err.size() * 3 / 4], err[err.size() * 9 / 10]);
+    std::printf(" sets %d noise %.1f%%\n", int(r.sets.size()), 100 * r.noise_area_share);
+    std::fflush(stdout);
   }
 }
 

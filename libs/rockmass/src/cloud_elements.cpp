@@ -3,6 +3,7 @@
 #include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <numeric>
 #include <queue>
 
@@ -10,6 +11,7 @@
 #include "tk/core/parallel.hpp"
 #include "tk/core/statistics.hpp"
 #include "tk/geometry/point_index.hpp"
+#include "local_plane.hpp"
 
 namespace tk::rockmass {
 
@@ -44,6 +46,16 @@ NormalOrientation NormalOrientationFromName(const std::string& name) {
   throw UsageError("--orient must be away, viewpoint or mst (got '" + name + "')");
 }
 
+const char* NormalEstimatorName(NormalEstimator e) {
+  return e == NormalEstimator::kRobust ? "robust" : "pca";
+}
+
+NormalEstimator NormalEstimatorFromName(const std::string& name) {
+  if (name == "pca") return NormalEstimator::kPca;
+  if (name == "robust") return NormalEstimator::kRobust;
+  throw UsageError("--normals must be pca or robust (got '" + name + "')");
+}
+
 bool CloudElementOptions::Check(std::string* why) const {
   auto fail = [&](const std::string& m) {
     if (why) *why = m;
@@ -52,6 +64,7 @@ bool CloudElementOptions::Check(std::string* why) const {
   if (!(radius_m >= 0) || !std::isfinite(radius_m)) return fail("--normal-radius must be >= 0");
   if (k != 0 && k < 5) return fail("--normal-k must be 0 (use the radius) or >= 5");
   if (graph_k < 3) return fail("--graph-k must be >= 3");
+  if (robust_trials < 1) return fail("the robust normals need at least one trial");
   if (!viewpoint.allFinite() || !out_direction.allFinite()) return fail("--viewpoint must be finite");
   return true;
 }
@@ -141,14 +154,16 @@ CloudElements ComputeCloudElements(const std::vector<Eigen::Vector3d>& points,
   });
   out.spacing_m = Median(nn);
   out.k = options.k;
-  out.radius_m = options.k > 0 ? 0.0 : (options.radius_m > 0 ? options.radius_m : kDefaultRadiusSpacings * out.spacing_m);
+  double tmp_f = kDefaultRadiusSpacings;
+  if (const char* e = std::getenv("TK_TMP_RADIUS")) tmp_f = std::atof(e);
+  out.radius_m = options.k > 0 ? 0.0 : (options.radius_m > 0 ? options.radius_m : tmp_f * out.spacing_m);
   if (out.spacing_m > 0.5) {
     out.warnings.push_back("the median point spacing is " + Num(out.spacing_m) +
                            " units: if the cloud is in millimetres or centimetres, scale it to metres "
                            "(the patch distance and minimum patch area are in metres)");
   }
 
-  // PCA per distinct point.
+  // The local plane per distinct point.
   std::vector<Eigen::Vector3d> normal(m, Eigen::Vector3d::Zero());
   std::vector<double> area(m, 0.0), variation(m, 0.0), resid(m, 0.0), angle(m, 0.0);
   std::vector<int> count(m, 0);
@@ -163,41 +178,38 @@ CloudElements ComputeCloudElements(const std::vector<Eigen::Vector3d>& points,
     }
     const int c = static_cast<int>(idx.size());
     count[i] = c;
-    if (c < 3) {
+    const LocalPlane all = PcaPlane(distinct.data(), idx);
+    if (all.normal.norm() == 0) {  // fewer than 3 points or a line of them: no normal
       area[i] = out.spacing_m * out.spacing_m;
       return;
     }
-    Eigen::Vector3d mean = Eigen::Vector3d::Zero();
-    for (int j : idx) mean += distinct[static_cast<std::size_t>(j)];
-    mean /= c;
-    Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
-    for (int j : idx) {
-      const Eigen::Vector3d d = distinct[static_cast<std::size_t>(j)] - mean;
-      cov += d * d.transpose();
+    // The surface variation describes the whole neighbourhood (an edge is curvature); the
+    // normal and its noise come from the plane the estimator picks.
+    const double sum = all.eigenvalues.sum();
+    variation[i] = sum > 0 ? all.eigenvalues(0) / sum : 0.0;
+    LocalPlane plane = all;
+    if (options.estimator == NormalEstimator::kRobust) {
+      core::Rng rng = core::Rng::ForStream(options.seed, static_cast<std::uint64_t>(i));
+      plane = RobustPlane(distinct.data(), idx, distinct[i], options.robust_trials, rng);
     }
-    cov /= c;
-    Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es;
-    es.computeDirect(cov);
-    const Eigen::Vector3d ev = es.eigenvalues().cwiseMax(0.0);  // increasing
-    const double sum = ev.sum();
-    if (!(ev(1) > 1e-12 * std::max(sum, 1e-300))) {  // a line of points: no normal
-      area[i] = out.spacing_m * out.spacing_m;
-      return;
-    }
-    normal[i] = es.eigenvectors().col(0).normalized();
-    variation[i] = sum > 0 ? ev(0) / sum : 0.0;
+    const Eigen::Vector3d& ev = plane.eigenvalues;
+    normal[i] = plane.normal;
     resid[i] = std::sqrt(ev(0));
-    angle[i] = std::sqrt(ev(0) / c * (1.0 / ev(1) + 1.0 / ev(2))) * 180.0 / kPi;
+    angle[i] = std::sqrt(ev(0) / plane.fitted * (1.0 / ev(1) + 1.0 / ev(2))) * 180.0 / kPi;
   });
   out.noise_m = Median(resid);
-  // The noise of the flattest quarter (the joint surfaces; the rough rest adds its roughness).
+  // The angular noise that sets the patch angle. PCA: that of the flattest quarter (the joint
+  // surfaces; elsewhere the rims tilted by the edges and the rough rest add to it). Robust: the
+  // rims no longer tilt, so the upper tail is the noisiest plane surface (the sparse, noisy far
+  // side of a scan), which the patch angle has to cover: the 90th percentile.
   {
     std::vector<double> a;
     for (std::size_t i = 0; i < m; ++i) {
       if (count[i] >= 3 && normal[i].norm() > 0) a.push_back(angle[i]);
     }
     if (!a.empty()) {
-      const auto q = a.begin() + static_cast<std::ptrdiff_t>(a.size() / 4);
+      const std::size_t rank = options.estimator == NormalEstimator::kRobust ? a.size() * 9 / 10 : a.size() / 4;
+      const auto q = a.begin() + static_cast<std::ptrdiff_t>(std::min(rank, a.size() - 1));
       std::nth_element(a.begin(), q, a.end());
       out.normal_noise_deg = *q;
     }

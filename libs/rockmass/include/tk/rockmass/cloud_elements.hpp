@@ -12,6 +12,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -29,11 +30,21 @@ enum class NormalOrientation {
 const char* NormalOrientationName(NormalOrientation o);
 NormalOrientation NormalOrientationFromName(const std::string& name);  // throws tk::UsageError
 
+enum class NormalEstimator {
+  kPca,     // PCA of the whole neighbourhood: tilts within a radius of every edge
+  kRobust,  // the plane of the majority of the neighbourhood through the point (local_plane.hpp)
+};
+const char* NormalEstimatorName(NormalEstimator e);
+NormalEstimator NormalEstimatorFromName(const std::string& name);  // throws tk::UsageError
+
 struct CloudElementOptions {
   // PCA neighbourhood: k nearest points when k > 0, else the points within radius_m; radius_m 0
   // takes kDefaultRadiusSpacings times the measured point spacing.
   double radius_m = 0.0;
   int k = 0;
+  NormalEstimator estimator = NormalEstimator::kPca;
+  int robust_trials = 64;  // kRobust: random triplets tried per point
+  std::uint64_t seed = 1;  // kRobust: the triplets of point i come from Rng::ForStream(seed, i)
   NormalOrientation orientation = NormalOrientation::kAwayFromRock;
   Eigen::Vector3d viewpoint = Eigen::Vector3d::Zero();     // kViewpoint
   Eigen::Vector3d out_direction = Eigen::Vector3d::Zero(); // kAwayFromRock / kMst; zero: estimated

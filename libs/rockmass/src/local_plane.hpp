@@ -1,0 +1,34 @@
+// The plane of a point's neighbourhood, for the normals of cloud elements (cloud_elements.cpp):
+// by PCA of all the neighbours, or robustly, by the plane that fits the majority of them and
+// passes through the point, so that a point near an edge gets the normal of its own side.
+#pragma once
+
+#include <Eigen/Core>
+#include <vector>
+
+#include "tk/core/random.hpp"
+
+namespace tk::rockmass {
+
+struct LocalPlane {
+  Eigen::Vector3d normal = Eigen::Vector3d::Zero();       // unit, unsigned; zero: no plane
+  Eigen::Vector3d eigenvalues = Eigen::Vector3d::Zero();  // of the fitted points' covariance, increasing
+  int fitted = 0;                                         // points the plane was fitted to
+};
+
+// PCA of points[idx]: the normal is the eigenvector of the smallest eigenvalue. No plane (zero
+// normal) for fewer than 3 points or points on a line.
+LocalPlane PcaPlane(const Eigen::Vector3d* points, const std::vector<int>& idx);
+
+// The one-sided plane of the neighbourhood points[idx] of `query` (one of them). Candidate planes
+// (the PCA plane and planes through `trials` random triplets) are scored by the median squared
+// residual of the neighbours, least median of squares (Rousseeuw, 1984), so a plane holding the
+// majority of the neighbours wins; a candidate must pass within 2.5 robust standard deviations of
+// the query point. The winner is refitted by PCA to its inliers (residual within 2.5 robust
+// standard deviations), twice. A point within a radius of an edge has most of its neighbours on
+// its own side, so it gets its own side's normal where PCA of all of them tilts towards the other
+// side. Falls back to PcaPlane for fewer than 8 neighbours or when no candidate qualifies.
+LocalPlane RobustPlane(const Eigen::Vector3d* points, const std::vector<int>& idx, const Eigen::Vector3d& query,
+                       int trials, core::Rng& rng);
+
+}  // namespace tk::rockmass
