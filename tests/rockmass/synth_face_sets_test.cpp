@@ -8,7 +8,6 @@
 #include <array>
 #include <chrono>
 #include <cstdio>
-#include <cstdlib>
 #include <cmath>
 #include <map>
 #include <set>
@@ -200,7 +199,8 @@ constexpr double kCloudVsMeshDeg = 1.0;             // the mesh path's sets with
 constexpr double kCloudVsMeshShare = 0.01;          // ... and 1 point
 constexpr double kReportedSetShare = 0.02;          // sets compared between the two paths
 
-// The face mesh sampled as a scanner delivers it: about 2 cm spacing at the near side thinning to
+// The face mesh sampled as a scanner delivers it (with `set_of_point`, each point's `set_id`, that
+// of the triangle it was sampled from): about 2 cm spacing at the near side thinning to
 // 3.4 cm at the far side (2.9x fewer points a square metre), Gaussian noise of 2 mm growing to
 // 5 mm across the face, three round holes, an occluded strip without points, and a far corner
 // with a quarter of the density at 5 mm.
@@ -253,13 +253,13 @@ std::vector<Eigen::Vector3d> ScannedCloud(const io::TriangleMesh& face, std::uin
   return out;
 }
 
-StructPlanesResult AnalyseCloud(const std::vector<Eigen::Vector3d>& cloud, CloudElements* elements) {
-  CloudElementOptions co;
-  if (const char* e = std::getenv("TK_TMP_NORMALS")) co.estimator = NormalEstimatorFromName(e);
-  *elements = ComputeCloudElements(cloud, co, "scan");
+StructPlanesResult AnalyseCloud(const std::vector<Eigen::Vector3d>& cloud, CloudElements* elements,
+                                const CloudElementOptions& cloud_options = {}, double* elements_s = nullptr) {
+  const auto start = std::chrono::steady_clock::now();
+  *elements = ComputeCloudElements(cloud, cloud_options, "scan");
+  if (elements_s) *elements_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   StructPlaneOptions options;
   options.patches.max_angle_deg = DefaultPatchAngleDeg(elements->normal_noise_deg);
-  if (const char* e = std::getenv("TK_TMP_PATCH")) options.patches.max_angle_deg = std::atof(e);
   core::Rng rng(1);
   auto frame = geometry::ModelFrame();
   frame.georeferenced = true;
@@ -340,15 +340,12 @@ TEST(SynthFaceSets, ScannedCloudFindsTheTrueSetsAndTheMeshPathsSets) {
   EXPECT_TRUE(r.mesh.sets[0].face_parallel) << mesh_found;
 }
 
-// The shares of the scanned cloud against the truth (2 points) and the mesh path (1 point).
-// Disabled: measured on the cloud 7.3 / 6.6 / 3.9 % for the sets 60/180, 70/030, 80/340 (truth
-// 10.3 / 11.6 / 6.7 %, mesh path 10.6 / 11.8 / 7.9 %) and 39.9 % for the fresh fracture (mesh
-// 54.1 %): 43 % of the cloud's area stays in patches below the minimum area, mostly the rims of
-// the joint surfaces, where the PCA neighbourhood reaches across the edge and tilts the normals.
-// With `--rim-rings 2` (set means from the grown parts) 10.1 / 12.0 / 5.7 %: 80/340 is 2.2 points
-// below the mesh path, and the rims creep ~2 points onto the fracture and the crease chamfers
-// next to 70/030 (docs/structplanes.md "Point clouds", all six scans).
-TEST(SynthFaceSets, DISABLED_ScannedCloudSharesMatchTheTruthAndTheMeshPath) {
+// The shares of the scanned cloud against the truth (2 points) and the mesh path (1 point), with
+// the default (robust) normals: measured 9.9 / 12.2 / 7.3 % for the sets 60/180, 70/030, 80/340
+// (truth 10.3 / 11.6 / 6.7 %, mesh path 10.6 / 11.8 / 7.9 %). With PCA normals 7.3 / 6.5 / 3.9 %:
+// they tilt within a radius of every joint edge, so the rims stay out of the patches
+// (docs/structplanes.md "Point clouds", all six scans).
+TEST(SynthFaceSets, ScannedCloudSharesMatchTheTruthAndTheMeshPath) {
   const auto& s = DefaultScene();
   const auto& r = ScannedFace();
   for (const auto& t : s.scene.sets) {
@@ -364,9 +361,9 @@ TEST(SynthFaceSets, DISABLED_ScannedCloudSharesMatchTheTruthAndTheMeshPath) {
 
 // Every true set on scans of the same face with other noise seeds, within the bar. The 80/340 set
 // (20 deg from the fresh fracture, inside its noise cone and only a shoulder of its density) is
-// seeded by the clustering's tight-cap seed (sphere_clustering.cpp TightSeed); without it, it
-// merged into the fracture on seeds 3, 7 and 11. Measured 0.5-2.6 deg from the truth (2.58 on
-// seed 3; docs/structplanes.md "Point clouds").
+// seeded by the clustering's tight-cap seed (sphere_clustering.cpp SeedOutside); without it, it
+// merged into the fracture on seeds 3, 7 and 11. Measured 0.2-1.2 deg from the truth with the
+// robust normals (0.5-2.6 with PCA; docs/structplanes.md "Point clouds").
 TEST(SynthFaceSets, ScannedCloudFindsTheTrueSetsOnEveryScan) {
   const auto& s = DefaultScene();
   for (const std::uint64_t seed : {1, 2, 3, 5, 7, 11}) {
@@ -383,40 +380,48 @@ TEST(SynthFaceSets, ScannedCloudFindsTheTrueSetsOnEveryScan) {
   }
 }
 
-TEST(SynthFaceSets, DISABLED_TmpTable) {
+// The table of docs/structplanes.md "Point clouds", both normal estimators on the six scans: per
+// true set the found orientation (deg from the truth / from the mesh path's set) and share, and
+// the angle of the normals of points sampled on joint facets from their set's true normal.
+// Prints only (run with --gtest_also_run_disabled_tests).
+TEST(SynthFaceSets, DISABLED_PrintScanTable) {
   const auto& s = DefaultScene();
   const auto& mesh = ScannedFace().mesh;
-  for (const std::uint64_t seed : {1, 2, 3, 5, 7, 11}) {
-    double sampled_area = 0;
-    CloudElements elements;
-    std::vector<int> labels;
-    const auto cloud = ScannedCloud(s.face, seed, &sampled_area, &labels);
-    CloudElementOptions co;
-    if (const char* e = std::getenv("TK_TMP_NORMALS")) co.estimator = NormalEstimatorFromName(e);
-    const auto t0 = std::chrono::steady_clock::now();
-    elements = ComputeCloudElements(cloud, co, "scan");
-    const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    const auto r = AnalyseCloud(cloud, &elements);
-    std::printf("seed %2d: noise %.2f mm, normal noise %.2f deg, patch %.2f deg, normals %.2f s |", int(seed),
-                1000 * elements.noise_m, elements.normal_noise_deg, DefaultPatchAngleDeg(elements.normal_noise_deg), secs);
-    for (const auto& t : s.scene.sets) {
-      double a = 0, am = 0;
-      const auto* b = Nearest(r, t.normal, &a);
-      const auto* bm = Nearest(mesh, t.normal, &am);
-      double a2 = AxialAngleDeg(geometry::NormalFromOrientation(b->mean), geometry::NormalFromOrientation(bm->mean));
-      std::printf(" %.2f/%.2f (%.2f / %.2f) %.1f%% |", b->mean.dip_deg, b->mean.dip_direction_deg, a, a2,
-                  100 * b->area_share);
-    }
-    std::vector<double> err;
-    for (std::size_t i = 0; i < cloud.size(); ++i) {
+  for (const auto estimator : {NormalEstimator::kPca, NormalEstimator::kRobust}) {
+    for (const std::uint64_t seed : {1, 2, 3, 5, 7, 11}) {
+      double sampled_area = 0, seconds = 0;
+      std::vector<int> labels;
+      const auto cloud = ScannedCloud(s.face, seed, &sampled_area, &labels);
+      CloudElementOptions cloud_options;
+      cloud_options.estimator = estimator;
+      CloudElements elements;
+      const auto r = AnalyseCloud(cloud, &elements, cloud_options, &seconds);
+      std::printf("%s seed %2d: noise %.2f mm, normal noise %.2f deg, patch angle %.2f deg, elements %.2f s |",
+                  NormalEstimatorName(estimator), static_cast<int>(seed), 1000 * elements.noise_m,
+                  elements.normal_noise_deg, DefaultPatchAngleDeg(elements.normal_noise_deg), seconds);
       for (const auto& t : s.scene.sets) {
-        if (t.id == labels[i]) err.push_back(AxialAngleDeg(elements.measures.face_normals[i], t.normal));
+        double to_truth = 0, unused = 0;
+        const auto* b = Nearest(r, t.normal, &to_truth);
+        const auto* m = Nearest(mesh, t.normal, &unused);
+        if (!b || !m) continue;
+        const double to_mesh = AxialAngleDeg(geometry::NormalFromOrientation(b->mean),
+                                             geometry::NormalFromOrientation(m->mean));
+        std::printf(" %.2f/%.2f (%.2f / %.2f) %.1f%% |", b->mean.dip_deg, b->mean.dip_direction_deg, to_truth,
+                    to_mesh, 100 * b->area_share);
       }
+      std::vector<double> error;
+      for (std::size_t i = 0; i < cloud.size(); ++i) {
+        for (const auto& t : s.scene.sets) {
+          if (t.id == labels[i]) error.push_back(AxialAngleDeg(elements.measures.face_normals[i], t.normal));
+        }
+      }
+      std::sort(error.begin(), error.end());
+      if (!error.empty()) {
+        std::printf(" joint normals q50 %.1f q75 %.1f q90 %.1f deg |", error[error.size() / 2],
+                    error[error.size() * 3 / 4], error[error.size() * 9 / 10]);
+      }
+      std::printf(" noise %.1f %%\n", 100 * r.noise_area_share);
     }
-    std::sort(err.begin(), err.end());
-    std::printf(" joint-pt err q50 %.1f q75 %.1f q90 %.1f |", err[err.size() / 2], err[err.size() * 3 / 4], err[err.size() * 9 / 10]);
-    std::printf(" sets %d noise %.1f%%\n", int(r.sets.size()), 100 * r.noise_area_share);
-    std::fflush(stdout);
   }
 }
 

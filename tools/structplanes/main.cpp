@@ -53,7 +53,7 @@ void RunOnCloud(const std::string& input, const tk::io::PointCloud& cloud,
   std::vector<Eigen::Vector3d> points(cloud.positions.begin(), cloud.positions.end());
   auto el = tk::rockmass::ComputeCloudElements(points, cloud_options, input);
   if (cloud.has_normals()) {
-    el.warnings.push_back("the cloud's own normals are not used (the PCA normals of the points replace them)");
+    el.warnings.push_back("the cloud's own normals are not used (normals estimated from the points replace them)");
   }
   for (const auto& w : el.warnings) Warn(app, input + ": " + w);
   if (!patch_angle_given) options.patches.max_angle_deg = tk::rockmass::DefaultPatchAngleDeg(el.normal_noise_deg);
@@ -67,6 +67,7 @@ void RunOnCloud(const std::string& input, const tk::io::PointCloud& cloud,
                       {"spacing_m", el.spacing_m},
                       {"normal_radius_m", el.radius_m},
                       {"normal_k", el.k},
+                      {"normal_estimator", tk::rockmass::NormalEstimatorName(cloud_options.estimator)},
                       {"orientation", tk::rockmass::NormalOrientationName(cloud_options.orientation)},
                       {"noise_m", el.noise_m},
                       {"normal_noise_deg", el.normal_noise_deg},
@@ -112,14 +113,19 @@ int main(int argc, char** argv) {
     std::vector<double> out_dir, viewpoint;
     tk::rockmass::FrameChoice frame_args;
     tk::rockmass::CloudElementOptions cloud_options;
-    std::string orient = "away", columns;
+    std::string orient = "away", normals = "robust", columns;
     bool patch_angle_given = false;
     auto& cli = app.cli();
     cli.add_option("input", input,
                    "Face mesh (PLY with faces) or point cloud (PLY without faces, LAS, PCD, XYZ/CSV text)")
         ->required();
+    cli.add_option("--normals", normals,
+                   "Cloud normals: robust (the plane of the majority of the neighbours through the point: "
+                   "sharp at joint edges) or pca (all the neighbours: tilts within a radius of every edge)")
+        ->capture_default_str();
     cli.add_option("--normal-radius", cloud_options.radius_m,
-                   "Cloud: PCA neighbourhood radius for the normals [m] (0: 3 x the measured point spacing)")
+                   "Cloud: neighbourhood radius for the normals [m] (0: 3 x the measured point spacing "
+                   "with robust normals, 1.75 x with pca)")
         ->capture_default_str();
     cli.add_option("--normal-k", cloud_options.k, "Cloud: k nearest neighbours for the normals instead of a radius")
         ->capture_default_str();
@@ -210,6 +216,8 @@ int main(int argc, char** argv) {
     if (out_dir.size() == 3) options.out_direction_model = {out_dir[0], out_dir[1], out_dir[2]};
     patch_angle_given = cli.count("--patch-angle") > 0;
     cloud_options.orientation = tk::rockmass::NormalOrientationFromName(orient);
+    cloud_options.estimator = tk::rockmass::NormalEstimatorFromName(normals);
+    cloud_options.seed = app.common().seed;
     if (cloud_options.orientation == tk::rockmass::NormalOrientation::kViewpoint) {
       if (viewpoint.size() != 3) throw tk::UsageError("--orient viewpoint needs --viewpoint x,y,z");
       cloud_options.viewpoint = {viewpoint[0], viewpoint[1], viewpoint[2]};

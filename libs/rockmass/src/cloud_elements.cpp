@@ -3,7 +3,6 @@
 #include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cmath>
-#include <cstdlib>
 #include <numeric>
 #include <queue>
 
@@ -154,9 +153,9 @@ CloudElements ComputeCloudElements(const std::vector<Eigen::Vector3d>& points,
   });
   out.spacing_m = Median(nn);
   out.k = options.k;
-  double tmp_f = kDefaultRadiusSpacings;
-  if (const char* e = std::getenv("TK_TMP_RADIUS")) tmp_f = std::atof(e);
-  out.radius_m = options.k > 0 ? 0.0 : (options.radius_m > 0 ? options.radius_m : tmp_f * out.spacing_m);
+  const double spacings =
+      options.estimator == NormalEstimator::kRobust ? kRobustRadiusSpacings : kDefaultRadiusSpacings;
+  out.radius_m = options.k > 0 ? 0.0 : (options.radius_m > 0 ? options.radius_m : spacings * out.spacing_m);
   if (out.spacing_m > 0.5) {
     out.warnings.push_back("the median point spacing is " + Num(out.spacing_m) +
                            " units: if the cloud is in millimetres or centimetres, scale it to metres "

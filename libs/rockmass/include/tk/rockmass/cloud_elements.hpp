@@ -1,6 +1,7 @@
 // A point cloud as surface elements, so that structplanes and curvature treat a cloud the way they
-// treat a mesh: every point becomes one element with a normal (PCA of its neighbourhood, oriented
-// consistently), an area (the surface it stands for, from the local spacing) and its neighbours
+// treat a mesh: every point becomes one element with a normal (the plane of its neighbourhood:
+// robustly, the plane of the majority of the neighbours through the point, or by PCA of all of
+// them; oriented consistently), an area (the surface it stands for, from the local spacing) and its neighbours
 // (a symmetric k-nearest-neighbour graph, on which planar patches grow as they grow over shared
 // edges on a mesh). Area shares P_j and flatness-class shares then mean the same as on a mesh:
 // parts of the surface, not point counts.
@@ -38,11 +39,12 @@ const char* NormalEstimatorName(NormalEstimator e);
 NormalEstimator NormalEstimatorFromName(const std::string& name);  // throws tk::UsageError
 
 struct CloudElementOptions {
-  // PCA neighbourhood: k nearest points when k > 0, else the points within radius_m; radius_m 0
-  // takes kDefaultRadiusSpacings times the measured point spacing.
+  // Normal neighbourhood: k nearest points when k > 0, else the points within radius_m; radius_m 0
+  // takes kRobustRadiusSpacings (kRobust) or kDefaultRadiusSpacings (kPca) times the measured
+  // point spacing.
   double radius_m = 0.0;
   int k = 0;
-  NormalEstimator estimator = NormalEstimator::kPca;
+  NormalEstimator estimator = NormalEstimator::kRobust;
   int robust_trials = 64;  // kRobust: random triplets tried per point
   std::uint64_t seed = 1;  // kRobust: the triplets of point i come from Rng::ForStream(seed, i)
   NormalOrientation orientation = NormalOrientation::kAwayFromRock;
@@ -56,6 +58,10 @@ struct CloudElementOptions {
 // noise, 2.3 cm spacing) 3 spacings rounded the joint rims so much that the 80/340 set merged
 // into the fresh fracture; 1.75 keeps it.
 inline constexpr double kDefaultRadiusSpacings = 1.75;
+// The default radius of the robust normals (~30 neighbours): they do not tilt at the rims, so a
+// wider neighbourhood only lowers their noise; on the scanned synth face 2.5 spacings needed a
+// patch angle of 16 deg, which pulled 80/340 towards the fracture on two of six scans.
+inline constexpr double kRobustRadiusSpacings = 3.0;
 
 struct CloudElements {
   // Per point, as per face of a mesh: face_normals (unit, oriented), face_areas (m^2),
@@ -68,7 +74,10 @@ struct CloudElements {
   double radius_m = 0;                       // PCA radius used (0 with k)
   int k = 0;                                 // k used (0 with a radius)
   double noise_m = 0;                        // median sqrt(l0): residual of the local planes
-  double normal_noise_deg = 0;               // angular uncertainty of the PCA normals (lower quartile)
+  // Angular uncertainty of the normals, sqrt(l0 / N (1/l1 + 1/l2)) of each fitted plane: its
+  // lower quartile with kPca (rims tilted by the edges fill the upper part), its 90th percentile
+  // with kRobust (the noisiest plane surface, which a patch must still grow over).
+  double normal_noise_deg = 0;
   std::size_t duplicates = 0;                // points at the position of an earlier point
   std::vector<std::string> warnings;
 };
