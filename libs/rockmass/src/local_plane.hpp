@@ -21,13 +21,15 @@ struct LocalPlane {
 LocalPlane PcaPlane(const Eigen::Vector3d* points, const std::vector<int>& idx);
 
 // The one-sided plane of the neighbourhood points[idx] of `query` (one of them). Candidate planes
-// (the PCA plane and planes through `trials` random triplets) are scored by the median squared
-// residual of the neighbours, least median of squares (Rousseeuw, 1984), so a plane holding the
-// majority of the neighbours wins; a candidate must pass within 2.5 robust standard deviations of
-// the query point. The winner is refitted by PCA to its inliers (residual within 2.5 robust
-// standard deviations), twice. A point within a radius of an edge has most of its neighbours on
-// its own side, so it gets its own side's normal where PCA of all of them tilts towards the other
-// side. Falls back to PcaPlane for fewer than 8 neighbours or when no candidate qualifies.
+// (the PCA plane and planes through `trials` random triplets, as in [ransac]) are scored by the
+// median squared residual of the neighbours ([lmeds]), so the plane of the majority of the
+// neighbours wins: at an edge the side the point lies on, as the vote of [hough-normals] picks
+// it. A candidate must pass within 2.5 robust standard deviations of the query point. The winner
+// is refitted by PCA to its inliers (residual within 2.5 robust standard deviations), twice, so on
+// a plane the normal is about as precise as PCA's. Where PCA of all the neighbours tilts towards
+// the other side of an edge, this keeps the point's own side. Within about one point spacing of
+// the edge the sides hold as many neighbours each and either may win. Falls back to PcaPlane for
+// fewer than 8 neighbours or when no candidate qualifies.
 LocalPlane RobustPlane(const Eigen::Vector3d* points, const std::vector<int>& idx, const Eigen::Vector3d& query,
                        int trials, core::Rng& rng);
 
