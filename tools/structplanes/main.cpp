@@ -42,8 +42,8 @@ void Warn(tk::core::ToolApp& app, const std::string& w) {
   app.report().AddWarning(w);
 }
 
-// structplanes on a point cloud: PCA elements (cloud_elements.hpp), the same clustering, and the
-// outputs per point.
+// structplanes on a point cloud: elements with estimated normals (cloud_elements.hpp), the same
+// clustering, and the outputs per point.
 void RunOnCloud(const std::string& input, const tk::io::PointCloud& cloud,
                 const tk::rockmass::CloudElementOptions& cloud_options, tk::rockmass::StructPlaneOptions options,
                 bool patch_angle_given, const tk::geometry::LevelFrame& frame, const std::string& method,
@@ -101,7 +101,7 @@ int main(int argc, char** argv) {
     tk::core::ToolApp app(
         "structplanes",
         "Discontinuity (joint) sets of a tunnel-face mesh or point cloud ([face-blasting] §3.2.1): facet\n"
-        "poles (triangles or cloud points with PCA normals) clustered\n"
+        "poles (triangles or cloud points with estimated normals) clustered\n"
         "on the sphere, per set Fisher mean dip / dip direction, area proportion P_j = A_j / A\n"
         "(eq. 3), face zone, and overlap O_j with the high-curvature region (eq. 4).\n"
         "  structplanes face.ply --frame enu --high-mask face_curvature.ply -o sets.ply \\\n"
