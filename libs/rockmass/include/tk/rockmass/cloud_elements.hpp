@@ -69,7 +69,7 @@ struct CloudElements {
   MeshMeasures measures;
   std::vector<std::vector<int>> neighbours;  // symmetric graph (graph_k nearest, both ways)
   std::vector<double> surface_variation;     // l0 / (l0 + l1 + l2) of the neighbourhood
-  std::vector<int> neighbourhood_size;       // points in each PCA neighbourhood (self included)
+  std::vector<int> neighbourhood_size;       // points in each normal neighbourhood (self included)
   double spacing_m = 0;                      // median sqrt(pi d8^2 / 8), d8: 8th neighbour distance
   double radius_m = 0;                       // PCA radius used (0 with k)
   int k = 0;                                 // k used (0 with a radius)
