@@ -6,6 +6,8 @@
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <array>
+#include <chrono>
+#include <cstdio>
 #include <cmath>
 #include <map>
 #include <set>
@@ -197,13 +199,15 @@ constexpr double kCloudVsMeshDeg = 1.0;             // the mesh path's sets with
 constexpr double kCloudVsMeshShare = 0.01;          // ... and 1 point
 constexpr double kReportedSetShare = 0.02;          // sets compared between the two paths
 
-// The face mesh sampled as a scanner delivers it: about 2 cm spacing at the near side thinning to
+// The face mesh sampled as a scanner delivers it (with `set_of_point`, each point's `set_id`, that
+// of the triangle it was sampled from): about 2 cm spacing at the near side thinning to
 // 3.4 cm at the far side (2.9x fewer points a square metre), Gaussian noise of 2 mm growing to
 // 5 mm across the face, three round holes, an occluded strip without points, and a far corner
 // with a quarter of the density at 5 mm.
 std::vector<Eigen::Vector3d> ScannedCloud(const io::TriangleMesh& face, std::uint64_t seed,
-                                          double* sampled_area_m2) {
+                                          double* sampled_area_m2, std::vector<int>* set_of_point = nullptr) {
   *sampled_area_m2 = 0;
+  const io::ScalarField* set_id = face.FindFaceField("set_id");
   const auto& v = face.vertices.positions;
   Eigen::Vector3d mean = Eigen::Vector3d::Zero();
   for (const auto& p : v) mean += p;
@@ -221,7 +225,8 @@ std::vector<Eigen::Vector3d> ScannedCloud(const io::TriangleMesh& face, std::uin
                                                 Eigen::Vector2d(0.8, 0.25)};
   core::Rng rng(seed);
   std::vector<Eigen::Vector3d> out;
-  for (const auto& f : face.faces) {
+  for (std::size_t fi = 0; fi < face.faces.size(); ++fi) {
+    const auto& f = face.faces[fi];
     const Eigen::Vector3d a = v[f[0]], b = v[f[1]], c = v[f[2]];
     const double area = 0.5 * (b - a).cross(c - a).norm();
     const Eigen::Vector3d g = (a + b + c) / 3.0 - mean;
@@ -242,13 +247,17 @@ std::vector<Eigen::Vector3d> ScannedCloud(const io::TriangleMesh& face, std::uin
       if (r1 + r2 > 1) r1 = 1 - r1, r2 = 1 - r2;
       out.push_back(a + r1 * (b - a) + r2 * (c - a) +
                     noise * Eigen::Vector3d(rng.Normal(), rng.Normal(), rng.Normal()));
+      if (set_of_point) set_of_point->push_back(static_cast<int>(set_id->values[fi]));
     }
   }
   return out;
 }
 
-StructPlanesResult AnalyseCloud(const std::vector<Eigen::Vector3d>& cloud, CloudElements* elements) {
-  *elements = ComputeCloudElements(cloud, CloudElementOptions{}, "scan");
+StructPlanesResult AnalyseCloud(const std::vector<Eigen::Vector3d>& cloud, CloudElements* elements,
+                                const CloudElementOptions& cloud_options = {}, double* elements_s = nullptr) {
+  const auto start = std::chrono::steady_clock::now();
+  *elements = ComputeCloudElements(cloud, cloud_options, "scan");
+  if (elements_s) *elements_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   StructPlaneOptions options;
   options.patches.max_angle_deg = DefaultPatchAngleDeg(elements->normal_noise_deg);
   core::Rng rng(1);
@@ -331,15 +340,12 @@ TEST(SynthFaceSets, ScannedCloudFindsTheTrueSetsAndTheMeshPathsSets) {
   EXPECT_TRUE(r.mesh.sets[0].face_parallel) << mesh_found;
 }
 
-// The shares of the scanned cloud against the truth (2 points) and the mesh path (1 point).
-// Disabled: measured on the cloud 7.3 / 6.6 / 3.9 % for the sets 60/180, 70/030, 80/340 (truth
-// 10.3 / 11.6 / 6.7 %, mesh path 10.6 / 11.8 / 7.9 %) and 39.9 % for the fresh fracture (mesh
-// 54.1 %): 43 % of the cloud's area stays in patches below the minimum area, mostly the rims of
-// the joint surfaces, where the PCA neighbourhood reaches across the edge and tilts the normals.
-// With `--rim-rings 2` (set means from the grown parts) 10.1 / 12.0 / 5.7 %: 80/340 is 2.2 points
-// below the mesh path, and the rims creep ~2 points onto the fracture and the crease chamfers
-// next to 70/030 (docs/structplanes.md "Point clouds", all six scans).
-TEST(SynthFaceSets, DISABLED_ScannedCloudSharesMatchTheTruthAndTheMeshPath) {
+// The shares of the scanned cloud against the truth (2 points) and the mesh path (1 point), with
+// the default (robust) normals: measured 9.9 / 12.2 / 7.3 % for the sets 60/180, 70/030, 80/340
+// (truth 10.3 / 11.6 / 6.7 %, mesh path 10.6 / 11.8 / 7.9 %). With PCA normals 7.3 / 6.5 / 3.9 %:
+// they tilt within a radius of every joint edge, so the rims stay out of the patches
+// (docs/structplanes.md "Point clouds", all six scans).
+TEST(SynthFaceSets, ScannedCloudSharesMatchTheTruthAndTheMeshPath) {
   const auto& s = DefaultScene();
   const auto& r = ScannedFace();
   for (const auto& t : s.scene.sets) {
@@ -355,9 +361,9 @@ TEST(SynthFaceSets, DISABLED_ScannedCloudSharesMatchTheTruthAndTheMeshPath) {
 
 // Every true set on scans of the same face with other noise seeds, within the bar. The 80/340 set
 // (20 deg from the fresh fracture, inside its noise cone and only a shoulder of its density) is
-// seeded by the clustering's tight-cap seed (sphere_clustering.cpp TightSeed); without it, it
-// merged into the fracture on seeds 3, 7 and 11. Measured 0.5-2.6 deg from the truth (2.58 on
-// seed 3; docs/structplanes.md "Point clouds").
+// seeded by the clustering's tight-cap seed (sphere_clustering.cpp SeedOutside); without it, it
+// merged into the fracture on seeds 3, 7 and 11. Measured 0.2-1.2 deg from the truth with the
+// robust normals (0.5-2.6 with PCA; docs/structplanes.md "Point clouds").
 TEST(SynthFaceSets, ScannedCloudFindsTheTrueSetsOnEveryScan) {
   const auto& s = DefaultScene();
   for (const std::uint64_t seed : {1, 2, 3, 5, 7, 11}) {
@@ -370,6 +376,51 @@ TEST(SynthFaceSets, ScannedCloudFindsTheTrueSetsOnEveryScan) {
       double angle = 0;
       ASSERT_NE(Nearest(r, t.normal, &angle), nullptr);
       EXPECT_LT(angle, kOrientationToleranceDeg);
+    }
+  }
+}
+
+// The table of docs/structplanes.md "Point clouds", both normal estimators on the six scans: per
+// true set the found orientation (deg from the truth / from the mesh path's set) and share, and
+// the angle of the normals of points sampled on joint facets from their set's true normal.
+// Prints only (run with --gtest_also_run_disabled_tests).
+TEST(SynthFaceSets, DISABLED_PrintScanTable) {
+  const auto& s = DefaultScene();
+  const auto& mesh = ScannedFace().mesh;
+  for (const auto estimator : {NormalEstimator::kPca, NormalEstimator::kRobust}) {
+    for (const std::uint64_t seed : {1, 2, 3, 5, 7, 11}) {
+      double sampled_area = 0, seconds = 0;
+      std::vector<int> labels;
+      const auto cloud = ScannedCloud(s.face, seed, &sampled_area, &labels);
+      CloudElementOptions cloud_options;
+      cloud_options.estimator = estimator;
+      CloudElements elements;
+      const auto r = AnalyseCloud(cloud, &elements, cloud_options, &seconds);
+      std::printf("%s seed %2d: noise %.2f mm, normal noise %.2f deg, patch angle %.2f deg, elements %.2f s |",
+                  NormalEstimatorName(estimator), static_cast<int>(seed), 1000 * elements.noise_m,
+                  elements.normal_noise_deg, DefaultPatchAngleDeg(elements.normal_noise_deg), seconds);
+      for (const auto& t : s.scene.sets) {
+        double to_truth = 0, unused = 0;
+        const auto* b = Nearest(r, t.normal, &to_truth);
+        const auto* m = Nearest(mesh, t.normal, &unused);
+        if (!b || !m) continue;
+        const double to_mesh = AxialAngleDeg(geometry::NormalFromOrientation(b->mean),
+                                             geometry::NormalFromOrientation(m->mean));
+        std::printf(" %.2f/%.2f (%.2f / %.2f) %.1f%% |", b->mean.dip_deg, b->mean.dip_direction_deg, to_truth,
+                    to_mesh, 100 * b->area_share);
+      }
+      std::vector<double> error;
+      for (std::size_t i = 0; i < cloud.size(); ++i) {
+        for (const auto& t : s.scene.sets) {
+          if (t.id == labels[i]) error.push_back(AxialAngleDeg(elements.measures.face_normals[i], t.normal));
+        }
+      }
+      std::sort(error.begin(), error.end());
+      if (!error.empty()) {
+        std::printf(" joint normals q50 %.1f q75 %.1f q90 %.1f deg |", error[error.size() / 2],
+                    error[error.size() * 3 / 4], error[error.size() * 9 / 10]);
+      }
+      std::printf(" noise %.1f %%\n", 100 * r.noise_area_share);
     }
   }
 }
