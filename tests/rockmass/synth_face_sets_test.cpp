@@ -470,5 +470,41 @@ TEST(CloudElements, BadCloudsAreClearErrors) {
   EXPECT_NEAR(std::abs(e_utm.measures.face_normals[400].z()), 1.0, 1e-9);
 }
 
+// A face the cloud defaults were not chosen on (they were chosen on the six scans of the default
+// face): the awkward scene's sub-horizontal, north-dipping and east-dipping sets, scanned the same
+// way. Every true set within 3 deg, its share within 2 points of the truth and 1 point of the
+// mesh path, the set within 1 deg of the mesh path's. Measured: 0.35 / 0.33 / 0.23 deg, shares
+// 13.4 / 12.8 / 7.9 % (truth 13.1 / 12.0 / 8.1 %, mesh path 13.5 / 12.2 / 8.4 %); with PCA
+// normals 9.2 / 9.4 / 4.4 %.
+TEST(SynthFaceSets, ScannedCloudOfAnotherFaceMatchesTheTruthAndTheMeshPath) {
+  const auto& s = AwkwardScene();
+  double sampled_area = 0;
+  const auto cloud = ScannedCloud(s.face, 5, &sampled_area);
+  CloudElements elements;
+  const auto r = AnalyseCloud(cloud, &elements);
+  StructPlaneOptions options;
+  core::Rng rng(1);
+  auto frame = geometry::ModelFrame();
+  frame.georeferenced = true;
+  const auto mesh =
+      AnalyseDiscontinuities(s.face, ComputeMeshMeasures(s.face), frame, options, nullptr, rng);
+  for (const auto& t : s.scene.sets) {
+    SCOPED_TRACE("true set " + std::to_string(t.spec.dip_deg) + "/" +
+                 std::to_string(t.spec.dip_direction_deg) + "; cloud" + Describe(r) + "; mesh" +
+                 Describe(mesh));
+    double angle = 0, mesh_angle = 0;
+    const auto* c = Nearest(r, t.normal, &angle);
+    const auto* m = Nearest(mesh, t.normal, &mesh_angle);
+    ASSERT_NE(c, nullptr);
+    ASSERT_NE(m, nullptr);
+    EXPECT_LT(angle, kOrientationToleranceDeg);
+    EXPECT_LT(AxialAngleDeg(geometry::NormalFromOrientation(c->mean),
+                            geometry::NormalFromOrientation(m->mean)),
+              kCloudVsMeshDeg);
+    EXPECT_NEAR(c->area_share, t.area_share, kCloudShareTolerance);
+    EXPECT_NEAR(c->area_share, m->area_share, kCloudVsMeshShare);
+  }
+}
+
 }  // namespace
 }  // namespace tk::rockmass
