@@ -502,20 +502,17 @@ TEST_F(SfmOnPrintedTargets, GuessedFocalOfStraightViewsIsFlagged) {
 }
 
 // The same face shot as a user without a calibration is told to (docs/sfm.md): every image
-// turned 15 deg toward the middle of the face; larger targets (0.07 m) and 6 of them, since the
-// turned views see the printed squares more obliquely (with the default 4 of 0.05 m the
-// detector's median went to 0.33 px, over its 0.2 px bar).
+// turned 15 deg toward the middle of the face, the default targets.
 class SfmOnConvergentPrintedTargets : public SfmOnPrintedTargets {
  protected:
-  static void SetUpTestSuite() {
-    MakeChain({"--convergent-deg", "15", "--marker-radius-m", "0.07", "--markers", "6"});
-  }
+  static void SetUpTestSuite() { MakeChain({"--convergent-deg", "15"}); }
 };
 
 // Focal length well determined, no warning, and the self-calibration bars met: aligned cameras
-// (centres, rotation, scale) and the tunnel-frame centres and scale bar. Measured: focal
-// +0.06 px from the true 627.9, std 0.26 px (0.04 %); aligned centres 0.048 %, rotation
-// 0.094 deg, scale -0.11 %; tunnel-frame centres 0.094 %, scale bar -0.013 %.
+// (centres, rotation, scale) and the tunnel-frame centres and scale bar. Measured: 32 of 47
+// true observations detected, median 0.180 px; focal -0.17 px from the true 627.9, std 0.26 px
+// (0.04 %); aligned centres 0.045 %, rotation 0.086 deg, scale -0.04 %; tunnel-frame centres
+// 0.12 %, scale bar +0.03 %.
 TEST_F(SfmOnConvergentPrintedTargets, IntrinsicsRefinedFromAGuess) {
   std::vector<std::string> warnings;
   const auto res = RunDetected("guess.db", "guessed", {"--refine-intrinsics", "1"}, &warnings);
@@ -538,8 +535,8 @@ TEST_F(SfmOnConvergentPrintedTargets, IntrinsicsRefinedFromAGuess) {
 }
 
 // Every bar, the tunnel-frame rotation included: misses that one, so disabled (run it with
-// --gtest_also_run_disabled_tests). Measured 0.203 deg (bar 0.2); 0.21-0.32 deg on the other
-// convergent captures tried (10-20 deg, 4-6 targets of 0.05-0.08 m). Not the focal length: the
+// --gtest_also_run_disabled_tests). Measured 0.251 deg (bar 0.2); 0.20-0.32 deg on the other
+// convergent captures tried (8-20 deg, 4-6 targets of 0.05-0.08 m). Not the focal length: the
 // guess holds the principal point at the image centre, 1.9 px from the true one, which turns
 // every camera by ~0.17 deg (it was 0.167 deg on the straight views too, where it fits the
 // whole block). Refining the principal point as well did not help (0.32 deg against 0.24 on

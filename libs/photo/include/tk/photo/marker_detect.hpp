@@ -1,7 +1,8 @@
 // Printed ArUco targets found in photographs (`sfm --detect-markers`, docs/sfm.md "Markers from
 // pixels"): cv::aruco's detector finds each marker and its four corners, each corner is refined
-// to sub-pixel accuracy with a window inside the marker's black border, and the marker's centre
-// is the intersection of the two diagonals of the refined corners. For a planar square under a
+// to sub-pixel accuracy with a window inside the marker's black border, then moved to the
+// intersection of lines fitted to the marker's four outer edges (sub-pixel edge points along each
+// whole side), and the marker's centre is the intersection of the two diagonals of the corners. For a planar square under a
 // pinhole camera that is exactly the projection of the square's centre (a projective map keeps
 // intersections), whatever the perspective; only lens distortion across the marker bends it.
 // No OpenCV in this header.
