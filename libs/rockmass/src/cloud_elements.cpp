@@ -189,7 +189,7 @@ CloudElements ComputeCloudElements(const std::vector<Eigen::Vector3d>& points,
     LocalPlane plane = all;
     if (options.estimator == NormalEstimator::kRobust) {
       core::Rng rng = core::Rng::ForStream(options.seed, static_cast<std::uint64_t>(i));
-      plane = RobustPlane(distinct.data(), idx, distinct[i], options.robust_trials, rng);
+      plane = RobustPlane(distinct.data(), idx, distinct[i], all, options.robust_trials, rng);
     }
     const Eigen::Vector3d& ev = plane.eigenvalues;
     normal[i] = plane.normal;

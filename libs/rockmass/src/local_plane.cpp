@@ -31,15 +31,12 @@ double MajorityResidual2(std::vector<double> r2) {
   return *h;
 }
 
-struct Fit {
-  LocalPlane plane;
-  Eigen::Vector3d centre = Eigen::Vector3d::Zero();
-};
+}  // namespace
 
-Fit Pca(const Eigen::Vector3d* points, const std::vector<int>& idx) {
-  Fit out;
+LocalPlane PcaPlane(const Eigen::Vector3d* points, const std::vector<int>& idx) {
+  LocalPlane out;
   const int c = static_cast<int>(idx.size());
-  out.plane.fitted = c;
+  out.fitted = c;
   if (c < 3) return out;
   // Centred on the first point before the mean, so UTM-size coordinates keep their precision.
   const Eigen::Vector3d origin = points[static_cast<std::size_t>(idx[0])];
@@ -56,21 +53,16 @@ Fit Pca(const Eigen::Vector3d* points, const std::vector<int>& idx) {
   es.computeDirect(cov);
   const Eigen::Vector3d ev = es.eigenvalues().cwiseMax(0.0);  // increasing
   out.centre = origin + mean;
-  out.plane.eigenvalues = ev;
+  out.eigenvalues = ev;
   if (!(ev(1) > 1e-12 * std::max(ev.sum(), 1e-300))) return out;  // a line of points: no normal
-  out.plane.normal = es.eigenvectors().col(0).normalized();
+  out.normal = es.eigenvectors().col(0).normalized();
   return out;
 }
 
-}  // namespace
-
-LocalPlane PcaPlane(const Eigen::Vector3d* points, const std::vector<int>& idx) { return Pca(points, idx).plane; }
-
 LocalPlane RobustPlane(const Eigen::Vector3d* points, const std::vector<int>& idx, const Eigen::Vector3d& query,
-                       int trials, core::Rng& rng) {
-  const Fit pca = Pca(points, idx);
+                       const LocalPlane& pca, int trials, core::Rng& rng) {
   const std::size_t c = idx.size();
-  if (c < static_cast<std::size_t>(kMinRobustNeighbours) || pca.plane.normal.norm() == 0) return pca.plane;
+  if (c < static_cast<std::size_t>(kMinRobustNeighbours) || pca.normal.norm() == 0) return pca;
   // Rousseeuw's small-sample correction of the median-based standard deviation.
   const double scale = 1.4826 * (1.0 + 5.0 / static_cast<double>(c - 3));
   const double limit2 = kInlierSigmas * kInlierSigmas * scale * scale;
@@ -87,7 +79,7 @@ LocalPlane RobustPlane(const Eigen::Vector3d* points, const std::vector<int>& id
       best_centre = centre;
     }
   };
-  consider(pca.centre, pca.plane.normal);
+  consider(pca.centre, pca.normal);
   for (int t = 0; t < trials; ++t) {
     const auto a = rng.Index(c), b = rng.Index(c), d = rng.Index(c);
     if (a == b || b == d || a == d) continue;
@@ -97,28 +89,28 @@ LocalPlane RobustPlane(const Eigen::Vector3d* points, const std::vector<int>& id
     if (!(n.norm() > 0)) continue;
     consider(pa, n.normalized());
   }
-  if (best_n.norm() == 0) return pca.plane;
+  if (best_n.norm() == 0) return pca;
   // Refit to the inliers of the chosen plane.
-  Fit fit;
+  LocalPlane fit;
   fit.centre = best_centre;
-  fit.plane.normal = best_n;
+  fit.normal = best_n;
   double threshold2 = limit2 * best;
   std::vector<int> inliers;
   for (int refit = 0; refit < kRefits; ++refit) {
-    SquaredResiduals(points, idx, fit.centre, fit.plane.normal, &r2);
+    SquaredResiduals(points, idx, fit.centre, fit.normal, &r2);
     inliers.clear();
     for (std::size_t a = 0; a < c; ++a) {
       if (r2[a] <= threshold2) inliers.push_back(idx[a]);
     }
-    const Fit next = Pca(points, inliers);
-    if (next.plane.normal.norm() == 0) break;
+    const LocalPlane next = PcaPlane(points, inliers);
+    if (next.normal.norm() == 0) break;
     fit = next;
     // The threshold from the refitted plane's majority residual, as for the candidates.
-    SquaredResiduals(points, idx, fit.centre, fit.plane.normal, &r2);
+    SquaredResiduals(points, idx, fit.centre, fit.normal, &r2);
     threshold2 = limit2 * MajorityResidual2(r2);
   }
-  if (fit.plane.fitted == 0) return pca.plane;
-  return fit.plane;
+  if (fit.fitted == 0) return pca;
+  return fit;
 }
 
 }  // namespace tk::rockmass

@@ -13,6 +13,7 @@ namespace tk::rockmass {
 struct LocalPlane {
   Eigen::Vector3d normal = Eigen::Vector3d::Zero();       // unit, unsigned; zero: no plane
   Eigen::Vector3d eigenvalues = Eigen::Vector3d::Zero();  // of the fitted points' covariance, increasing
+  Eigen::Vector3d centre = Eigen::Vector3d::Zero();       // the fitted points' mean
   int fitted = 0;                                         // points the plane was fitted to
 };
 
@@ -28,9 +29,10 @@ LocalPlane PcaPlane(const Eigen::Vector3d* points, const std::vector<int>& idx);
 // is refitted by PCA to its inliers (residual within 2.5 robust standard deviations), twice, so on
 // a plane the normal is about as precise as PCA's. Where PCA of all the neighbours tilts towards
 // the other side of an edge, this keeps the point's own side. Within about one point spacing of
-// the edge the sides hold as many neighbours each and either may win. Falls back to PcaPlane for
-// fewer than 8 neighbours or when no candidate qualifies.
+// the edge the sides hold as many neighbours each and either may win. Falls back to `pca` for
+// fewer than 8 neighbours or when no candidate qualifies. `pca` is PcaPlane(points, idx), which the
+// caller has already computed.
 LocalPlane RobustPlane(const Eigen::Vector3d* points, const std::vector<int>& idx, const Eigen::Vector3d& query,
-                       int trials, core::Rng& rng);
+                       const LocalPlane& pca, int trials, core::Rng& rng);
 
 }  // namespace tk::rockmass
