@@ -56,16 +56,18 @@ bool Sample(const cv::Mat& img, double x, double y, double* v) {
   return true;
 }
 
-// The marker's outer edges as lines fitted to sub-pixel edge points (the steepest rise of the
-// intensity along the outward normal, dark border to white sheet, within `reach` px of the side),
-// and the corners as the lines' intersections. Uses the whole side rather than a window at the
-// corner, which on small markers holds a few pixels only. False when a side gives too few points.
+// The marker's outer edges as lines fitted to sub-pixel edge points (where the intensity along the
+// outward normal, dark border to white sheet, crosses the mean of the two, within `reach` px of
+// the side), and the corners as the lines' intersections. Uses the whole side rather than a
+// window at the corner, which on small markers holds a few pixels only. False, with `corners`
+// untouched, when a side gives too few points or a fitted corner lands far from its window's.
 bool FitEdgeCorners(const cv::Mat& img, std::array<Eigen::Vector2d, 4>* corners, double module,
                     double reach) {
   const std::array<Eigen::Vector2d, 4> c = *corners;
   const Eigen::Vector2d centroid = 0.25 * (c[0] + c[1] + c[2] + c[3]);
   std::array<Eigen::Vector3d, 4> lines;
   constexpr double kStep = 0.25;
+  const int m = static_cast<int>(std::floor(reach / kStep));
   for (int j = 0; j < 4; ++j) {
     const Eigen::Vector2d a = c[j], b = c[(j + 1) % 4];
     const double len = (b - a).norm();
@@ -85,7 +87,6 @@ bool FitEdgeCorners(const cv::Mat& img, std::array<Eigen::Vector2d, 4>* corners,
         continue;
       }
       const double level = 0.5 * (dark + bright);
-      const int m = static_cast<int>(std::floor(reach / kStep));
       double prev = 0, cur = 0;
       bool ok = Sample(img, p.x() - m * kStep * n.x(), p.y() - m * kStep * n.y(), &prev);
       double t = std::numeric_limits<double>::quiet_NaN();
@@ -110,14 +111,15 @@ bool FitEdgeCorners(const cv::Mat& img, std::array<Eigen::Vector2d, 4>* corners,
     const Eigen::Vector2d normal = es.eigenvectors().col(0);
     lines[j] = Eigen::Vector3d(normal.x(), normal.y(), -normal.dot(mean));
   }
+  std::array<Eigen::Vector2d, 4> fitted;
   for (int j = 0; j < 4; ++j) {
     // Corner j lies on sides j - 1 and j.
     const Eigen::Vector3d p = lines[(j + 3) % 4].cross(lines[j]);
     if (std::abs(p.z()) < 1e-12) return false;
-    const Eigen::Vector2d q = p.head<2>() / p.z();
-    if ((q - c[j]).norm() > 2 * reach + 1) return false;  // a fit gone astray
-    (*corners)[j] = q;
+    fitted[j] = p.head<2>() / p.z();
+    if ((fitted[j] - c[j]).norm() > 2 * reach + 1) return false;  // a fit gone astray
   }
+  *corners = fitted;
   return true;
 }
 
