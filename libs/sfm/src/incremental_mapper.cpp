@@ -43,7 +43,8 @@ class Mapper {
   Eigen::Vector3d Center(int i) { return geometry::CameraCenterInWorld(Image(i).cam_from_world); }
 
   void ChooseAndRegisterInitialPair();
-  bool TryInitialPair(const ImagePair& pair, InitialPairInfo* info, geometry::Rigid3d* pose2);
+  bool TryInitialPair(const ImagePair& pair, std::uint64_t seed_offset, InitialPairInfo* info,
+                      geometry::Rigid3d* pose2);
   std::vector<int> RankCandidates();
   bool RegisterImage(int i);
   void ContinueTracks(int i);
@@ -70,8 +71,8 @@ class Mapper {
   std::uint64_t ransac_calls_ = 0;
 };
 
-bool Mapper::TryInitialPair(const ImagePair& pair, InitialPairInfo* info,
-                            geometry::Rigid3d* pose2) {
+bool Mapper::TryInitialPair(const ImagePair& pair, std::uint64_t seed_offset,
+                            InitialPairInfo* info, geometry::Rigid3d* pose2) {
   const SfmImage& a = Image(pair.image1);
   const SfmImage& b = Image(pair.image2);
   std::vector<Eigen::Vector2d> p1, p2;
@@ -88,7 +89,7 @@ bool Mapper::TryInitialPair(const ImagePair& pair, InitialPairInfo* info,
   RansacOptions ransac;
   ransac.max_error =
       options_.essential_max_error_px / (0.5 * (Focal(pair.image1) + Focal(pair.image2)));
-  ransac.seed = options_.seed + ransac_calls_++;
+  ransac.seed = options_.seed + seed_offset;
   const auto relative = EstimateRelativePose(p1, p2, ransac);
   if (!relative) return false;
   info->num_essential_inliers = relative->num_inliers;
@@ -151,10 +152,18 @@ void Mapper::ChooseAndRegisterInitialPair() {
   const ImagePair* best = nullptr;
   geometry::Rigid3d best_pose;
   InitialPairInfo best_info, last_info;
-  for (const ImagePair* pair : candidates) {
+  // A pair's score is at most its number of matches (points <= matches, the angle factor <= 1)
+  // and the candidates come by matches, most first: once a pair has fewer matches than the best
+  // score, no later pair can beat it. Each candidate's RANSAC seed is its rank, and the later
+  // draws start after all of them, so the pairs left untried change nothing.
+  const std::uint64_t first_seed = ransac_calls_;
+  ransac_calls_ += candidates.size();
+  for (std::size_t rank = 0; rank < candidates.size(); ++rank) {
+    const ImagePair* pair = candidates[rank];
+    if (static_cast<double>(pair->matches.size()) <= best_score) break;
     InitialPairInfo info;
     geometry::Rigid3d pose2;
-    const bool ok = TryInitialPair(*pair, &info, &pose2);
+    const bool ok = TryInitialPair(*pair, first_seed + rank, &info, &pose2);
     last_info = info;
     if (!ok) continue;
     // Many well-triangulated points, saturating in angle at twice the minimum.
