@@ -68,99 +68,183 @@ void ImgFromCam(const P* p, const T& x, const T& y, T* u, T* v) {
   }
 }
 
-// The residual every cost below shares: observed pixel minus the projection of a point given in
-// the camera frame, through the intrinsics `params`.
-template <CameraModel kModel, typename P, typename T>
-void PixelResidual(const P* params, const Eigen::Matrix<T, 3, 1>& point_in_cam, double observed_x,
-                   double observed_y, T* residual) {
-  T u, v;
-  ImgFromCam<kModel>(params, T(point_in_cam.x() / point_in_cam.z()),
-                     T(point_in_cam.y() / point_in_cam.z()), &u, &v);
-  residual[0] = u - T(observed_x);
-  residual[1] = v - T(observed_y);
-}
+// The derivatives of a pixel with respect to the point in the camera frame and to the
+// intrinsics. The rotation, translation and perspective division are differentiated by formula
+// below; only the camera model's pixel-from-normalised map (which differs per model) goes
+// through forward-mode Jets, over its own 2 + N inputs. Jets through the whole chain carried 14
+// derivatives through the quaternion product and made the Jacobians about twice as costly.
+// `P` is a Jet for refined intrinsics, double for held ones.
+template <CameraModel kModel, bool kRefineIntrinsics>
+struct Projection {
+  static constexpr int kParams = kParamsOf<kModel>;
+  using Jet = ceres::Jet<double, 2 + (kRefineIntrinsics ? kParams : 0)>;
 
-// cam_from_world (quaternion x y z w, translation) applied to a world point.
-template <typename T>
-Eigen::Matrix<T, 3, 1> PointInCamera(const T* rotation, const T* translation, const T* point) {
-  const Eigen::Map<const Eigen::Quaternion<T>> q(rotation);
-  const Eigen::Map<const Eigen::Matrix<T, 3, 1>> t(translation);
-  const Eigen::Map<const Eigen::Matrix<T, 3, 1>> X(point);
-  return q * X + t;
-}
+  double u = 0, v = 0;
+  Eigen::Matrix<double, 2, 3, Eigen::RowMajor> d_point;                    // d(u, v) / d pc
+  Eigen::Matrix<double, 2, kParams, Eigen::RowMajor> d_intrinsics;  // when refined
 
-template <CameraModel kModel>
-struct ReprojectionCost {
-  double observed_x, observed_y;
-
-  template <typename T>
-  bool operator()(const T* rotation, const T* translation, const T* point, const T* intrinsics,
-                  T* residual) const {
-    PixelResidual<kModel>(intrinsics, PointInCamera(rotation, translation, point), observed_x,
-                          observed_y, residual);
-    return true;
+  // `derivatives` false: u and v only.
+  Projection(const double* params, const Eigen::Vector3d& pc, bool derivatives) {
+    const double inv_z = 1.0 / pc.z();
+    const double xn = pc.x() * inv_z, yn = pc.y() * inv_z;
+    if (!derivatives) {
+      ImgFromCam<kModel>(params, xn, yn, &u, &v);
+      return;
+    }
+    const Jet x(xn, 0), y(yn, 1);
+    Jet ju, jv;
+    if constexpr (kRefineIntrinsics) {
+      std::array<Jet, kParams> p;
+      for (int i = 0; i < kParams; ++i) p[static_cast<std::size_t>(i)] = Jet(params[i], 2 + i);
+      ImgFromCam<kModel>(p.data(), x, y, &ju, &jv);
+      for (int i = 0; i < kParams; ++i) {
+        d_intrinsics(0, i) = ju.v[2 + i];
+        d_intrinsics(1, i) = jv.v[2 + i];
+      }
+    } else {
+      ImgFromCam<kModel>(params, x, y, &ju, &jv);
+    }
+    u = ju.a;
+    v = jv.a;
+    // d(xn, yn) / d pc = [1/z 0 -xn/z; 0 1/z -yn/z], chained with d(u, v) / d(xn, yn).
+    Eigen::Matrix<double, 2, 3, Eigen::RowMajor> d_normalised;
+    d_normalised << inv_z, 0, -xn * inv_z, 0, inv_z, -yn * inv_z;
+    Eigen::Matrix2d d_uv;
+    d_uv << ju.v[0], ju.v[1], jv.v[0], jv.v[1];
+    d_point = d_uv * d_normalised;
   }
 };
 
-// Intrinsics held: plain doubles, so the Jets carry only the pose and the point.
-template <CameraModel kModel>
-struct FixedIntrinsicsCost {
-  std::array<double, 12> intrinsics;
-  double observed_x, observed_y;
+// pc = q X + t for the quaternion q = (x y z w) = (v, w) as Eigen applies it to a point:
+// pc = X + w uv + v x uv with uv = 2 v x X, and its derivatives by the formula itself (so they
+// hold for the values Ceres passes, unit or not). [a] b = a x b; d(a x b)/da = -[b].
+struct RotatedPoint {
+  Eigen::Vector3d pc;
+  Eigen::Matrix<double, 3, 7, Eigen::RowMajor> d_pose;  // columns q (x y z w), t
+  Eigen::Matrix3d d_X;
 
-  template <typename T>
-  bool operator()(const T* rotation, const T* translation, const T* point, T* residual) const {
-    PixelResidual<kModel>(intrinsics.data(), PointInCamera(rotation, translation, point),
-                          observed_x, observed_y, residual);
+  // `pose`: q then t; `derivatives` false: pc only.
+  RotatedPoint(const double* pose, const double* X, bool derivatives) {
+    const Eigen::Vector3d v(pose[0], pose[1], pose[2]), x(X[0], X[1], X[2]);
+    const double w = pose[3];
+    const Eigen::Vector3d uv = 2.0 * v.cross(x);
+    pc = x + w * uv + v.cross(uv) + Eigen::Vector3d(pose[4], pose[5], pose[6]);
+    if (!derivatives) return;
+    const Eigen::Matrix3d sx = Skew(x), sv = Skew(v);
+    d_pose.leftCols<3>() = -2.0 * w * sx - Skew(uv) - 2.0 * sv * sx;
+    d_pose.col(3) = uv;
+    d_pose.rightCols<3>().setIdentity();
+    d_X = Eigen::Matrix3d::Identity() + 2.0 * w * sv + 2.0 * sv * sv;
+  }
+  static Eigen::Matrix3d Skew(const Eigen::Vector3d& a) {
+    Eigen::Matrix3d m;
+    m << 0, -a.z(), a.y(), a.z(), 0, -a.x(), -a.y(), a.x(), 0;
+    return m;
+  }
+};
+
+// Writes the 2 x n row-major block `d` to a Ceres Jacobian when Ceres asks for it.
+template <typename Block>
+void Put(double* jacobian, const Block& d) {
+  using Out = Eigen::Matrix<double, 2, Block::ColsAtCompileTime, Eigen::RowMajor>;
+  if (!jacobian) return;
+  Eigen::Map<Out> out(jacobian);
+  out = d;
+}
+
+// Observed pixel minus projected, pose (quaternion x y z w, translation), point and intrinsics
+// all refined (each block Ceres holds constant gets no Jacobian).
+template <CameraModel kModel>
+class RefinedCostFunction final
+    : public ceres::SizedCostFunction<2, 7, 3, kParamsOf<kModel>> {
+ public:
+  explicit RefinedCostFunction(const Eigen::Vector2d& pixel) : pixel_(pixel) {}
+  bool Evaluate(const double* const* parameters, double* residuals,
+                double** jacobians) const override {
+    const RotatedPoint r(parameters[0], parameters[1], jacobians != nullptr);
+    const Projection<kModel, true> p(parameters[2], r.pc, jacobians != nullptr);
+    residuals[0] = p.u - pixel_.x();
+    residuals[1] = p.v - pixel_.y();
+    if (!jacobians) return true;
+    Put(jacobians[0], p.d_point * r.d_pose);
+    Put(jacobians[1], p.d_point * r.d_X);
+    Put(jacobians[2], p.d_intrinsics);
     return true;
   }
+
+ private:
+  Eigen::Vector2d pixel_;
+};
+
+// Intrinsics held: only the pose and the point move.
+template <CameraModel kModel>
+class HeldIntrinsicsCostFunction final : public ceres::SizedCostFunction<2, 7, 3> {
+ public:
+  HeldIntrinsicsCostFunction(const std::vector<double>& params, const Eigen::Vector2d& pixel)
+      : pixel_(pixel) {
+    std::copy(params.begin(), params.end(), intrinsics_.begin());
+  }
+  bool Evaluate(const double* const* parameters, double* residuals,
+                double** jacobians) const override {
+    const RotatedPoint r(parameters[0], parameters[1], jacobians != nullptr);
+    const Projection<kModel, false> p(intrinsics_.data(), r.pc, jacobians != nullptr);
+    residuals[0] = p.u - pixel_.x();
+    residuals[1] = p.v - pixel_.y();
+    if (!jacobians) return true;
+    Put(jacobians[0], p.d_point * r.d_pose);
+    Put(jacobians[1], p.d_point * r.d_X);
+    return true;
+  }
+
+ private:
+  std::array<double, 12> intrinsics_{};
+  Eigen::Vector2d pixel_;
 };
 
 // Pose and intrinsics held (an image outside a local adjustment window): only the point moves.
 template <CameraModel kModel>
-struct FixedPoseCost {
-  std::array<double, 12> intrinsics;
-  Eigen::Matrix3d R;
-  Eigen::Vector3d t;
-  double observed_x, observed_y;
-
-  template <typename T>
-  bool operator()(const T* point, T* residual) const {
-    const Eigen::Map<const Eigen::Matrix<T, 3, 1>> X(point);
-    PixelResidual<kModel>(intrinsics.data(),
-                          Eigen::Matrix<T, 3, 1>(R.cast<T>() * X + t.cast<T>()), observed_x,
-                          observed_y, residual);
+class HeldPoseCostFunction final : public ceres::SizedCostFunction<2, 3> {
+ public:
+  HeldPoseCostFunction(const std::vector<double>& params, const Eigen::Matrix3d& R,
+                       const Eigen::Vector3d& t, const Eigen::Vector2d& pixel)
+      : R_(R), t_(t), pixel_(pixel) {
+    std::copy(params.begin(), params.end(), intrinsics_.begin());
+  }
+  bool Evaluate(const double* const* parameters, double* residuals,
+                double** jacobians) const override {
+    const Eigen::Vector3d pc = R_ * Eigen::Map<const Eigen::Vector3d>(parameters[0]) + t_;
+    const Projection<kModel, false> p(intrinsics_.data(), pc, jacobians != nullptr);
+    residuals[0] = p.u - pixel_.x();
+    residuals[1] = p.v - pixel_.y();
+    if (jacobians) Put(jacobians[0], p.d_point * R_);
     return true;
   }
-};
 
-std::array<double, 12> Padded(const std::vector<double>& params) {
-  std::array<double, 12> out{};
-  std::copy(params.begin(), params.end(), out.begin());
-  return out;
-}
+ private:
+  std::array<double, 12> intrinsics_{};
+  Eigen::Matrix3d R_;
+  Eigen::Vector3d t_;
+  Eigen::Vector2d pixel_;
+};
 
 // The three costs for one model, as factories that ForModel picks at run time.
 template <CameraModel kModel>
 struct RefinedCost {
   static ceres::CostFunction* Make(const Eigen::Vector2d& pixel) {
-    return new ceres::AutoDiffCostFunction<ReprojectionCost<kModel>, 2, 4, 3, 3, kParamsOf<kModel>>(
-        new ReprojectionCost<kModel>{pixel.x(), pixel.y()});
+    return new RefinedCostFunction<kModel>(pixel);
   }
 };
 template <CameraModel kModel>
 struct HeldIntrinsicsCost {
   static ceres::CostFunction* Make(const std::vector<double>& params, const Eigen::Vector2d& pixel) {
-    return new ceres::AutoDiffCostFunction<FixedIntrinsicsCost<kModel>, 2, 4, 3, 3>(
-        new FixedIntrinsicsCost<kModel>{Padded(params), pixel.x(), pixel.y()});
+    return new HeldIntrinsicsCostFunction<kModel>(params, pixel);
   }
 };
 template <CameraModel kModel>
 struct HeldPoseCost {
   static ceres::CostFunction* Make(const std::vector<double>& params, const Eigen::Matrix3d& R,
                                    const Eigen::Vector3d& t, const Eigen::Vector2d& pixel) {
-    return new ceres::AutoDiffCostFunction<FixedPoseCost<kModel>, 2, 3>(
-        new FixedPoseCost<kModel>{Padded(params), R, t, pixel.x(), pixel.y()});
+    return new HeldPoseCostFunction<kModel>(params, R, t, pixel);
   }
 };
 
@@ -207,10 +291,17 @@ std::vector<int> ConstantIntrinsics(CameraModel model, const BundleAdjustmentOpt
   return constant;
 }
 
+// One parameter block per pose, the quaternion (x y z w, Eigen's storage order) then the
+// translation: with rotation and translation in two blocks, every observation added a third
+// camera-side block to the Schur elimination, and the elimination took about twice as long.
 struct PoseBlock {
-  double q[4];  // x y z w (Eigen's storage order)
-  double t[3];
+  double qt[7];
+  const double* t() const { return qt + 4; }
 };
+
+ceres::Manifold* PoseManifold() {
+  return new ceres::ProductManifold<ceres::EigenQuaternionManifold, ceres::EuclideanManifold<3>>;
+}
 
 // The standard deviation of every refined intrinsic at the solution (marginal_covariance.hpp),
 // the robust loss applied (its weights are the solution's); held blocks are left out of the
@@ -222,9 +313,7 @@ std::map<std::uint32_t, std::vector<double>> IntrinsicsStd(
   ceres::Problem::EvaluateOptions eval;
   eval.parameter_blocks = point_blocks;
   for (auto& [i, pose] : poses) {
-    for (double* block : {pose.q, pose.t}) {
-      if (!problem->IsParameterBlockConstant(block)) eval.parameter_blocks.push_back(block);
-    }
+    if (!problem->IsParameterBlockConstant(pose.qt)) eval.parameter_blocks.push_back(pose.qt);
   }
   int first_col = 0;
   for (double* block : eval.parameter_blocks) first_col += problem->ParameterBlockTangentSize(block);
@@ -346,8 +435,8 @@ BundleAdjustmentSummary BundleAdjust(const BundleAdjustmentConfig& config,
     PoseBlock block;
     const auto& pose = rec.images[static_cast<std::size_t>(i)].cam_from_world;
     const Eigen::Quaterniond q = pose.rotation.normalized();
-    block.q[0] = q.x(); block.q[1] = q.y(); block.q[2] = q.z(); block.q[3] = q.w();
-    for (int c = 0; c < 3; ++c) block.t[c] = pose.translation[c];
+    block.qt[0] = q.x(); block.qt[1] = q.y(); block.qt[2] = q.z(); block.qt[3] = q.w();
+    for (int c = 0; c < 3; ++c) block.qt[4 + c] = pose.translation[c];
     return poses.emplace(i, block).first->second;
   };
 
@@ -387,14 +476,13 @@ BundleAdjustmentSummary BundleAdjust(const BundleAdjustmentConfig& config,
       if (!refine_intrinsics) {
         problem.AddResidualBlock(
             ForModel<HeldIntrinsicsCost>(camera.model, camera.params, pixel),
-            MakeLoss(options.loss, options.loss_scale_px), pose.q, pose.t,
-            track.point_in_world.data());
+            MakeLoss(options.loss, options.loss_scale_px), pose.qt, track.point_in_world.data());
         continue;
       }
       auto& params = intrinsics[image.camera_id];
       if (params.empty()) params = camera.params;
       problem.AddResidualBlock(MakeCost(camera.model, pixel),
-                               MakeLoss(options.loss, options.loss_scale_px), pose.q, pose.t,
+                               MakeLoss(options.loss, options.loss_scale_px), pose.qt,
                                track.point_in_world.data(), params.data());
     }
     if (!problem.HasParameterBlock(track.point_in_world.data())) continue;
@@ -409,16 +497,20 @@ BundleAdjustmentSummary BundleAdjust(const BundleAdjustmentConfig& config,
     return summary;
   }
   for (auto& [i, pose] : poses) {
-    problem.SetManifold(pose.q, new ceres::EigenQuaternionManifold);
     if (constant_pose_images.count(i)) {
-      problem.SetParameterBlockConstant(pose.q);
-      problem.SetParameterBlockConstant(pose.t);
+      problem.SetManifold(pose.qt, PoseManifold());
+      problem.SetParameterBlockConstant(pose.qt);
     } else if (i == config.scale_image) {
+      // The gauge's scale: the largest coordinate of this image's translation is held.
       int largest = 0;
       for (int c = 1; c < 3; ++c) {
-        if (std::abs(pose.t[c]) > std::abs(pose.t[largest])) largest = c;
+        if (std::abs(pose.t()[c]) > std::abs(pose.t()[largest])) largest = c;
       }
-      problem.SetManifold(pose.t, new ceres::SubsetManifold(3, {largest}));
+      problem.SetManifold(pose.qt,
+                          new ceres::ProductManifold<ceres::EigenQuaternionManifold, ceres::SubsetManifold>(
+                              ceres::EigenQuaternionManifold{}, ceres::SubsetManifold(3, {largest})));
+    } else {
+      problem.SetManifold(pose.qt, PoseManifold());
     }
   }
   for (auto& [camera_id, params] : intrinsics) {
@@ -476,8 +568,8 @@ BundleAdjustmentSummary BundleAdjust(const BundleAdjustmentConfig& config,
   for (const auto& [i, pose] : poses) {
     SfmImage& image = rec.images[static_cast<std::size_t>(i)];
     image.cam_from_world.rotation =
-        Eigen::Quaterniond(pose.q[3], pose.q[0], pose.q[1], pose.q[2]).normalized();
-    image.cam_from_world.translation = Eigen::Vector3d(pose.t[0], pose.t[1], pose.t[2]);
+        Eigen::Quaterniond(pose.qt[3], pose.qt[0], pose.qt[1], pose.qt[2]).normalized();
+    image.cam_from_world.translation = Eigen::Vector3d(pose.t()[0], pose.t()[1], pose.t()[2]);
   }
   for (const auto& [camera_id, params] : intrinsics) rec.cameras.at(camera_id).params = params;
   if (refine_intrinsics) rec.ComputeNormalized();
@@ -507,20 +599,14 @@ bool RefinePoint(const Reconstruction& rec,
                  const std::vector<std::pair<int, Eigen::Vector2d>>& image_and_pixel,
                  Eigen::Vector3d* point_in_world) {
   ceres::Problem problem;
-  std::vector<PoseBlock> poses(image_and_pixel.size());
-  std::vector<std::vector<double>> intrinsics(image_and_pixel.size());
-  for (std::size_t j = 0; j < image_and_pixel.size(); ++j) {
-    const SfmImage& image = rec.images[static_cast<std::size_t>(image_and_pixel[j].first)];
-    const Eigen::Quaterniond q = image.cam_from_world.rotation.normalized();
-    poses[j].q[0] = q.x(); poses[j].q[1] = q.y(); poses[j].q[2] = q.z(); poses[j].q[3] = q.w();
-    for (int c = 0; c < 3; ++c) poses[j].t[c] = image.cam_from_world.translation[c];
+  for (const auto& [i, pixel] : image_and_pixel) {
+    const SfmImage& image = rec.images[static_cast<std::size_t>(i)];
     const geometry::Camera& camera = rec.CameraOf(image);
-    intrinsics[j] = camera.params;
-    problem.AddResidualBlock(MakeCost(camera.model, image_and_pixel[j].second), nullptr,
-                             poses[j].q, poses[j].t, point_in_world->data(), intrinsics[j].data());
-    problem.SetParameterBlockConstant(poses[j].q);
-    problem.SetParameterBlockConstant(poses[j].t);
-    problem.SetParameterBlockConstant(intrinsics[j].data());
+    problem.AddResidualBlock(
+        ForModel<HeldPoseCost>(camera.model, camera.params,
+                               image.cam_from_world.rotation.normalized().toRotationMatrix(),
+                               image.cam_from_world.translation, pixel),
+        nullptr, point_in_world->data());
   }
   ceres::Solver::Options solver_options;
   solver_options.linear_solver_type = ceres::DENSE_QR;
