@@ -4,7 +4,7 @@ tk_test(rockmass_test
           structplanes_run_test.cpp cloud_normals_test.cpp
   DEPS tk_rockmass tk_synth
   LABELS unit)
-tk_heavy_tests(rockmass_test SynthFaceSets.ExactMeshTriangles)
+tk_heavy_tests(rockmass_test SynthFaceSets.ExactMeshTriangles SynthFaceSets.ExactMeshTrianglesShares)
 tk_test(traces_test
   SOURCES test_meshes.cpp traces_test.cpp
   DEPS tk_rockmass

@@ -9,6 +9,7 @@
 #include <chrono>
 #include <cstdio>
 #include <cmath>
+#include <functional>
 #include <map>
 #include <set>
 #include <sstream>
@@ -66,7 +67,9 @@ const Scene& AwkwardScene() {
 // The mesh resampled by vertex clustering on a grid of `cell_m` (the marching-tetrahedra slivers
 // merge into triangles of about a cell) with 2 mm of vertex noise: a stand-in for a mesh from
 // photogrammetry.
-io::TriangleMesh NoisyResampled(const io::TriangleMesh& mesh, double cell_m) {
+// `labels`: per output face the `set_id` of the input face it came from (the first one).
+io::TriangleMesh NoisyResampled(const io::TriangleMesh& mesh, double cell_m, std::vector<int>* labels = nullptr) {
+  const io::ScalarField* set_id = mesh.FindFaceField("set_id");
   std::map<std::array<std::int64_t, 3>, int> cluster_of_cell;
   std::vector<int> cluster(mesh.vertices.positions.size());
   std::vector<Eigen::Vector3d> sum;
@@ -92,12 +95,16 @@ io::TriangleMesh NoisyResampled(const io::TriangleMesh& mesh, double cell_m) {
                                      0.002 * Eigen::Vector3d(rng.Normal(), rng.Normal(), rng.Normal()));
   }
   std::set<std::array<int, 3>> seen;
-  for (const auto& f : mesh.faces) {
+  for (std::size_t fi = 0; fi < mesh.faces.size(); ++fi) {
+    const auto& f = mesh.faces[fi];
     const Eigen::Vector3i t(cluster[f[0]], cluster[f[1]], cluster[f[2]]);
     if (t[0] == t[1] || t[1] == t[2] || t[0] == t[2]) continue;
     std::array<int, 3> key = {t[0], t[1], t[2]};
     std::sort(key.begin(), key.end());
-    if (seen.insert(key).second) out.faces.push_back(t);
+    if (seen.insert(key).second) {
+      out.faces.push_back(t);
+      if (labels) labels->push_back(static_cast<int>(set_id->values[fi]));
+    }
   }
   return out;
 }
@@ -161,8 +168,10 @@ TEST(SynthFaceSets, ExactMeshTriangles) {
   ExpectTrueSetsFound(s.face, s.scene.sets, PlaneElements::kTriangles, 5.0, false);
 }
 
-// Disabled, the 2-point bar is not met: the 80/340 set takes 8.97 % against the true 6.71 %.
-TEST(SynthFaceSets, DISABLED_ExactMeshTrianglesShares) {
+// Measured 11.72 / 13.35 / 7.73 % (truth 10.28 / 11.63 / 6.71 %): the chamfers along the creases
+// lie between a set and its neighbours. Before the robust set centre (sphere_clustering.cpp
+// RobustCentre) the 80/340 set took 8.97 %, fracture triangles tilted towards it.
+TEST(SynthFaceSets, ExactMeshTrianglesShares) {
   const auto& s = DefaultScene();
   ExpectTrueSetsFound(s.face, s.scene.sets, PlaneElements::kTriangles, 5.0, true);
 }
@@ -174,8 +183,9 @@ TEST(SynthFaceSets, NoisyMeshPatches) {
                       PlaneElements::kPatches, 15.0, false);
 }
 
-// Disabled, the 2-point bar is not met: the 80/340 set takes 8.94 % against the true 6.71 %.
-TEST(SynthFaceSets, DISABLED_NoisyMeshPatchesShares) {
+// Measured 9.59 / 10.83 / 6.55 % (truth 10.28 / 11.63 / 6.71 %). Before the robust set centre the
+// 80/340 set took 8.94 % and lay 2.5 deg off (79.40/342.44): two fracture patches 9 deg from it.
+TEST(SynthFaceSets, NoisyMeshPatchesShares) {
   const auto& s = DefaultScene();
   ExpectTrueSetsFound(NoisyResampled(s.face, kResampleCellM), s.scene.sets,
                       PlaneElements::kPatches, 15.0, true);
@@ -421,6 +431,175 @@ TEST(SynthFaceSets, DISABLED_PrintScanTable) {
                     error[error.size() * 3 / 4], error[error.size() * 9 / 10]);
       }
       std::printf(" noise %.1f %%\n", 100 * r.noise_area_share);
+    }
+  }
+}
+
+// ---------------------------------------------------------------- where a set's area and mean come from
+
+// The axial mean (principal axis of the weighted orientation tensor) of `normals` where `take`,
+// upward; zero when nothing is taken.
+Eigen::Vector3d AxialMeanOf(const std::vector<Eigen::Vector3d>& normals, const std::vector<double>& weights,
+                            const std::function<bool(std::size_t)>& take, double* weight) {
+  Eigen::Matrix3d t = Eigen::Matrix3d::Zero();
+  *weight = 0;
+  for (std::size_t i = 0; i < normals.size(); ++i) {
+    if (!take(i) || !(normals[i].norm() > 0)) continue;
+    const Eigen::Vector3d a = normals[i].normalized();
+    t += weights[i] * a * a.transpose();
+    *weight += weights[i];
+  }
+  if (*weight <= 0) return Eigen::Vector3d::Zero();
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(t);
+  Eigen::Vector3d m = es.eigenvectors().col(2);
+  return m.z() < 0 ? Eigen::Vector3d(-m) : m;
+}
+
+std::string OrientationText(const Eigen::Vector3d& n) {
+  if (!(n.norm() > 0)) return "-";
+  const auto o = geometry::OrientationFromNormal(n);
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.2f/%.2f", o.dip_deg, o.dip_direction_deg);
+  return buf;
+}
+
+// Per true set: the found set nearest to it, the area it holds by true label (the set itself,
+// non-joint surface, other sets), where the set's own area went, and the mean of all its elements
+// against the mean of only its true ones (and, with patches, of the patches mostly of the set).
+// `label`: per element the true set_id (1..K, -1 non-joint).
+void PrintDissection(const std::string& what, const MeshMeasures& measures, const std::vector<int>& label,
+                     const StructPlanesResult& r, const std::vector<synth::JointSetTruth>& truth,
+                     const PlanarPatches* patches) {
+  const std::size_t n = label.size();
+  const auto& area = measures.face_areas;
+  const double total = measures.total_area;
+  // Poles in the ENU frame = model frame here; the found sets' face_set per element.
+  std::vector<Eigen::Vector3d> normals(measures.face_normals.begin(), measures.face_normals.end());
+  std::printf("== %s: %zu sets, noise %.1f %%\n", what.c_str(), r.sets.size(), 100 * r.noise_area_share);
+  for (const auto& set : r.sets) {
+    std::printf("   found %.2f/%.2f %.2f %% rms %.1f deg%s\n", set.mean.dip_deg, set.mean.dip_direction_deg,
+                100 * set.area_share, set.rms_angle_deg, set.face_parallel ? " face-parallel" : "");
+  }
+  for (const auto& t : truth) {
+    double angle = 0;
+    const auto* s = Nearest(r, t.normal, &angle);
+    if (!s) continue;
+    const int sid = s->id;
+    double own = 0, nonjoint = 0, other = 0, true_total = 0, true_noise = 0, true_other = 0;
+    for (std::size_t i = 0; i < n; ++i) {
+      if (label[i] == t.id) true_total += area[i];
+      if (r.face_set[i] == sid) {
+        (label[i] == t.id ? own : label[i] > 0 ? other : nonjoint) += area[i];
+      } else if (label[i] == t.id) {
+        (r.face_set[i] < 0 ? true_noise : true_other) += area[i];
+      }
+    }
+    double w = 0;
+    const Eigen::Vector3d all = AxialMeanOf(normals, area, [&](std::size_t i) { return r.face_set[i] == sid; }, &w);
+    const Eigen::Vector3d own_mean =
+        AxialMeanOf(normals, area, [&](std::size_t i) { return r.face_set[i] == sid && label[i] == t.id; }, &w);
+    const Eigen::Vector3d foreign_mean =
+        AxialMeanOf(normals, area, [&](std::size_t i) { return r.face_set[i] == sid && label[i] != t.id; }, &w);
+    const Eigen::Vector3d found = geometry::NormalFromOrientation(s->mean);
+    // Foreign area by its angle from the true normal.
+    std::array<double, 6> ring{};  // < 2, 4, 6, 8, 10, more deg
+    for (std::size_t i = 0; i < n; ++i) {
+      if (r.face_set[i] != sid || label[i] == t.id || !(normals[i].norm() > 0)) continue;
+      const double a = AxialAngleDeg(normals[i], t.normal);
+      ring[std::min<std::size_t>(5, static_cast<std::size_t>(a / 2))] += area[i];
+    }
+    std::printf("-- true %.0f/%.0f (share %.2f %%; %.2f %% of these elements): found %s %.2f %%, %.2f deg off\n",
+                t.spec.dip_deg, t.spec.dip_direction_deg, 100 * t.area_share, 100 * true_total / total,
+                OrientationText(found).c_str(), 100 * s->area_share, AxialAngleDeg(found, t.normal));
+    std::printf("   holds: own %.2f, non-joint %.2f, other sets %.2f points; own area lost: noise %.2f, other sets %.2f\n",
+                100 * own / total, 100 * nonjoint / total, 100 * other / total, 100 * true_noise / total,
+                100 * true_other / total);
+    std::printf("   element means: all %s (%.2f deg), own only %s (%.2f deg), foreign only %s (%.2f deg)\n",
+                OrientationText(all).c_str(), AxialAngleDeg(all, t.normal), OrientationText(own_mean).c_str(),
+                own_mean.norm() > 0 ? AxialAngleDeg(own_mean, t.normal) : -1.0, OrientationText(foreign_mean).c_str(),
+                foreign_mean.norm() > 0 ? AxialAngleDeg(foreign_mean, t.normal) : -1.0);
+    std::printf("   foreign area by angle from truth (points): <2 %.2f <4 %.2f <6 %.2f <8 %.2f <10 %.2f more %.2f\n",
+                100 * ring[0] / total, 100 * ring[1] / total, 100 * ring[2] / total, 100 * ring[3] / total,
+                100 * ring[4] / total, 100 * ring[5] / total);
+    if (!patches) continue;
+    // Patches of the set by their majority label.
+    std::vector<Eigen::Vector3d> pn;
+    std::vector<double> pa;
+    std::vector<int> pmajor, pset;
+    for (const auto& p : patches->patches) {
+      double a_own = 0, a_all = 0;
+      for (int f : p.faces) {
+        a_all += area[f];
+        if (label[f] == t.id) a_own += area[f];
+      }
+      pn.push_back(p.normal);
+      pa.push_back(p.area_m2);
+      pmajor.push_back(a_own > 0.5 * a_all);
+      pset.push_back(r.face_set[p.faces.front()]);
+    }
+    double w_own = 0, w_foreign = 0;
+    const Eigen::Vector3d p_own =
+        AxialMeanOf(pn, pa, [&](std::size_t i) { return pset[i] == sid && pmajor[i]; }, &w_own);
+    const Eigen::Vector3d p_foreign =
+        AxialMeanOf(pn, pa, [&](std::size_t i) { return pset[i] == sid && !pmajor[i]; }, &w_foreign);
+    int n_own = 0, n_foreign = 0;
+    for (std::size_t i = 0; i < pn.size(); ++i) {
+      if (pset[i] == sid) ++(pmajor[i] ? n_own : n_foreign);
+    }
+    std::printf("   patches: %d mostly own (%.2f %%, mean %s, %.2f deg), %d mostly foreign (%.2f %%, mean %s, %.2f deg)\n",
+                n_own, 100 * w_own / total, OrientationText(p_own).c_str(),
+                p_own.norm() > 0 ? AxialAngleDeg(p_own, t.normal) : -1.0, n_foreign, 100 * w_foreign / total,
+                OrientationText(p_foreign).c_str(), p_foreign.norm() > 0 ? AxialAngleDeg(p_foreign, t.normal) : -1.0);
+  }
+}
+
+std::vector<int> SetLabels(const io::TriangleMesh& face) {
+  const io::ScalarField* set_id = face.FindFaceField("set_id");
+  return std::vector<int>(set_id->values.begin(), set_id->values.end());
+}
+
+void DissectMesh(const std::string& what, const io::TriangleMesh& face, const std::vector<int>& label,
+                 const std::vector<synth::JointSetTruth>& truth, PlaneElements elements, double patch_angle_deg) {
+  StructPlaneOptions options;
+  options.elements = elements;
+  options.patches.max_angle_deg = patch_angle_deg;
+  core::Rng rng(1);
+  const auto measures = ComputeMeshMeasures(face);
+  auto frame = geometry::ModelFrame();
+  frame.georeferenced = true;
+  const auto r = AnalyseDiscontinuities(face, measures, frame, options, nullptr, rng);
+  if (elements == PlaneElements::kPatches) {
+    const auto patches = GrowPlanarPatches(face, measures, options.patches);
+    PrintDissection(what, measures, label, r, truth, &patches);
+  } else {
+    PrintDissection(what, measures, label, r, truth, nullptr);
+  }
+}
+
+// Prints only (run with --gtest_also_run_disabled_tests): docs/structplanes.md "Where the 80/340
+// set's bias came from".
+TEST(SynthFaceSets, DISABLED_PrintSetDissection) {
+  for (const auto& [name, scene] : {std::pair<std::string, const Scene*>{"default", &DefaultScene()},
+                                    std::pair<std::string, const Scene*>{"awkward", &AwkwardScene()}}) {
+    const auto& s = *scene;
+    const auto label = SetLabels(s.face);
+    DissectMesh(name + " exact mesh, triangles", s.face, label, s.scene.sets, PlaneElements::kTriangles, 5.0);
+    DissectMesh(name + " exact mesh, patches 5 deg", s.face, label, s.scene.sets, PlaneElements::kPatches, 5.0);
+    std::vector<int> noisy_label;
+    const auto noisy = NoisyResampled(s.face, kResampleCellM, &noisy_label);
+    DissectMesh(name + " noisy resampled, patches 15 deg", noisy, noisy_label, s.scene.sets,
+                PlaneElements::kPatches, 15.0);
+    for (const std::uint64_t seed : {2, 5}) {
+      double sampled_area = 0;
+      std::vector<int> cloud_label;
+      const auto cloud = ScannedCloud(s.face, seed, &sampled_area, &cloud_label);
+      CloudElements elements;
+      const auto r = AnalyseCloud(cloud, &elements);
+      StructPlaneOptions options;
+      options.patches.max_angle_deg = DefaultPatchAngleDeg(elements.normal_noise_deg);
+      const auto patches = GrowPlanarPatches(elements.neighbours, elements.measures, options.patches, true);
+      PrintDissection(name + " scan seed " + std::to_string(seed), elements.measures, cloud_label, r, s.scene.sets,
+                      &patches);
     }
   }
 }

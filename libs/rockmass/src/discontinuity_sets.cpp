@@ -1,6 +1,5 @@
 #include "tk/rockmass/discontinuity_sets.hpp"
 
-#include <Eigen/Eigenvalues>
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
@@ -118,16 +117,15 @@ StructPlanesResult AnalyseElements(std::size_t nf, const MeshMeasures& measures,
     Eigen::Vector3d mean_axis = c.mean_axis;
     if (options.elements == PlaneElements::kPatches && options.patches.rim_rings > 0) {
       // The rims joined by their position, not their normal: they weigh in the clustering and
-      // the share, but the mean is the axial mean of the member patches by their grown areas.
-      Eigen::Matrix3d t = Eigen::Matrix3d::Zero();
+      // the share, but the mean is the robust mean of the member patches by their grown areas.
+      std::vector<Eigen::Vector3d> member_poles;
+      std::vector<double> member_weights;
       for (std::size_t i = 0; i < poles.size(); ++i) {
-        if (clustering.label[i] != static_cast<int>(s) || !(poles[i].norm() > 0)) continue;
-        const Eigen::Vector3d a = poles[i].normalized();
-        t += grown_weights[i] * a * a.transpose();
+        if (clustering.label[i] != static_cast<int>(s)) continue;
+        member_poles.push_back(poles[i]);
+        member_weights.push_back(grown_weights[i]);
       }
-      Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> solver(t);
-      mean_axis = solver.eigenvectors().col(2);
-      if (mean_axis.z() < 0) mean_axis = -mean_axis;
+      mean_axis = RobustMeanAxis(member_poles, member_weights);
     }
     set.mean = geometry::OrientationFromNormal(mean_axis);
     set.fisher_k = c.fisher_k;

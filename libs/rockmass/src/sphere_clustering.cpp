@@ -17,6 +17,13 @@ constexpr int kDensityGridNodes = 20000;  // full-sphere Fibonacci grid, ~1.4 de
 constexpr int kLikelihoodRounds = 3;      // final relabelling by the Fisher mixture likelihood
 // Spread floor of a cluster in that likelihood: exact planes would otherwise give K = infinity.
 constexpr double kMinSpreadDeg = 1.0;
+// The RMS angle of a Gaussian cap (Rayleigh-distributed angles) over its median:
+// sqrt(2) / sqrt(2 ln 2).
+constexpr double kRmsPerMedian = 1.2011;
+// The kernel of the robust mean, in per-axis spreads: 1 made the noisy resampled mesh's
+// sub-horizontal set follow its largest patches (0.65-0.75 deg off against 0.15 with the axial
+// mean), 2 and 3 gave the same sets within 0.1 deg on the synth scenes; 2 rejects more of a tail.
+constexpr double kKernelSpreads = 2.0;
 
 double AxialCos(const Eigen::Vector3d& a, const Eigen::Vector3d& b) { return std::abs(a.dot(b)); }
 
@@ -47,6 +54,70 @@ Eigen::Vector3d AxialMean(const Members& m, const std::vector<int>& label, int c
   if (w <= 0) return Eigen::Vector3d::UnitZ();
   Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> solver(t);
   return Upward(solver.eigenvectors().col(2));
+}
+
+// Weighted median of the angles [rad] of cluster c's members to `mean`.
+double MedianAngle(const Members& m, const std::vector<int>& label, int c, const Eigen::Vector3d& mean) {
+  std::vector<std::pair<double, double>> angle_weight;
+  double total = 0;
+  for (std::size_t i = 0; i < m.axes.size(); ++i) {
+    if (label[i] != c) continue;
+    angle_weight.emplace_back(AxialAngle(m.axes[i], mean), m.weights[i]);
+    total += m.weights[i];
+  }
+  if (angle_weight.empty()) return 0.0;
+  std::sort(angle_weight.begin(), angle_weight.end());
+  double run = 0;
+  for (const auto& [a, w] : angle_weight) {
+    run += w;
+    if (run >= 0.5 * total) return a;
+  }
+  return angle_weight.back().first;
+}
+
+// Mode-seeking mean (mean shift): the principal axis of the members' tensor weighted by a Gaussian
+// kernel of width `sigma` [rad] around the current mean, iterated from `mean`.
+Eigen::Vector3d KernelMean(const Members& m, const std::vector<int>& label, int c, Eigen::Vector3d mean,
+                           double sigma) {
+  constexpr int kMaxSteps = 100;
+  constexpr double kConvergedRad = 1e-9;
+  for (int step = 0; step < kMaxSteps; ++step) {
+    Eigen::Matrix3d t = Eigen::Matrix3d::Zero();
+    double w = 0;
+    for (std::size_t i = 0; i < m.axes.size(); ++i) {
+      if (label[i] != c) continue;
+      const double a = AxialAngle(m.axes[i], mean);
+      const double k = m.weights[i] * std::exp(-0.5 * a * a / (sigma * sigma));
+      t += k * m.axes[i] * m.axes[i].transpose();
+      w += k;
+    }
+    if (!(w > 0)) return mean;
+    Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> solver(t);
+    const Eigen::Vector3d next = Upward(solver.eigenvectors().col(2));
+    const double moved = AxialAngle(next, mean);
+    mean = next;
+    if (moved < kConvergedRad) break;
+  }
+  return mean;
+}
+
+// The robust centre of cluster c: its mean and spread [rad] as the likelihood relabelling and the
+// reported sets use them. A joint set is a sharp peak of planar elements; the elements of a
+// broad neighbour that reach into it (fracture patches tilted towards a joint set 20 deg from the
+// face-parallel fracture) sit on one side of the peak, several spreads out. The plain axial mean
+// follows them and their RMS widens the cluster's K, which lets them in: a fixed point that on
+// `synth face` pulled the 80/340 set 0.8 deg towards the fracture and swelled its share from
+// 6.7 to 7.9 % (patches) or 9.0 % (triangles). Here the spread is the weighted median angle
+// times the RMS/median ratio of a Gaussian cap, and the mean is the mode of the members under a
+// kernel of kKernelSpreads per-axis spreads, started from the axial mean.
+Eigen::Vector3d RobustCentre(const Members& m, const std::vector<int>& label, int c, double* spread) {
+  double w = 0;
+  const Eigen::Vector3d start = AxialMean(m, label, c, &w);
+  const double sigma = std::max(kRmsPerMedian * MedianAngle(m, label, c, start), kMinSpreadDeg * kDeg) /
+                       std::sqrt(2.0);  // per axis
+  const Eigen::Vector3d mean = KernelMean(m, label, c, start, kKernelSpreads * sigma);
+  if (spread) *spread = kRmsPerMedian * MedianAngle(m, label, c, mean);
+  return mean;
 }
 
 // Assigns each vector to its nearest mean; -1 when farther than the noise angle.
@@ -401,6 +472,20 @@ bool SphereClusterOptions::Check(std::string* why) const {
   return true;
 }
 
+Eigen::Vector3d RobustMeanAxis(const std::vector<Eigen::Vector3d>& axes, const std::vector<double>& weights) {
+  if (axes.size() != weights.size()) throw Error("RobustMeanAxis: axes and weights differ in size");
+  Members m;
+  for (std::size_t i = 0; i < axes.size(); ++i) {
+    const double n = axes[i].norm();
+    if (!(n > 0) || !(weights[i] > 0) || !std::isfinite(n)) continue;
+    m.axes.push_back(axes[i] / n);
+    m.weights.push_back(weights[i]);
+    m.source.push_back(i);
+  }
+  if (m.axes.empty()) return Eigen::Vector3d::UnitZ();
+  return RobustCentre(m, std::vector<int>(m.axes.size(), 0), 0, nullptr);
+}
+
 SphereClustering ClusterAxes(const std::vector<Eigen::Vector3d>& axes,
                              const std::vector<double>& weights,
                              const SphereClusterOptions& options, core::Rng& rng) {
@@ -454,14 +539,15 @@ SphereClustering ClusterAxes(const std::vector<Eigen::Vector3d>& axes,
   if (options.method != ClusterMethod::kKMeans) {
     // Nearest-mean labels let a broad cluster's tail swell a tight neighbour (a joint set beside
     // the face-parallel fresh fracture): relabel by the likelihood under a mixture of Fisher
-    // distributions, log share + log K + K (|cos| - 1) with K = 1 / rms^2, a few rounds.
+    // distributions, log share + log K + K (|cos| - 1) with K = 1 / rms^2, a few rounds, each
+    // cluster at its robust centre and spread (RobustCentre).
     for (int round = 0; round < kLikelihoodRounds; ++round) {
       std::vector<double> score_offset(means.size()), kappa(means.size());
       for (std::size_t c = 0; c < means.size(); ++c) {
-        double w = 0;
-        means[c] = AxialMean(m, label, static_cast<int>(c), &w);
-        const double rms = std::max(RmsAngle(m, label, static_cast<int>(c), means[c], nullptr),
-                                    kMinSpreadDeg * kDeg);
+        double w = 0, spread = 0;
+        AxialMean(m, label, static_cast<int>(c), &w);
+        means[c] = RobustCentre(m, label, static_cast<int>(c), &spread);
+        const double rms = std::max(spread, kMinSpreadDeg * kDeg);
         kappa[c] = 1.0 / (rms * rms);
         score_offset[c] = std::log(std::max(w, 1e-300) / total) + std::log(kappa[c]);
       }
@@ -484,6 +570,9 @@ SphereClustering ClusterAxes(const std::vector<Eigen::Vector3d>& axes,
   for (std::size_t c = 0; c < means.size(); ++c) {
     SphereCluster sc;
     sc.mean_axis = AxialMean(m, label, static_cast<int>(c), &sc.weight);
+    if (options.method != ClusterMethod::kKMeans) {
+      sc.mean_axis = RobustCentre(m, label, static_cast<int>(c), nullptr);
+    }
     Eigen::Vector3d resultant = Eigen::Vector3d::Zero();
     for (std::size_t i = 0; i < m.axes.size(); ++i) {
       if (label[i] != static_cast<int>(c)) continue;

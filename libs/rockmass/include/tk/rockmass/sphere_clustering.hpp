@@ -4,9 +4,12 @@
 // dip direction 0/360 or lie near horizontal, where (dip, dip direction) pairs are far apart
 // numerically though the planes are alike.
 //
-// Distances are axial angles acos(|a . b|). A cluster's mean is the principal eigenvector of its
-// weighted orientation tensor sum(w a a^T). Members farther than `noise_angle_deg` from every mean
-// are noise (label -1). Clusters are returned by decreasing weight.
+// Distances are axial angles acos(|a . b|). During the iterations a cluster's mean is the principal
+// eigenvector of its weighted orientation tensor sum(w a a^T). The final labels (isodata, density)
+// come from a Fisher-mixture likelihood and the reported mean is robust (RobustMeanAxis): a tight
+// set's mean and spread ignore the tail of a broad neighbour reaching into it. Members farther
+// than `noise_angle_deg` from every mean are noise (label -1). Clusters are returned by
+// decreasing weight.
 #pragma once
 
 #include <Eigen/Core>
@@ -53,6 +56,15 @@ struct SphereClustering {
   std::vector<SphereCluster> clusters;
   int iterations = 0;
 };
+
+// The robust mean axis of weighted axes, unit with z >= 0 (UnitZ when no axis has a positive
+// weight): the spread s is the weighted median angle to the axial mean times 1.2011 (the
+// RMS/median ratio of a Gaussian cap, floored at 1 deg), and the mean is the mode of the axes
+// under a Gaussian kernel of 2 s / sqrt(2) (twice the per-axis spread), iterated from the axial
+// mean (mean shift). Elements several spreads out on one side (the fracture patches that reach
+// into a joint set beside the fresh fracture) do not pull it, while a symmetric set gives its
+// axial mean. Used for the sets of ClusterAxes (isodata, density) and for structplanes' rims.
+Eigen::Vector3d RobustMeanAxis(const std::vector<Eigen::Vector3d>& axes, const std::vector<double>& weights);
 
 // `axes` need not be unit or upward; zero vectors and zero weights are left as noise.
 SphereClustering ClusterAxes(const std::vector<Eigen::Vector3d>& axes,
