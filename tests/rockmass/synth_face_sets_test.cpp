@@ -351,8 +351,8 @@ TEST(SynthFaceSets, ScannedCloudFindsTheTrueSetsAndTheMeshPathsSets) {
 }
 
 // The shares of the scanned cloud against the truth (2 points) and the mesh path (1 point), with
-// the default (robust) normals: measured 9.9 / 12.2 / 7.3 % for the sets 60/180, 70/030, 80/340
-// (truth 10.3 / 11.6 / 6.7 %, mesh path 10.6 / 11.8 / 7.9 %). With PCA normals 7.3 / 6.5 / 3.9 %:
+// the default (robust) normals: measured 9.9 / 12.2 / 7.0 % for the sets 60/180, 70/030, 80/340
+// (truth 10.3 / 11.6 / 6.7 %, mesh path 10.6 / 11.8 / 6.9 %). With PCA normals 7.3 / 6.5 / 3.9 %:
 // they tilt within a radius of every joint edge, so the rims stay out of the patches
 // (docs/structplanes.md "Point clouds", all six scans).
 TEST(SynthFaceSets, ScannedCloudSharesMatchTheTruthAndTheMeshPath) {
@@ -369,23 +369,34 @@ TEST(SynthFaceSets, ScannedCloudSharesMatchTheTruthAndTheMeshPath) {
   }
 }
 
-// Every true set on scans of the same face with other noise seeds, within the bar. The 80/340 set
-// (20 deg from the fresh fracture, inside its noise cone and only a shoulder of its density) is
-// seeded by the clustering's tight-cap seed (sphere_clustering.cpp SeedOutside); without it, it
-// merged into the fracture on seeds 3, 7 and 11. Measured 0.2-1.2 deg from the truth with the
-// robust normals (0.5-2.6 with PCA; docs/structplanes.md "Point clouds").
+// Every true set on scans of the same face with other noise seeds, within the bar, and within
+// 1 deg and 1 point of the mesh path's set. The 80/340 set (20 deg from the fresh fracture, inside
+// its noise cone and only a shoulder of its density) is seeded by the clustering's tight-cap seed
+// (sphere_clustering.cpp SeedOutside); without it, it merged into the fracture on seeds 3, 7 and
+// 11. Measured with the robust normals: 0.02-0.59 deg from the truth, 0.05-0.58 deg from the mesh
+// path (the 80/340 set 0.29-0.58; before the robust set centre 0.59-1.16, the mesh path's own
+// 80/340 then 0.8 deg off the truth), shares within 0.8 points of the mesh path
+// (docs/structplanes.md "Point clouds").
 TEST(SynthFaceSets, ScannedCloudFindsTheTrueSetsOnEveryScan) {
   const auto& s = DefaultScene();
+  const auto& mesh = ScannedFace().mesh;
   for (const std::uint64_t seed : {1, 2, 3, 5, 7, 11}) {
     double sampled_area = 0;
     CloudElements elements;
     const auto r = AnalyseCloud(ScannedCloud(s.face, seed, &sampled_area), &elements);
     for (const auto& t : s.scene.sets) {
       SCOPED_TRACE("scan seed " + std::to_string(seed) + ", true set " + std::to_string(t.spec.dip_deg) +
-                   "/" + std::to_string(t.spec.dip_direction_deg) + "; cloud" + Describe(r));
-      double angle = 0;
-      ASSERT_NE(Nearest(r, t.normal, &angle), nullptr);
+                   "/" + std::to_string(t.spec.dip_direction_deg) + "; cloud" + Describe(r) + "; mesh" +
+                   Describe(mesh));
+      double angle = 0, mesh_angle = 0;
+      const auto* c = Nearest(r, t.normal, &angle);
+      const auto* m = Nearest(mesh, t.normal, &mesh_angle);
+      ASSERT_NE(c, nullptr);
+      ASSERT_NE(m, nullptr);
       EXPECT_LT(angle, kOrientationToleranceDeg);
+      EXPECT_LT(AxialAngleDeg(geometry::NormalFromOrientation(c->mean), geometry::NormalFromOrientation(m->mean)),
+                kCloudVsMeshDeg);
+      EXPECT_NEAR(c->area_share, m->area_share, kCloudVsMeshShare);
     }
   }
 }
@@ -579,8 +590,12 @@ void DissectMesh(const std::string& what, const io::TriangleMesh& face, const st
 // Prints only (run with --gtest_also_run_disabled_tests): docs/structplanes.md "Where the 80/340
 // set's bias came from".
 TEST(SynthFaceSets, DISABLED_PrintSetDissection) {
+  synth::FaceSceneOptions other_seed;
+  other_seed.seed = 2;
+  const Scene seed2 = MakeScene(other_seed);
   for (const auto& [name, scene] : {std::pair<std::string, const Scene*>{"default", &DefaultScene()},
-                                    std::pair<std::string, const Scene*>{"awkward", &AwkwardScene()}}) {
+                                    std::pair<std::string, const Scene*>{"awkward", &AwkwardScene()},
+                                    std::pair<std::string, const Scene*>{"default sets, scene seed 2", &seed2}}) {
     const auto& s = *scene;
     const auto label = SetLabels(s.face);
     DissectMesh(name + " exact mesh, triangles", s.face, label, s.scene.sets, PlaneElements::kTriangles, 5.0);
@@ -652,7 +667,7 @@ TEST(CloudElements, BadCloudsAreClearErrors) {
 // A face the cloud defaults were not chosen on (they were chosen on the six scans of the default
 // face): the awkward scene's sub-horizontal, north-dipping and east-dipping sets, scanned the same
 // way. Every true set within 3 deg, its share within 2 points of the truth and 1 point of the
-// mesh path, the set within 1 deg of the mesh path's. Measured: 0.35 / 0.33 / 0.23 deg, shares
+// mesh path, the set within 1 deg of the mesh path's. Measured: 0.34 / 0.17 / 0.24 deg, shares
 // 13.4 / 12.8 / 7.9 % (truth 13.1 / 12.0 / 8.1 %, mesh path 13.5 / 12.2 / 8.4 %); with PCA
 // normals 9.2 / 9.4 / 4.4 %.
 TEST(SynthFaceSets, ScannedCloudOfAnotherFaceMatchesTheTruthAndTheMeshPath) {
