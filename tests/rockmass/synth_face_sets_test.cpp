@@ -314,6 +314,24 @@ const DiscontinuitySet* Nearest(const StructPlanesResult& r, const Eigen::Vector
   return best;
 }
 
+// The cloud path's set nearest to true set `t`: within the bar of the truth, 1 deg and 1 point of
+// the mesh path's set, and (`share_vs_truth`) 2 points of the true share.
+void ExpectCloudMatchesTruthAndMesh(const StructPlanesResult& cloud, const StructPlanesResult& mesh,
+                                    const synth::JointSetTruth& t, bool share_vs_truth) {
+  double angle = 0, mesh_angle = 0;
+  const auto* c = Nearest(cloud, t.normal, &angle);
+  const auto* m = Nearest(mesh, t.normal, &mesh_angle);
+  ASSERT_NE(c, nullptr);
+  ASSERT_NE(m, nullptr);
+  EXPECT_LT(angle, kOrientationToleranceDeg);
+  EXPECT_LT(AxialAngleDeg(geometry::NormalFromOrientation(c->mean), geometry::NormalFromOrientation(m->mean)),
+            kCloudVsMeshDeg);
+  if (share_vs_truth) {
+    EXPECT_NEAR(c->area_share, t.area_share, kCloudShareTolerance);
+  }
+  EXPECT_NEAR(c->area_share, m->area_share, kCloudVsMeshShare);
+}
+
 TEST(SynthFaceSets, ScannedCloudFindsTheTrueSetsAndTheMeshPathsSets) {
   const auto& s = DefaultScene();
   const auto& r = ScannedFace();
@@ -388,15 +406,7 @@ TEST(SynthFaceSets, ScannedCloudFindsTheTrueSetsOnEveryScan) {
       SCOPED_TRACE("scan seed " + std::to_string(seed) + ", true set " + std::to_string(t.spec.dip_deg) +
                    "/" + std::to_string(t.spec.dip_direction_deg) + "; cloud" + Describe(r) + "; mesh" +
                    Describe(mesh));
-      double angle = 0, mesh_angle = 0;
-      const auto* c = Nearest(r, t.normal, &angle);
-      const auto* m = Nearest(mesh, t.normal, &mesh_angle);
-      ASSERT_NE(c, nullptr);
-      ASSERT_NE(m, nullptr);
-      EXPECT_LT(angle, kOrientationToleranceDeg);
-      EXPECT_LT(AxialAngleDeg(geometry::NormalFromOrientation(c->mean), geometry::NormalFromOrientation(m->mean)),
-                kCloudVsMeshDeg);
-      EXPECT_NEAR(c->area_share, m->area_share, kCloudVsMeshShare);
+      ExpectCloudMatchesTruthAndMesh(r, mesh, t, false);
     }
   }
 }
@@ -686,17 +696,7 @@ TEST(SynthFaceSets, ScannedCloudOfAnotherFaceMatchesTheTruthAndTheMeshPath) {
     SCOPED_TRACE("true set " + std::to_string(t.spec.dip_deg) + "/" +
                  std::to_string(t.spec.dip_direction_deg) + "; cloud" + Describe(r) + "; mesh" +
                  Describe(mesh));
-    double angle = 0, mesh_angle = 0;
-    const auto* c = Nearest(r, t.normal, &angle);
-    const auto* m = Nearest(mesh, t.normal, &mesh_angle);
-    ASSERT_NE(c, nullptr);
-    ASSERT_NE(m, nullptr);
-    EXPECT_LT(angle, kOrientationToleranceDeg);
-    EXPECT_LT(AxialAngleDeg(geometry::NormalFromOrientation(c->mean),
-                            geometry::NormalFromOrientation(m->mean)),
-              kCloudVsMeshDeg);
-    EXPECT_NEAR(c->area_share, t.area_share, kCloudShareTolerance);
-    EXPECT_NEAR(c->area_share, m->area_share, kCloudVsMeshShare);
+    ExpectCloudMatchesTruthAndMesh(r, mesh, t, true);
   }
 }
 

@@ -472,8 +472,10 @@ bool SphereClusterOptions::Check(std::string* why) const {
   return true;
 }
 
-Eigen::Vector3d RobustMeanAxis(const std::vector<Eigen::Vector3d>& axes, const std::vector<double>& weights) {
-  if (axes.size() != weights.size()) throw Error("RobustMeanAxis: axes and weights differ in size");
+namespace {
+
+// The axes of positive finite length and positive weight, normalised.
+Members UsableAxes(const std::vector<Eigen::Vector3d>& axes, const std::vector<double>& weights) {
   Members m;
   for (std::size_t i = 0; i < axes.size(); ++i) {
     const double n = axes[i].norm();
@@ -482,6 +484,14 @@ Eigen::Vector3d RobustMeanAxis(const std::vector<Eigen::Vector3d>& axes, const s
     m.weights.push_back(weights[i]);
     m.source.push_back(i);
   }
+  return m;
+}
+
+}  // namespace
+
+Eigen::Vector3d RobustMeanAxis(const std::vector<Eigen::Vector3d>& axes, const std::vector<double>& weights) {
+  if (axes.size() != weights.size()) throw Error("RobustMeanAxis: axes and weights differ in size");
+  const Members m = UsableAxes(axes, weights);
   if (m.axes.empty()) return Eigen::Vector3d::UnitZ();
   return RobustCentre(m, std::vector<int>(m.axes.size(), 0), 0, nullptr);
 }
@@ -492,14 +502,7 @@ SphereClustering ClusterAxes(const std::vector<Eigen::Vector3d>& axes,
   std::string why;
   if (!options.Check(&why)) throw UsageError(why);
   if (axes.size() != weights.size()) throw Error("ClusterAxes: axes and weights differ in size");
-  Members m;
-  for (std::size_t i = 0; i < axes.size(); ++i) {
-    const double n = axes[i].norm();
-    if (!(n > 0) || !(weights[i] > 0) || !std::isfinite(n)) continue;
-    m.axes.push_back(axes[i] / n);
-    m.weights.push_back(weights[i]);
-    m.source.push_back(i);
-  }
+  const Members m = UsableAxes(axes, weights);
   SphereClustering out;
   out.label.assign(axes.size(), -1);
   if (m.axes.empty()) return out;
