@@ -148,6 +148,50 @@ TEST(RunSfm, TwoViewTracksOnlyStartTheModel) {
               all.reconstruction.NumPoints());
 }
 
+// Mean number of distinct images per point.
+double MeanImagesPerPoint(const tk::sfm::Reconstruction& rec) {
+  std::size_t points = 0, images = 0;
+  for (const auto& track : rec.tracks) {
+    if (!track.triangulated) continue;
+    std::set<int> seen;
+    for (std::size_t e = 0; e < track.elements.size(); ++e) {
+      if (track.in_point[e]) seen.insert(track.elements[e].image);
+    }
+    ++points;
+    images += seen.size();
+  }
+  return points ? static_cast<double>(images) / static_cast<double>(points) : 0.0;
+}
+
+// A second detection of one blob 1.5 px from the first, matched instead of it in half of the
+// pairs, splits the point's chain of matches into tracks that each hold one of the two
+// keypoints (BuildTracks refuses two keypoints of one image in a track). Track merging and
+// completion join them again: as many points, each in as many images, as without the second
+// detections.
+TEST(RunSfm, TracksSplitByASecondDetectionAreMergedAgain) {
+  tk::testing::TempDir dir;
+  tk::testing::SyntheticSceneOptions clean_options;
+  tk::testing::WriteSyntheticScene(clean_options, dir / "clean.db");
+  auto doubled_options = clean_options;
+  doubled_options.second_detection_ratio = 0.3;
+  tk::testing::WriteSyntheticScene(doubled_options, dir / "doubled.db");
+  const auto clean = tk::sfm::RunSfm(Options(dir / "clean.db"), tk::core::NullProgress());
+  const auto doubled = tk::sfm::RunSfm(Options(dir / "doubled.db"), tk::core::NullProgress());
+  EXPECT_EQ(doubled.reconstruction.NumRegistered(), clean.reconstruction.NumRegistered());
+  EXPECT_GT(doubled.track_stats.num_conflicting_matches, 1000u) << "the second detections split no track";
+  EXPECT_GT(doubled.mapper.num_merged_observations, 1000u);
+  const double clean_images = MeanImagesPerPoint(clean.reconstruction);
+  const double doubled_images = MeanImagesPerPoint(doubled.reconstruction);
+  EXPECT_GT(doubled_images, 0.99 * clean_images);
+  EXPECT_LT(static_cast<double>(doubled.reconstruction.NumPoints()),
+            1.01 * static_cast<double>(clean.reconstruction.NumPoints()));
+  std::printf("second detections: %zu conflicting matches, %zu observations merged; points %zu / %zu, "
+              "images per point %.3f / %.3f (doubled / clean)\n",
+              doubled.track_stats.num_conflicting_matches, doubled.mapper.num_merged_observations,
+              doubled.reconstruction.NumPoints(), clean.reconstruction.NumPoints(), doubled_images,
+              clean_images);
+}
+
 TEST(RunSfm, SixtyImageCaptureWithControlPoints) {
   tk::testing::TempDir dir;
   tk::testing::SyntheticSceneOptions scene_options;

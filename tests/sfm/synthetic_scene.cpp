@@ -16,6 +16,7 @@ SyntheticScene WriteSyntheticScene(const SyntheticSceneOptions& o,
                                    const std::filesystem::path& detections_csv,
                                    const std::filesystem::path& control_points_csv) {
   core::Rng rng(o.seed);
+  core::Rng second_rng(o.seed + 1);
   SyntheticScene scene;
   scene.camera = geometry::Camera::Create(o.model, o.focal_px, o.width, o.height);
   if (o.model == geometry::CameraModel::kSimpleRadial || o.model == geometry::CameraModel::kRadial ||
@@ -68,6 +69,7 @@ SyntheticScene WriteSyntheticScene(const SyntheticSceneOptions& o,
   const std::size_t n = scene.names.size();
   // keypoint_of[i][p]: index of point p's keypoint in image i, or -1.
   std::vector<std::vector<int>> keypoint_of(n, std::vector<int>(scene.points.size(), -1));
+  std::vector<std::vector<int>> second_of(n, std::vector<int>(scene.points.size(), -1));
   std::vector<std::uint32_t> ids(n);
   std::vector<std::size_t> num_keypoints(n);
   for (std::size_t i = 0; i < n; ++i) {
@@ -94,15 +96,29 @@ SyntheticScene WriteSyntheticScene(const SyntheticSceneOptions& o,
       if (items[k].second >= 0) keypoint_of[i][static_cast<std::size_t>(items[k].second)] = static_cast<int>(k);
     }
     num_keypoints[i] = keypoints.size();
+    for (std::size_t p = 0; p < scene.points.size() && o.second_detection_ratio > 0; ++p) {
+      const int k = keypoint_of[i][p];
+      if (k < 0 || second_rng.Uniform(0, 1) >= o.second_detection_ratio) continue;
+      const double angle = second_rng.Uniform(0, 2 * M_PI);
+      const auto& first = keypoints[static_cast<std::size_t>(k)];
+      second_of[i][p] = static_cast<int>(keypoints.size());
+      keypoints.push_back(io::ColmapKeypoint::FromScaleOrientation(
+          first.x + static_cast<float>(o.second_detection_px * std::cos(angle)),
+          first.y + static_cast<float>(o.second_detection_px * std::sin(angle)), 2.0f, 0.0f));
+    }
     db.WriteKeypoints(ids[i], keypoints);
   }
   for (std::size_t a = 0; a < n; ++a) {
     for (std::size_t b = a + 1; b < n; ++b) {
       std::vector<io::ColmapMatch> matches;
+      const auto either = [&](std::size_t i, std::size_t p) {
+        const int second = second_of[i][p];
+        return second >= 0 && second_rng.Uniform(0, 1) < 0.5 ? second : keypoint_of[i][p];
+      };
       for (std::size_t p = 0; p < scene.points.size(); ++p) {
         if (keypoint_of[a][p] >= 0 && keypoint_of[b][p] >= 0) {
-          matches.push_back({static_cast<std::uint32_t>(keypoint_of[a][p]),
-                             static_cast<std::uint32_t>(keypoint_of[b][p])});
+          matches.push_back({static_cast<std::uint32_t>(either(a, p)),
+                             static_cast<std::uint32_t>(either(b, p))});
         }
       }
       if (matches.size() < 15) continue;

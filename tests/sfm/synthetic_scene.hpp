@@ -33,6 +33,12 @@ struct SyntheticSceneOptions {
   geometry::CameraModel model = geometry::CameraModel::kPinhole;
   double k1 = 0.0;                  // for models with distortion
   double marker_noise_px = 0.2;
+  // Share of a point's keypoints that get a second detection `second_detection_px` away (as a
+  // detector can find one blob twice); each match then takes either of the two at random, so
+  // chains of matches put two keypoints of one image into one point. Drawn from a generator of
+  // their own, after everything else: with 0 the scene is the same as without them.
+  double second_detection_ratio = 0.0;
+  double second_detection_px = 1.5;
   std::uint64_t seed = 7;
 };
 

@@ -55,6 +55,13 @@ class Mapper {
   std::size_t FilterAll();
   void DropTwoViewPoints();
   std::size_t Retriangulate();
+  // COLMAP's track merging and completion over the verified matches that BuildTracks refused
+  // (they would have put two keypoints of one image in one track): two points that such a match
+  // links become one when every observation of both fits their mean, and a linked track's
+  // observations join a point they fit. Returns the observations that changed their point.
+  std::size_t MergeAndCompleteTracks();
+  void FindTrackLinks();
+  void MoveElement(int from, std::size_t e, int to, bool in_point);
   void LocalBundleAdjust(int i);
   // `final`: the adjustments after the last registration (final_ba_function_tolerance), else
   // the ones while the model grows (growth_ba_function_tolerance).
@@ -63,12 +70,15 @@ class Mapper {
   double MaxTriangulationAngleDeg(const Track& track);
   std::set<int> TracksOf(const std::vector<int>& images);
 
+  double AdmitPx() const { return options_.admit_error_factor * options_.max_reproj_error_px; }
+
   const MapperOptions& options_;
   core::Progress& progress_;
   Reconstruction& rec_;
   MapperSummary summary_;
   int init1_ = -1, init2_ = -1;
   std::uint64_t ransac_calls_ = 0;
+  std::vector<std::pair<TrackElement, TrackElement>> links_;  // the refused matches' keypoints
 };
 
 bool Mapper::TryInitialPair(const ImagePair& pair, std::uint64_t seed_offset,
@@ -299,7 +309,7 @@ void Mapper::ContinueTracks(int i) {
     for (std::size_t e = 0; e < track.elements.size(); ++e) {
       if (track.elements[e].image != i) continue;
       if (InFront(image.cam_from_world, track.point_in_world) &&
-          ReprojectionErrorPx(rec_, track, track.elements[e]) <= options_.max_reproj_error_px) {
+          ReprojectionErrorPx(rec_, track, track.elements[e]) <= AdmitPx()) {
         track.in_point[e] = 1;
       }
     }
@@ -417,6 +427,77 @@ std::size_t Mapper::FilterAll() {
   return Filter(all);
 }
 
+void Mapper::FindTrackLinks() {
+  for (const ImagePair& pair : rec_.pairs) {
+    for (const io::ColmapMatch& m : pair.matches) {
+      const TrackElement a{pair.image1, static_cast<int>(m.point2D_idx1)};
+      const TrackElement b{pair.image2, static_cast<int>(m.point2D_idx2)};
+      const int ta = Image(a.image).track_of_keypoint[static_cast<std::size_t>(a.keypoint)];
+      const int tb = Image(b.image).track_of_keypoint[static_cast<std::size_t>(b.keypoint)];
+      if (ta >= 0 && tb >= 0 && ta != tb) links_.emplace_back(a, b);
+    }
+  }
+}
+
+void Mapper::MoveElement(int from, std::size_t e, int to, bool in_point) {
+  Track& source = TrackAt(from);
+  Track& target = TrackAt(to);
+  const TrackElement el = source.elements[e];
+  target.elements.push_back(el);
+  target.in_point.push_back(in_point ? 1 : 0);
+  Image(el.image).track_of_keypoint[static_cast<std::size_t>(el.keypoint)] = to;
+  source.elements.erase(source.elements.begin() + static_cast<std::ptrdiff_t>(e));
+  source.in_point.erase(source.in_point.begin() + static_cast<std::ptrdiff_t>(e));
+}
+
+std::size_t Mapper::MergeAndCompleteTracks() {
+  const double max_error = AdmitPx();
+  const auto fits = [&](const Eigen::Vector3d& X, const TrackElement& el) {
+    Track probe;
+    probe.point_in_world = X;
+    return Image(el.image).registered && InFront(Image(el.image).cam_from_world, X) &&
+           ReprojectionErrorPx(rec_, probe, el) <= max_error;
+  };
+  std::size_t changed = 0;
+  for (const auto& [a, b] : links_) {
+    int ta = Image(a.image).track_of_keypoint[static_cast<std::size_t>(a.keypoint)];
+    int tb = Image(b.image).track_of_keypoint[static_cast<std::size_t>(b.keypoint)];
+    if (ta < 0 || tb < 0 || ta == tb) continue;
+    if (!TrackAt(ta).triangulated) std::swap(ta, tb);
+    Track& A = TrackAt(ta);
+    Track& B = TrackAt(tb);
+    if (!A.triangulated) continue;
+    if (B.triangulated) {
+      // Merge: the mean of the two points weighted by their observations (COLMAP's rule).
+      const double na = static_cast<double>(A.NumObservations());
+      const double nb = static_cast<double>(B.NumObservations());
+      const Eigen::Vector3d X = (na * A.point_in_world + nb * B.point_in_world) / (na + nb);
+      bool all_fit = true;
+      for (const Track* t : {&A, &B}) {
+        for (std::size_t e = 0; e < t->elements.size() && all_fit; ++e) {
+          if (t->in_point[e]) all_fit = fits(X, t->elements[e]);
+        }
+      }
+      if (!all_fit) continue;
+      A.point_in_world = X;
+      changed += B.elements.size();
+      while (!B.elements.empty()) MoveElement(tb, B.elements.size() - 1, ta, false);
+      // Every observation that fits the merged point is in it.
+      for (std::size_t e = 0; e < A.elements.size(); ++e) A.in_point[e] = fits(X, A.elements[e]);
+      B.triangulated = false;
+      B.in_point.clear();
+    } else {
+      // Completion: B's observations that fit A's point move to A.
+      for (std::size_t e = B.elements.size(); e-- > 0;) {
+        if (!fits(A.point_in_world, B.elements[e])) continue;
+        MoveElement(tb, e, ta, true);
+          ++changed;
+      }
+    }
+  }
+  return changed;
+}
+
 std::size_t Mapper::Retriangulate() {
   std::size_t count = 0;
   for (std::size_t t = 0; t < rec_.tracks.size(); ++t) {
@@ -427,7 +508,7 @@ std::size_t Mapper::Retriangulate() {
         const TrackElement& el = track.elements[e];
         if (track.in_point[e] || !Image(el.image).registered) continue;
         if (InFront(Image(el.image).cam_from_world, track.point_in_world) &&
-            ReprojectionErrorPx(rec_, track, el) <= options_.max_reproj_error_px) {
+            ReprojectionErrorPx(rec_, track, el) <= AdmitPx()) {
           track.in_point[e] = 1;
         }
       }
@@ -436,6 +517,7 @@ std::size_t Mapper::Retriangulate() {
     }
   }
   summary_.num_retriangulated += count;
+  summary_.num_merged_observations += MergeAndCompleteTracks();
   return count;
 }
 
@@ -500,6 +582,7 @@ void Mapper::GlobalBundleAdjust(bool final, bool last) {
 
 MapperSummary Mapper::Run() {
   progress_.Start("register images", rec_.images.size());
+  FindTrackLinks();
   ChooseAndRegisterInitialPair();
   std::vector<int> failures(rec_.images.size(), 0);
   std::size_t registered_at_last_global = rec_.NumRegistered();
@@ -576,6 +659,7 @@ bool MapperOptions::Check(std::string* why) const {
   if (init_min_num_inliers < 5) return fail("--init-min-inliers must be at least 5");
   if (!(init_min_tri_angle_deg >= 0 && init_min_tri_angle_deg < 90)) return fail("--init-min-angle must be in [0, 90) deg");
   if (!(max_reproj_error_px > 0)) return fail("--max-reproj-error must be positive");
+  if (!(admit_error_factor >= 1)) return fail("the admission factor must be at least 1");
   if (!(abs_pose_max_error_px > 0)) return fail("--pnp-max-error must be positive");
   if (!(essential_max_error_px > 0)) return fail("--essential-max-error must be positive");
   if (!(min_tri_angle_deg >= 0 && min_tri_angle_deg < 90)) return fail("--min-tri-angle must be in [0, 90) deg");
