@@ -70,8 +70,6 @@ class Mapper {
   double MaxTriangulationAngleDeg(const Track& track);
   std::set<int> TracksOf(const std::vector<int>& images);
 
-  double AdmitPx() const { return options_.admit_error_factor * options_.max_reproj_error_px; }
-
   const MapperOptions& options_;
   core::Progress& progress_;
   Reconstruction& rec_;
@@ -309,7 +307,7 @@ void Mapper::ContinueTracks(int i) {
     for (std::size_t e = 0; e < track.elements.size(); ++e) {
       if (track.elements[e].image != i) continue;
       if (InFront(image.cam_from_world, track.point_in_world) &&
-          ReprojectionErrorPx(rec_, track, track.elements[e]) <= AdmitPx()) {
+          ReprojectionErrorPx(rec_, track, track.elements[e]) <= options_.max_reproj_error_px) {
         track.in_point[e] = 1;
       }
     }
@@ -451,7 +449,7 @@ void Mapper::MoveElement(int from, std::size_t e, int to, bool in_point) {
 }
 
 std::size_t Mapper::MergeAndCompleteTracks() {
-  const double max_error = AdmitPx();
+  const double max_error = options_.max_reproj_error_px;
   const auto fits = [&](const Eigen::Vector3d& X, const TrackElement& el) {
     Track probe;
     probe.point_in_world = X;
@@ -508,7 +506,7 @@ std::size_t Mapper::Retriangulate() {
         const TrackElement& el = track.elements[e];
         if (track.in_point[e] || !Image(el.image).registered) continue;
         if (InFront(Image(el.image).cam_from_world, track.point_in_world) &&
-            ReprojectionErrorPx(rec_, track, el) <= AdmitPx()) {
+            ReprojectionErrorPx(rec_, track, el) <= options_.max_reproj_error_px) {
           track.in_point[e] = 1;
         }
       }
@@ -659,7 +657,6 @@ bool MapperOptions::Check(std::string* why) const {
   if (init_min_num_inliers < 5) return fail("--init-min-inliers must be at least 5");
   if (!(init_min_tri_angle_deg >= 0 && init_min_tri_angle_deg < 90)) return fail("--init-min-angle must be in [0, 90) deg");
   if (!(max_reproj_error_px > 0)) return fail("--max-reproj-error must be positive");
-  if (!(admit_error_factor >= 1)) return fail("the admission factor must be at least 1");
   if (!(abs_pose_max_error_px > 0)) return fail("--pnp-max-error must be positive");
   if (!(essential_max_error_px > 0)) return fail("--essential-max-error must be positive");
   if (!(min_tri_angle_deg >= 0 && min_tri_angle_deg < 90)) return fail("--min-tri-angle must be in [0, 90) deg");

@@ -38,15 +38,6 @@ struct MapperOptions {
   int max_registration_trials = 2;     // failed PnP attempts per image before it is given up
   // Triangulation and filtering.
   double max_reproj_error_px = 4.0;    // an observation further from its point is an outlier
-  // An observation joins its point (a new image continuing a track, a re-admitted or completed
-  // observation, a merge of two points) when it lies within this factor times
-  // max_reproj_error_px of the point; the next bundle
-  // adjustment's filter then holds it to max_reproj_error_px. Admitting only within 4 px left
-  // out observations that the adjustment would have brought within it (COLMAP continues tracks
-  // within 2 deg and filters at 4 px). Chosen on synth faces 5 and 11 (1x, 1.5x, 2x the
-  // filter's): 1.5x added 0.2-0.4 % to the mean track length, the camera centres moved by -1 to
-  // +3 % of their error.
-  double admit_error_factor = 1.5;
   double min_tri_angle_deg = 1.5;      // a point seen under less (max over its views) is dropped
   // Tracks that only two images share are not triangulated, except between the initial pair
   // (COLMAP's tri_ignore_two_view_tracks): no third view checks them, and they add points and
