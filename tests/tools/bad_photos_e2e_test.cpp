@@ -359,9 +359,12 @@ TEST_F(BadPhotos, DuplicateImageIsNamedAndRegisteredAtItsTwinsPose) {
     if (im.name == "s1_01_copy.png") copy = c;
     if (im.name == "s1_02.png") other = c;
   }
-  // Identical keypoints: the copy's pose is its twin's up to the adjustment's convergence, far
-  // below the distance to a real neighbour.
-  constexpr double kSamePoseShareOfBaseline = 1e-3;
+  // Identical keypoints: the copy's pose is its twin's, far below the distance to a real
+  // neighbour and below the model's own error. Not to the last digit: track merging and
+  // completion take the refused matches in order, so the twin and the copy can end with a few
+  // different observations (2 of 2,284 keypoints here: the copy 0.26 % of the baseline from its
+  // twin, where the camera centres lie 7 % of it from the truth; 1e-14 before merging).
+  constexpr double kSamePoseShareOfBaseline = 1e-2;
   EXPECT_LT((copy - twin).norm(), kSamePoseShareOfBaseline * (other - twin).norm());
 }
 
