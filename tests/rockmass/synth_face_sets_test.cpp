@@ -191,6 +191,31 @@ TEST(SynthFaceSets, NoisyMeshPatchesShares) {
                       PlaneElements::kPatches, 15.0, true);
 }
 
+// The default sets on a face of another seed, where the fresh fracture holds large patches
+// 5 deg from the 80/340 set (83-85/347): a scene no default was chosen on.
+const Scene& SecondSeedScene() {
+  static const Scene s = [] {
+    synth::FaceSceneOptions o;
+    o.seed = 2;
+    return MakeScene(o);
+  }();
+  return s;
+}
+
+TEST(SynthFaceSets, ExactMeshPatchesOfAFaceOfAnotherSeed) {
+  const auto& s = SecondSeedScene();
+  ExpectTrueSetsFound(s.face, s.scene.sets, PlaneElements::kPatches, 5.0);
+}
+
+// Disabled, the share bar is not met: on the noisy resampled mesh the 80/340 set takes fracture
+// patches as heavy as its own, 13.5 % against the true 7.2 % (80.95/342.54, 2.7 deg off, within
+// its 3 deg), before and after the robust set centre; orientation alone cannot part them
+// (docs/structplanes.md). The other three sets meet every bar.
+TEST(SynthFaceSets, DISABLED_NoisyMeshPatchesOfAFaceOfAnotherSeed) {
+  const auto& s = SecondSeedScene();
+  ExpectTrueSetsFound(NoisyResampled(s.face, kResampleCellM), s.scene.sets, PlaneElements::kPatches, 15.0);
+}
+
 TEST(SynthFaceSets, SubHorizontalAndNorthDippingSetsAreFoundWhole) {
   const auto& s = AwkwardScene();
   ExpectTrueSetsFound(s.face, s.scene.sets, PlaneElements::kPatches, 5.0);
