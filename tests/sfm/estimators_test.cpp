@@ -172,6 +172,33 @@ tk::sfm::Reconstruction MakeScene(tk::core::Rng& rng, std::vector<Rigid3d>* trut
   return rec;
 }
 
+// The hand-chained Jacobians (bundle_adjustment.cpp) against central differences, for every
+// camera model with every distortion term non-zero, at random poses and points in view.
+TEST(BundleAdjust, ReprojectionJacobiansMatchCentralDifferences) {
+  using tk::geometry::CameraModel;
+  tk::core::Rng rng(5);
+  for (const CameraModel model : {CameraModel::kSimplePinhole, CameraModel::kPinhole, CameraModel::kSimpleRadial,
+                                  CameraModel::kRadial, CameraModel::kOpenCV, CameraModel::kFullOpenCV}) {
+    auto camera = tk::geometry::Camera::Create(model, 800.0, 1000, 700);
+    const bool two_focals = model == CameraModel::kPinhole || model == CameraModel::kOpenCV ||
+                            model == CameraModel::kFullOpenCV;
+    if (two_focals) camera.params[1] = 830.0;
+    for (std::size_t i = two_focals ? 4 : 3; i < camera.params.size(); ++i) {
+      camera.params[i] = (i % 2 ? -0.03 : 0.02) / static_cast<double>(i);
+    }
+    for (int trial = 0; trial < 20; ++trial) {
+      const Rigid3d pose(Eigen::Quaterniond(Eigen::AngleAxisd(rng.Uniform(0, 3), Eigen::Vector3d(rng.Normal(0, 1), rng.Normal(0, 1), rng.Normal(0, 1)).normalized())),
+                         Eigen::Vector3d(rng.Normal(0, 1), rng.Normal(0, 1), rng.Normal(0, 1)));
+      // A point 2-6 m in front, within +-0.4 of the optical axis in normalised coordinates.
+      const double z = rng.Uniform(2, 6);
+      const Eigen::Vector3d in_cam(rng.Uniform(-0.4, 0.4) * z, rng.Uniform(-0.4, 0.4) * z, z);
+      const Eigen::Vector3d world = pose.Inverse() * in_cam;
+      EXPECT_LT(tk::sfm::ReprojectionJacobianError(camera, pose, world), 1e-6)
+          << tk::geometry::CameraModelName(model) << " trial " << trial;
+    }
+  }
+}
+
 TEST(BundleAdjust, PerturbedSceneConvergesToTheTruth) {
   tk::core::Rng rng(21);
   std::vector<Rigid3d> poses;

@@ -10,6 +10,7 @@
 #include <cmath>
 #include <limits>
 #include <map>
+#include <memory>
 #include <set>
 
 #include "tk/core/error.hpp"
@@ -593,6 +594,64 @@ BundleAdjustmentSummary BundleAdjust(const BundleAdjustmentConfig& config,
   summary.seconds =
       core::Seconds(start);
   return summary;
+}
+
+namespace {
+
+// Max over blocks of |analytic - central difference| / max |analytic| for one cost function.
+double JacobianError(const ceres::CostFunction& cost, std::vector<std::vector<double>> blocks) {
+  const auto& sizes = cost.parameter_block_sizes();
+  std::vector<double*> params;
+  for (auto& b : blocks) params.push_back(b.data());
+  std::vector<std::vector<double>> jac(blocks.size());
+  std::vector<double*> jac_ptrs;
+  for (std::size_t k = 0; k < blocks.size(); ++k) {
+    jac[k].assign(2 * static_cast<std::size_t>(sizes[k]), 0.0);
+    jac_ptrs.push_back(jac[k].data());
+  }
+  double residual[2];
+  if (!cost.Evaluate(params.data(), residual, jac_ptrs.data())) return std::numeric_limits<double>::infinity();
+  double worst = 0.0;
+  for (std::size_t k = 0; k < blocks.size(); ++k) {
+    double largest = 0.0, diff = 0.0;
+    for (int c = 0; c < sizes[k]; ++c) {
+      const double x = blocks[k][static_cast<std::size_t>(c)];
+      const double h = 1e-6 * std::max(1.0, std::abs(x));
+      double plus[2], minus[2];
+      blocks[k][static_cast<std::size_t>(c)] = x + h;
+      cost.Evaluate(params.data(), plus, nullptr);
+      blocks[k][static_cast<std::size_t>(c)] = x - h;
+      cost.Evaluate(params.data(), minus, nullptr);
+      blocks[k][static_cast<std::size_t>(c)] = x;
+      for (int r = 0; r < 2; ++r) {
+        const double analytic = jac[k][static_cast<std::size_t>(r * sizes[k] + c)];
+        largest = std::max(largest, std::abs(analytic));
+        diff = std::max(diff, std::abs(analytic - (plus[r] - minus[r]) / (2 * h)));
+      }
+    }
+    worst = std::max(worst, largest > 0 ? diff / largest : diff);
+  }
+  return worst;
+}
+
+}  // namespace
+
+double ReprojectionJacobianError(const geometry::Camera& camera,
+                                 const geometry::Rigid3d& cam_from_world,
+                                 const Eigen::Vector3d& point_in_world) {
+  const Eigen::Quaterniond q = cam_from_world.rotation.normalized();
+  const std::vector<double> pose = {q.x(), q.y(), q.z(), q.w(), cam_from_world.translation.x(),
+                                    cam_from_world.translation.y(), cam_from_world.translation.z()};
+  const std::vector<double> point(point_in_world.data(), point_in_world.data() + 3);
+  const Eigen::Vector2d pixel = Eigen::Vector2d::Zero();
+  const std::unique_ptr<ceres::CostFunction> refined(MakeCost(camera.model, pixel));
+  const std::unique_ptr<ceres::CostFunction> held_intrinsics(
+      ForModel<HeldIntrinsicsCost>(camera.model, camera.params, pixel));
+  const std::unique_ptr<ceres::CostFunction> held_pose(ForModel<HeldPoseCost>(
+      camera.model, camera.params, q.toRotationMatrix(), cam_from_world.translation, pixel));
+  return std::max({JacobianError(*refined, {pose, point, camera.params}),
+                   JacobianError(*held_intrinsics, {pose, point}),
+                   JacobianError(*held_pose, {point})});
 }
 
 bool RefinePoint(const Reconstruction& rec,

@@ -80,4 +80,12 @@ bool RefinePoint(const Reconstruction& reconstruction,
                  const std::vector<std::pair<int, Eigen::Vector2d>>& image_and_pixel,
                  Eigen::Vector3d* point_in_world);
 
+// A self-check for tests: the largest difference between the hand-chained Jacobians of the
+// reprojection costs (intrinsics refined, intrinsics held, pose held; every block) and central
+// differences of their residuals, relative to the largest entry of the block, at this camera,
+// pose and world point.
+double ReprojectionJacobianError(const geometry::Camera& camera,
+                                 const geometry::Rigid3d& cam_from_world,
+                                 const Eigen::Vector3d& point_in_world);
+
 }  // namespace tk::sfm
