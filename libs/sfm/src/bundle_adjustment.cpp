@@ -12,6 +12,7 @@
 #include <map>
 #include <memory>
 #include <set>
+#include <type_traits>
 
 #include "tk/core/error.hpp"
 #include "tk/core/timing.hpp"
@@ -74,7 +75,6 @@ void ImgFromCam(const P* p, const T& x, const T& y, T* u, T* v) {
 // below; only the camera model's pixel-from-normalised map (which differs per model) goes
 // through forward-mode Jets, over its own 2 + N inputs. Jets through the whole chain carried 14
 // derivatives through the quaternion product and made the Jacobians about twice as costly.
-// `P` is a Jet for refined intrinsics, double for held ones.
 template <CameraModel kModel, bool kRefineIntrinsics>
 struct Projection {
   static constexpr int kParams = kParamsOf<kModel>;
@@ -153,52 +153,34 @@ void Put(double* jacobian, const Block& d) {
   out = d;
 }
 
-// Observed pixel minus projected, pose (quaternion x y z w, translation), point and intrinsics
-// all refined (each block Ceres holds constant gets no Jacobian).
-template <CameraModel kModel>
-class RefinedCostFunction final
-    : public ceres::SizedCostFunction<2, 7, 3, kParamsOf<kModel>> {
+// Observed pixel minus projected, for the pose block (quaternion x y z w, translation) and the
+// point, with the intrinsics a third block (kRefineIntrinsics) or held, copied in; each block
+// Ceres holds constant gets no Jacobian.
+template <CameraModel kModel, bool kRefineIntrinsics>
+class PoseCostFunction final
+    : public std::conditional_t<kRefineIntrinsics, ceres::SizedCostFunction<2, 7, 3, kParamsOf<kModel>>,
+                                ceres::SizedCostFunction<2, 7, 3>> {
  public:
-  explicit RefinedCostFunction(const Eigen::Vector2d& pixel) : pixel_(pixel) {}
-  bool Evaluate(const double* const* parameters, double* residuals,
-                double** jacobians) const override {
-    const RotatedPoint r(parameters[0], parameters[1], jacobians != nullptr);
-    const Projection<kModel, true> p(parameters[2], r.pc, jacobians != nullptr);
-    residuals[0] = p.u - pixel_.x();
-    residuals[1] = p.v - pixel_.y();
-    if (!jacobians) return true;
-    Put(jacobians[0], p.d_point * r.d_pose);
-    Put(jacobians[1], p.d_point * r.d_X);
-    Put(jacobians[2], p.d_intrinsics);
-    return true;
-  }
-
- private:
-  Eigen::Vector2d pixel_;
-};
-
-// Intrinsics held: only the pose and the point move.
-template <CameraModel kModel>
-class HeldIntrinsicsCostFunction final : public ceres::SizedCostFunction<2, 7, 3> {
- public:
-  HeldIntrinsicsCostFunction(const std::vector<double>& params, const Eigen::Vector2d& pixel)
+  PoseCostFunction(const std::vector<double>& held_intrinsics, const Eigen::Vector2d& pixel)
       : pixel_(pixel) {
-    std::copy(params.begin(), params.end(), intrinsics_.begin());
+    std::copy(held_intrinsics.begin(), held_intrinsics.end(), intrinsics_.begin());
   }
   bool Evaluate(const double* const* parameters, double* residuals,
                 double** jacobians) const override {
     const RotatedPoint r(parameters[0], parameters[1], jacobians != nullptr);
-    const Projection<kModel, false> p(intrinsics_.data(), r.pc, jacobians != nullptr);
+    const double* intrinsics = kRefineIntrinsics ? parameters[2] : intrinsics_.data();
+    const Projection<kModel, kRefineIntrinsics> p(intrinsics, r.pc, jacobians != nullptr);
     residuals[0] = p.u - pixel_.x();
     residuals[1] = p.v - pixel_.y();
     if (!jacobians) return true;
     Put(jacobians[0], p.d_point * r.d_pose);
     Put(jacobians[1], p.d_point * r.d_X);
+    if constexpr (kRefineIntrinsics) Put(jacobians[2], p.d_intrinsics);
     return true;
   }
 
  private:
-  std::array<double, 12> intrinsics_{};
+  std::array<double, 12> intrinsics_{};  // held intrinsics, unused when refined
   Eigen::Vector2d pixel_;
 };
 
@@ -232,13 +214,13 @@ class HeldPoseCostFunction final : public ceres::SizedCostFunction<2, 3> {
 template <CameraModel kModel>
 struct RefinedCost {
   static ceres::CostFunction* Make(const Eigen::Vector2d& pixel) {
-    return new RefinedCostFunction<kModel>(pixel);
+    return new PoseCostFunction<kModel, true>({}, pixel);
   }
 };
 template <CameraModel kModel>
 struct HeldIntrinsicsCost {
   static ceres::CostFunction* Make(const std::vector<double>& params, const Eigen::Vector2d& pixel) {
-    return new HeldIntrinsicsCostFunction<kModel>(params, pixel);
+    return new PoseCostFunction<kModel, false>(params, pixel);
   }
 };
 template <CameraModel kModel>
@@ -298,6 +280,14 @@ std::vector<int> ConstantIntrinsics(CameraModel model, const BundleAdjustmentOpt
 struct PoseBlock {
   double qt[7];
   const double* t() const { return qt + 4; }
+
+  static PoseBlock From(const geometry::Rigid3d& cam_from_world) {
+    PoseBlock block;
+    const Eigen::Quaterniond q = cam_from_world.rotation.normalized();
+    block.qt[0] = q.x(); block.qt[1] = q.y(); block.qt[2] = q.z(); block.qt[3] = q.w();
+    for (int c = 0; c < 3; ++c) block.qt[4 + c] = cam_from_world.translation[c];
+    return block;
+  }
 };
 
 ceres::Manifold* PoseManifold() {
@@ -433,12 +423,8 @@ BundleAdjustmentSummary BundleAdjust(const BundleAdjustmentConfig& config,
   const auto pose_of = [&](int i) -> PoseBlock& {
     auto it = poses.find(i);
     if (it != poses.end()) return it->second;
-    PoseBlock block;
-    const auto& pose = rec.images[static_cast<std::size_t>(i)].cam_from_world;
-    const Eigen::Quaterniond q = pose.rotation.normalized();
-    block.qt[0] = q.x(); block.qt[1] = q.y(); block.qt[2] = q.z(); block.qt[3] = q.w();
-    for (int c = 0; c < 3; ++c) block.qt[4 + c] = pose.translation[c];
-    return poses.emplace(i, block).first->second;
+    return poses.emplace(i, PoseBlock::From(rec.images[static_cast<std::size_t>(i)].cam_from_world))
+        .first->second;
   };
 
   const bool refine_intrinsics = options.refine_focal_length || options.refine_principal_point ||
@@ -639,16 +625,16 @@ double JacobianError(const ceres::CostFunction& cost, std::vector<std::vector<do
 double ReprojectionJacobianError(const geometry::Camera& camera,
                                  const geometry::Rigid3d& cam_from_world,
                                  const Eigen::Vector3d& point_in_world) {
-  const Eigen::Quaterniond q = cam_from_world.rotation.normalized();
-  const std::vector<double> pose = {q.x(), q.y(), q.z(), q.w(), cam_from_world.translation.x(),
-                                    cam_from_world.translation.y(), cam_from_world.translation.z()};
+  const PoseBlock block = PoseBlock::From(cam_from_world);
+  const std::vector<double> pose(block.qt, block.qt + 7);
   const std::vector<double> point(point_in_world.data(), point_in_world.data() + 3);
   const Eigen::Vector2d pixel = Eigen::Vector2d::Zero();
   const std::unique_ptr<ceres::CostFunction> refined(MakeCost(camera.model, pixel));
   const std::unique_ptr<ceres::CostFunction> held_intrinsics(
       ForModel<HeldIntrinsicsCost>(camera.model, camera.params, pixel));
   const std::unique_ptr<ceres::CostFunction> held_pose(ForModel<HeldPoseCost>(
-      camera.model, camera.params, q.toRotationMatrix(), cam_from_world.translation, pixel));
+      camera.model, camera.params, cam_from_world.rotation.normalized().toRotationMatrix(),
+      cam_from_world.translation, pixel));
   return std::max({JacobianError(*refined, {pose, point, camera.params}),
                    JacobianError(*held_intrinsics, {pose, point}),
                    JacobianError(*held_pose, {point})});

@@ -62,6 +62,8 @@ class Mapper {
   std::size_t MergeAndCompleteTracks();
   void FindTrackLinks();
   void MoveElement(int from, std::size_t e, int to, bool in_point);
+  // The observation lies in front of its camera and within max_reproj_error_px of point X.
+  bool Fits(const Eigen::Vector3d& X, const TrackElement& el);
   void LocalBundleAdjust(int i);
   // `final`: the adjustments after the last registration (final_ba_function_tolerance), else
   // the ones while the model grows (growth_ba_function_tolerance).
@@ -240,12 +242,8 @@ bool Mapper::TriangulateTrack(int t, bool two_view) {
   if (obs.size() < 2) return false;
   const auto inliers_of = [&](const Eigen::Vector3d& X) {
     std::vector<std::size_t> in;
-    Track probe;
-    probe.point_in_world = X;
     for (std::size_t e : obs) {
-      const TrackElement& el = track.elements[e];
-      if (!InFront(Image(el.image).cam_from_world, X)) continue;
-      if (ReprojectionErrorPx(rec_, probe, el) <= options_.max_reproj_error_px) in.push_back(e);
+      if (Fits(X, track.elements[e])) in.push_back(e);
     }
     return in;
   };
@@ -305,9 +303,7 @@ void Mapper::ContinueTracks(int i) {
     if (t < 0 || !TrackAt(t).triangulated) continue;
     Track& track = TrackAt(t);
     for (std::size_t e = 0; e < track.elements.size(); ++e) {
-      if (track.elements[e].image != i) continue;
-      if (InFront(image.cam_from_world, track.point_in_world) &&
-          ReprojectionErrorPx(rec_, track, track.elements[e]) <= options_.max_reproj_error_px) {
+      if (track.elements[e].image == i && Fits(track.point_in_world, track.elements[e])) {
         track.in_point[e] = 1;
       }
     }
@@ -448,13 +444,16 @@ void Mapper::MoveElement(int from, std::size_t e, int to, bool in_point) {
   source.in_point.erase(source.in_point.begin() + static_cast<std::ptrdiff_t>(e));
 }
 
+bool Mapper::Fits(const Eigen::Vector3d& X, const TrackElement& el) {
+  Track probe;
+  probe.point_in_world = X;
+  return InFront(Image(el.image).cam_from_world, X) &&
+         ReprojectionErrorPx(rec_, probe, el) <= options_.max_reproj_error_px;
+}
+
 std::size_t Mapper::MergeAndCompleteTracks() {
-  const double max_error = options_.max_reproj_error_px;
   const auto fits = [&](const Eigen::Vector3d& X, const TrackElement& el) {
-    Track probe;
-    probe.point_in_world = X;
-    return Image(el.image).registered && InFront(Image(el.image).cam_from_world, X) &&
-           ReprojectionErrorPx(rec_, probe, el) <= max_error;
+    return Image(el.image).registered && Fits(X, el);
   };
   std::size_t changed = 0;
   for (const auto& [a, b] : links_) {
@@ -483,13 +482,12 @@ std::size_t Mapper::MergeAndCompleteTracks() {
       // Every observation that fits the merged point is in it.
       for (std::size_t e = 0; e < A.elements.size(); ++e) A.in_point[e] = fits(X, A.elements[e]);
       B.triangulated = false;
-      B.in_point.clear();
     } else {
       // Completion: B's observations that fit A's point move to A.
       for (std::size_t e = B.elements.size(); e-- > 0;) {
         if (!fits(A.point_in_world, B.elements[e])) continue;
         MoveElement(tb, e, ta, true);
-          ++changed;
+        ++changed;
       }
     }
   }
@@ -504,9 +502,7 @@ std::size_t Mapper::Retriangulate() {
       // Re-admit observations that fit the adjusted point.
       for (std::size_t e = 0; e < track.elements.size(); ++e) {
         const TrackElement& el = track.elements[e];
-        if (track.in_point[e] || !Image(el.image).registered) continue;
-        if (InFront(Image(el.image).cam_from_world, track.point_in_world) &&
-            ReprojectionErrorPx(rec_, track, el) <= options_.max_reproj_error_px) {
+        if (!track.in_point[e] && Image(el.image).registered && Fits(track.point_in_world, el)) {
           track.in_point[e] = 1;
         }
       }
