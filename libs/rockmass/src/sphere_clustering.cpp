@@ -109,10 +109,13 @@ Eigen::Vector3d KernelMean(const Members& m, const std::vector<int>& label, int 
 // `synth face` pulled the 80/340 set 0.8 deg towards the fracture and swelled its share from
 // 6.7 to 7.9 % (patches) or 9.0 % (triangles). Here the spread is the weighted median angle
 // times the RMS/median ratio of a Gaussian cap, and the mean is the mode of the members under a
-// kernel of kKernelSpreads per-axis spreads, started from the axial mean.
-Eigen::Vector3d RobustCentre(const Members& m, const std::vector<int>& label, int c, double* spread) {
+// kernel of kKernelSpreads per-axis spreads, started from the axial mean. `weight` (when given)
+// receives the cluster's total weight.
+Eigen::Vector3d RobustCentre(const Members& m, const std::vector<int>& label, int c, double* spread,
+                             double* weight) {
   double w = 0;
   const Eigen::Vector3d start = AxialMean(m, label, c, &w);
+  if (weight) *weight = w;
   const double sigma = std::max(kRmsPerMedian * MedianAngle(m, label, c, start), kMinSpreadDeg * kDeg) /
                        std::sqrt(2.0);  // per axis
   const Eigen::Vector3d mean = KernelMean(m, label, c, start, kKernelSpreads * sigma);
@@ -493,7 +496,7 @@ Eigen::Vector3d RobustMeanAxis(const std::vector<Eigen::Vector3d>& axes, const s
   if (axes.size() != weights.size()) throw Error("RobustMeanAxis: axes and weights differ in size");
   const Members m = UsableAxes(axes, weights);
   if (m.axes.empty()) return Eigen::Vector3d::UnitZ();
-  return RobustCentre(m, std::vector<int>(m.axes.size(), 0), 0, nullptr);
+  return RobustCentre(m, std::vector<int>(m.axes.size(), 0), 0, nullptr, nullptr);
 }
 
 SphereClustering ClusterAxes(const std::vector<Eigen::Vector3d>& axes,
@@ -548,8 +551,7 @@ SphereClustering ClusterAxes(const std::vector<Eigen::Vector3d>& axes,
       std::vector<double> score_offset(means.size()), kappa(means.size());
       for (std::size_t c = 0; c < means.size(); ++c) {
         double w = 0, spread = 0;
-        AxialMean(m, label, static_cast<int>(c), &w);
-        means[c] = RobustCentre(m, label, static_cast<int>(c), &spread);
+        means[c] = RobustCentre(m, label, static_cast<int>(c), &spread, &w);
         const double rms = std::max(spread, kMinSpreadDeg * kDeg);
         kappa[c] = 1.0 / (rms * rms);
         score_offset[c] = std::log(std::max(w, 1e-300) / total) + std::log(kappa[c]);
@@ -572,10 +574,9 @@ SphereClustering ClusterAxes(const std::vector<Eigen::Vector3d>& axes,
   }
   for (std::size_t c = 0; c < means.size(); ++c) {
     SphereCluster sc;
-    sc.mean_axis = AxialMean(m, label, static_cast<int>(c), &sc.weight);
-    if (options.method != ClusterMethod::kKMeans) {
-      sc.mean_axis = RobustCentre(m, label, static_cast<int>(c), nullptr);
-    }
+    sc.mean_axis = options.method == ClusterMethod::kKMeans
+                       ? AxialMean(m, label, static_cast<int>(c), &sc.weight)
+                       : RobustCentre(m, label, static_cast<int>(c), nullptr, &sc.weight);
     Eigen::Vector3d resultant = Eigen::Vector3d::Zero();
     for (std::size_t i = 0; i < m.axes.size(); ++i) {
       if (label[i] != static_cast<int>(c)) continue;
