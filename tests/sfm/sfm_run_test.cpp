@@ -5,6 +5,7 @@
 
 #include <Eigen/Geometry>
 #include <nlohmann/json.hpp>
+#include <map>
 #include <set>
 #include <string>
 
@@ -190,6 +191,67 @@ TEST(RunSfm, TracksSplitByASecondDetectionAreMergedAgain) {
               doubled.track_stats.num_conflicting_matches, doubled.mapper.num_merged_observations,
               doubled.reconstruction.NumPoints(), clean.reconstruction.NumPoints(), doubled_images,
               clean_images);
+}
+
+// Observations of a model's points against the scene's truth: an observation is right when its
+// keypoint sees the true point that most of its point's observations see.
+struct ObservationTally {
+  std::size_t points = 0, right = 0, wrong = 0;
+  double RightPerPoint() const { return points ? static_cast<double>(right) / static_cast<double>(points) : 0.0; }
+};
+
+ObservationTally TallyObservations(const tk::testing::SyntheticScene& truth, const tk::sfm::Reconstruction& rec) {
+  ObservationTally tally;
+  for (const auto& track : rec.tracks) {
+    if (!track.triangulated) continue;
+    std::map<int, std::size_t> votes;
+    std::size_t n = 0;
+    for (std::size_t e = 0; e < track.elements.size(); ++e) {
+      if (!track.in_point[e]) continue;
+      const auto& el = track.elements[e];
+      const auto& name = rec.images[static_cast<std::size_t>(el.image)].name;
+      const std::size_t t = static_cast<std::size_t>(
+          std::find(truth.names.begin(), truth.names.end(), name) - truth.names.begin());
+      const int p = truth.point_of_keypoint[t][static_cast<std::size_t>(el.keypoint)];
+      if (p >= 0) ++votes[p];
+      ++n;
+    }
+    std::size_t best = 0;
+    for (const auto& [p, v] : votes) best = std::max(best, v);
+    ++tally.points;
+    tally.right += best;
+    tally.wrong += n - best;
+  }
+  return tally;
+}
+
+// A point triangulated from its first few views can be wrong (a wrong match among two or three
+// views fits some point) while the views registered later agree on another: retriangulation
+// makes it anew from the larger consensus. On a capture whose verified matches hold 10 % wrong
+// ones, the model's points then hold more right observations and no more wrong ones.
+TEST(RunSfm, PointsAreMadeAnewFromALargerConsensusOfTheirViews) {
+  tk::testing::TempDir dir;
+  tk::testing::SyntheticSceneOptions scene_options;
+  scene_options.wrong_match_ratio = 0.1;
+  const auto truth = tk::testing::WriteSyntheticScene(scene_options, dir / "db.db");
+  auto options = Options(dir / "db.db");
+  const auto with = tk::sfm::RunSfm(options, tk::core::NullProgress());
+  options.mapper.retriangulate_points = false;
+  const auto without = tk::sfm::RunSfm(options, tk::core::NullProgress());
+  const auto a = TallyObservations(truth, with.reconstruction);
+  const auto b = TallyObservations(truth, without.reconstruction);
+  std::printf("made anew: %zu points; right observations per point %.4f / %.4f, wrong %zu / %zu, "
+              "points %zu / %zu (with / without)\n",
+              with.mapper.num_points_retriangulated_whole, a.RightPerPoint(), b.RightPerPoint(),
+              a.wrong, b.wrong, a.points, b.points);
+  EXPECT_GT(with.mapper.num_points_retriangulated_whole, 0u);
+  EXPECT_EQ(without.mapper.num_points_retriangulated_whole, 0u);
+  EXPECT_GT(a.RightPerPoint(), b.RightPerPoint());
+  EXPECT_LE(a.wrong, b.wrong);
+  const auto ea = Compare(truth, with), eb = Compare(truth, without);
+  std::printf("centres within %.6f / %.6f of the extent\n", ea.max_center_error / truth.extent_m,
+              eb.max_center_error / truth.extent_m);
+  EXPECT_LT(ea.max_center_error / truth.extent_m, kMaxCenterErrorOfExtent);
 }
 
 TEST(RunSfm, SixtyImageCaptureWithControlPoints) {

@@ -96,12 +96,15 @@ SyntheticScene WriteSyntheticScene(const SyntheticSceneOptions& o,
       if (items[k].second >= 0) keypoint_of[i][static_cast<std::size_t>(items[k].second)] = static_cast<int>(k);
     }
     num_keypoints[i] = keypoints.size();
+    std::vector<int>& point_of = scene.point_of_keypoint.emplace_back(keypoints.size(), -1);
+    for (std::size_t k = 0; k < items.size(); ++k) point_of[k] = items[k].second;
     for (std::size_t p = 0; p < scene.points.size() && o.second_detection_ratio > 0; ++p) {
       const int k = keypoint_of[i][p];
       if (k < 0 || second_rng.Uniform(0, 1) >= o.second_detection_ratio) continue;
       const double angle = second_rng.Uniform(0, 2 * M_PI);
       const auto& first = keypoints[static_cast<std::size_t>(k)];
       second_of[i][p] = static_cast<int>(keypoints.size());
+      scene.point_of_keypoint.back().push_back(static_cast<int>(p));
       keypoints.push_back(io::ColmapKeypoint::FromScaleOrientation(
           first.x + static_cast<float>(o.second_detection_px * std::cos(angle)),
           first.y + static_cast<float>(o.second_detection_px * std::sin(angle)), 2.0f, 0.0f));

@@ -48,6 +48,8 @@ struct SyntheticScene {
   std::vector<geometry::Rigid3d> cams_from_world;
   std::vector<Eigen::Vector3d> points;
   std::map<std::string, Eigen::Vector3d> markers;  // id -> position
+  // Per image, per keypoint in the database: the index of the point it sees, or -1 (clutter).
+  std::vector<std::vector<int>> point_of_keypoint;
   double extent_m = 0.0;                            // bounding-box diagonal of points + cameras
 };
 

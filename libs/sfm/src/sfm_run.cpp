@@ -623,6 +623,7 @@ nlohmann::json SfmResultsJson(const SfmRun& run) {
                             {"intrinsics_std_seconds", m.intrinsics_std_seconds}};
   r["filtered_observations"] = m.num_filtered_observations;
   r["retriangulated_points"] = m.num_retriangulated;
+  r["points_triangulated_again"] = m.num_points_retriangulated_whole;
   r["merged_observations"] = m.num_merged_observations;
   r["two_view_points_dropped"] = m.num_two_view_points_dropped;
   json cameras = json::array();

@@ -61,6 +61,9 @@ struct MapperOptions {
   double growth_ba_function_tolerance = 1e-3;
   double final_ba_function_tolerance = 1e-6;
   int retriangulate_rounds = 2;        // final rounds of retriangulation + global BA
+  // Retriangulation also makes a triangulated point anew when a larger consensus of its
+  // track's registered views agrees on another point (COLMAP leaves such a point as it is).
+  bool retriangulate_points = true;
   BundleAdjustmentOptions ba;
   std::uint64_t seed = 1;
 
@@ -89,6 +92,8 @@ struct MapperSummary {
   double triangulation_seconds = 0.0;  // triangulation, filtering, retriangulation
   std::size_t num_filtered_observations = 0;
   std::size_t num_retriangulated = 0;
+  // Points made anew from a larger consensus of their track's views.
+  std::size_t num_points_retriangulated_whole = 0;
   // Observations that moved to another point by track merging and completion.
   std::size_t num_merged_observations = 0;
   std::size_t num_two_view_points_dropped = 0;  // the initial pair's, at the end (ignore_two_view_tracks)
