@@ -499,6 +499,10 @@ TEST_F(SfmOnPrintedTargets, GuessedFocalOfStraightViewsIsFlagged) {
   const std::string all = nlohmann::json(warnings).dump();
   EXPECT_NE(all.find("--camera"), std::string::npos) << all;
   EXPECT_NE(all.find("convergent"), std::string::npos) << all;
+  // The focal length is poorly determined, so the fuller camera is not even tried.
+  EXPECT_EQ(res["full_camera_model"]["1"].get<std::string>().rfind("not tried", 0), 0u)
+      << res["full_camera_model"];
+  EXPECT_EQ(res["cameras"][0]["model"], "SIMPLE_RADIAL");
 }
 
 // The same face shot as a user without a calibration is told to (docs/sfm.md): every image
@@ -510,9 +514,10 @@ class SfmOnConvergentPrintedTargets : public SfmOnPrintedTargets {
 
 // Focal length well determined, no warning, and the self-calibration bars met: aligned cameras
 // (centres, rotation, scale) and the tunnel-frame centres and scale bar. Measured: 32 of 47
-// true observations detected, median 0.180 px; focal -0.17 px from the true 627.9, std 0.26 px
-// (0.04 %); aligned centres 0.045 %, rotation 0.086 deg, scale -0.04 %; tunnel-frame centres
-// 0.12 %, scale bar +0.03 %.
+// true observations detected, median 0.180 px; focal +0.23 px from the true 627.9, std 0.29 px
+// (0.047 %, of the OPENCV camera that sfm keeps); aligned centres 0.048 %, rotation 0.036 deg,
+// scale -0.06 %; tunnel-frame centres 0.056 %, scale bar +0.01 % (with the SIMPLE_RADIAL guess
+// alone: focal -0.17 px, aligned 0.045 % / 0.086 deg, tunnel-frame centres 0.12 %).
 TEST_F(SfmOnConvergentPrintedTargets, IntrinsicsRefinedFromAGuess) {
   std::vector<std::string> warnings;
   const auto res = RunDetected("guess.db", "guessed", {"--refine-intrinsics", "1"}, &warnings);
@@ -534,17 +539,20 @@ TEST_F(SfmOnConvergentPrintedTargets, IntrinsicsRefinedFromAGuess) {
               t.max_rotation_deg);
 }
 
-// Every bar, the tunnel-frame rotation included: misses that one, so disabled (run it with
-// --gtest_also_run_disabled_tests). Measured 0.251 deg (bar 0.2); 0.20-0.32 deg on the other
-// convergent captures tried (8-20 deg, 4-6 targets of 0.05-0.08 m). Not the focal length: the
-// guess holds the principal point at the image centre, 1.9 px from the true one, which turns
-// every camera by ~0.17 deg (it was 0.167 deg on the straight views too, where it fits the
-// whole block). Refining the principal point as well did not help (0.32 deg against 0.24 on
-// the 15 deg capture with the default targets).
-TEST_F(SfmOnConvergentPrintedTargets, DISABLED_EveryBarIntrinsicsRefinedFromAGuess) {
+// Every bar, the tunnel-frame rotation included. The guess holds the principal point at the
+// image centre, 1.9 px from the true one, which turns every camera by ~0.17 deg: with the guessed
+// SIMPLE_RADIAL camera alone the tunnel-frame rotation was 0.251 deg (bar 0.2), 0.216 with its
+// principal point refined, 0.213 as OPENCV with the principal point held. sfm then tries the
+// camera as OPENCV with the principal point refined, and keeps it since its focal length is
+// well determined here. Measured: kept, focal 628.10 px (true 627.87), principal point
+// (401.45, 264.70) +-0.6 px (true 401.68, 265.59), tunnel-frame rotation 0.079 deg, centres
+// 0.056 %, aligned rotation 0.036 deg.
+TEST_F(SfmOnConvergentPrintedTargets, EveryBarIntrinsicsRefinedFromAGuess) {
   const auto res = RunDetected("guess.db", "guessed_all", {"--refine-intrinsics", "1"});
   ASSERT_FALSE(res.is_null());
   CheckRun("guessed_all", res);
+  EXPECT_EQ(res["full_camera_model"]["1"], "kept");
+  EXPECT_EQ(res["cameras"][0]["model"], "OPENCV");
 }
 
 TEST_F(SfmOnPrintedTargets, UndetectedMarkerIsNamed) {

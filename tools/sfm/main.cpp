@@ -86,6 +86,13 @@ int main(int argc, char** argv) {
     cli.add_option("--refine-intrinsics", options.refine_intrinsics,
                    "Refine focal length and distortion in global bundle adjustment")
         ->capture_default_str();
+    cli.add_option("--full-camera", options.try_full_camera_model,
+                   "With intrinsics refined (--refine-intrinsics, or a database without a focal "
+                   "length): after the last adjustment also try a SIMPLE_RADIAL / RADIAL camera as "
+                   "OPENCV (principal point, fx, fy, k1, k2, p1, p2 refined), kept when its focal "
+                   "length is determined within 0.2 % (convergent views); the report's "
+                   "full_camera_model says what happened")
+        ->capture_default_str();
     cli.add_option("--detections", detections, "Marker detections CSV: image,id,x,y [px, COLMAP]");
     cli.add_option("--detect-markers", detect_markers,
                    "Detect printed ArUco markers of this dictionary (e.g. DICT_4X4_50) in the "

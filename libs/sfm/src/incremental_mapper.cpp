@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
+#include <limits>
 #include <map>
 #include <numeric>
 #include <set>
@@ -79,6 +81,11 @@ class Mapper {
   // the ones while the model grows (growth_ba_function_tolerance).
   // `last`: the final adjustment, which also estimates the intrinsics' standard deviations.
   void GlobalBundleAdjust(bool final = false, bool last = false);
+  // MapperOptions::try_full_camera_model, after the last adjustment (which estimated the
+  // intrinsics' standard deviations).
+  void TryFullCameraModel();
+  double FocalStdRelative(std::uint32_t camera_id) const;  // infinity when not estimated
+  static std::string FocalStdText(double relative);
   double MaxTriangulationAngleDeg(const Track& track);
   std::set<int> TracksOf(const std::vector<int>& images);
 
@@ -89,6 +96,7 @@ class Mapper {
   int init1_ = -1, init2_ = -1;
   std::uint64_t ransac_calls_ = 0;
   std::vector<std::pair<TrackElement, TrackElement>> links_;  // the refused matches' keypoints
+  bool refine_principal_point_ = false;  // TryFullCameraModel's adjustments
 };
 
 bool Mapper::TryInitialPair(const ImagePair& pair, std::uint64_t seed_offset,
@@ -603,6 +611,7 @@ void Mapper::GlobalBundleAdjust(bool final, bool last) {
   ba.function_tolerance =
       final ? options_.final_ba_function_tolerance : options_.growth_ba_function_tolerance;
   ba.estimate_intrinsics_std = last;
+  if (refine_principal_point_) ba.refine_principal_point = true;
   const auto result = BundleAdjust(config, ba, &rec_);
   if (last) {
     summary_.intrinsics_std = result.intrinsics_std;
@@ -612,6 +621,66 @@ void Mapper::GlobalBundleAdjust(bool final, bool last) {
   summary_.global_ba_iterations += result.iterations;
   summary_.global_ba_seconds += result.seconds;
   if (!result.usable) summary_.warnings.push_back("global bundle adjustment: " + result.message);
+}
+
+void Mapper::TryFullCameraModel() {
+  using geometry::CameraModel;
+  const Reconstruction before = rec_;
+  const MapperSummary summary_before = summary_;
+  std::vector<std::uint32_t> tried;
+  std::map<std::uint32_t, std::string> verdict;
+  for (auto& [id, camera] : rec_.cameras) {
+    if (camera.model != CameraModel::kSimpleRadial && camera.model != CameraModel::kRadial) continue;
+    // Adding parameters never shrinks the (linearised) standard deviation of those already
+    // there: a focal length the simpler camera leaves poorly determined stays so.
+    const double simple = FocalStdRelative(id);
+    if (!(simple <= options_.full_camera_max_focal_std)) {
+      verdict[id] = "not tried: " + FocalStdText(simple) + " already";
+      continue;
+    }
+    const std::vector<double> p = camera.params;  // f, cx, cy, k1 [, k2]
+    geometry::Camera full = geometry::Camera::Create(CameraModel::kOpenCV, p[0], camera.width, camera.height);
+    full.params = {p[0], p[0], p[1], p[2], p[3], camera.model == CameraModel::kRadial ? p[4] : 0.0, 0.0, 0.0};
+    camera = full;
+    tried.push_back(id);
+  }
+  if (tried.empty()) {
+    summary_.full_camera_model = verdict;
+    return;
+  }
+  rec_.ComputeNormalized();
+  refine_principal_point_ = true;
+  GlobalBundleAdjust(true);
+  FilterAll();
+  GlobalBundleAdjust(true, true);
+  refine_principal_point_ = false;
+  bool keep = true;
+  for (std::uint32_t id : tried) {
+    const double relative = FocalStdRelative(id);
+    const bool fine = relative <= options_.full_camera_max_focal_std;
+    verdict[id] = fine ? "kept" : "not kept: " + FocalStdText(relative);
+    keep = keep && fine;
+  }
+  if (!keep) {
+    rec_ = before;
+    summary_ = summary_before;
+    for (std::uint32_t id : tried) {
+      if (verdict[id] == "kept") verdict[id] = "not kept: another camera was refused";
+    }
+  }
+  summary_.full_camera_model = verdict;
+}
+
+double Mapper::FocalStdRelative(std::uint32_t camera_id) const {
+  const auto it = summary_.intrinsics_std.find(camera_id);
+  if (it == summary_.intrinsics_std.end() || it->second.empty()) return std::numeric_limits<double>::infinity();
+  return it->second[0] / rec_.cameras.at(camera_id).params[0];
+}
+
+std::string Mapper::FocalStdText(double relative) {
+  char text[64];
+  std::snprintf(text, sizeof text, "focal length +-%.3f %%", 100 * relative);
+  return text;
 }
 
 MapperSummary Mapper::Run() {
@@ -665,6 +734,7 @@ MapperSummary Mapper::Run() {
     summary_.triangulation_seconds += Seconds(start);
   }
   GlobalBundleAdjust(true, true);
+  if (options_.try_full_camera_model && options_.ba.refine_focal_length) TryFullCameraModel();
   for (Track& track : rec_.tracks) {
     if (!track.triangulated) continue;
     double sum = 0.0;

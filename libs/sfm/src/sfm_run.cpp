@@ -479,6 +479,7 @@ SfmRun RunSfm(const SfmOptions& options, core::Progress& progress) {
     // and 9 mm with the distortion refined.
     mapper.ba.refine_focal_length = true;
     mapper.ba.refine_distortion = true;
+    mapper.try_full_camera_model = options.try_full_camera_model;
     if (!options.refine_intrinsics) {
       run.warnings.push_back(
           "the database's focal lengths are guesses (prior_focal_length = 0): focal length and "
@@ -626,6 +627,11 @@ nlohmann::json SfmResultsJson(const SfmRun& run) {
   r["points_triangulated_again"] = m.num_points_retriangulated_whole;
   r["merged_observations"] = m.num_merged_observations;
   r["two_view_points_dropped"] = m.num_two_view_points_dropped;
+  if (!m.full_camera_model.empty()) {
+    json verdicts = json::object();
+    for (const auto& [id, v] : m.full_camera_model) verdicts[std::to_string(id)] = v;
+    r["full_camera_model"] = verdicts;
+  }
   json cameras = json::array();
   for (const auto& [id, c] : rec.cameras) {
     cameras.push_back({{"camera_id", id}, {"model", geometry::CameraModelName(c.model)},

@@ -64,6 +64,13 @@ struct MapperOptions {
   // Retriangulation also makes a triangulated point anew when a larger consensus of its
   // track's registered views agrees on another point (COLMAP leaves such a point as it is).
   bool retriangulate_points = true;
+  // After the last adjustment, a SIMPLE_RADIAL or RADIAL camera whose intrinsics are refined is
+  // tried as OPENCV (fx, fy, the principal point, k1, k2, p1, p2, all refined) and kept when its
+  // focal length's relative standard deviation stays within full_camera_max_focal_std: a guessed
+  // camera holds the principal point at the image centre, which turns every camera by the
+  // angle the offset subtends, and only views that determine the focal length determine it too.
+  bool try_full_camera_model = false;
+  double full_camera_max_focal_std = 0.002;
   BundleAdjustmentOptions ba;
   std::uint64_t seed = 1;
 
@@ -100,6 +107,8 @@ struct MapperSummary {
   // When intrinsics are refined: after the last global adjustment, camera id -> the standard
   // deviation of each intrinsic (BundleAdjustmentSummary::intrinsics_std).
   std::map<std::uint32_t, std::vector<double>> intrinsics_std;
+  // try_full_camera_model: "kept", or why not ("focal length +-x %"), per camera tried.
+  std::map<std::uint32_t, std::string> full_camera_model;
   double intrinsics_std_seconds = 0.0;
   std::vector<std::string> warnings;
 };

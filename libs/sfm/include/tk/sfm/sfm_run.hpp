@@ -51,6 +51,8 @@ struct SfmOptions {
   std::filesystem::path control_points_csv;
   std::vector<ScaleBar> scale_bars;
   bool refine_intrinsics = false;         // focal length and distortion in global BA
+  // With intrinsics refined: also try the camera as OPENCV at the end (MapperOptions::try_full_camera_model).
+  bool try_full_camera_model = true;
   bool split_models = true;               // build further models from unregistered images
   MapperOptions mapper;
 
