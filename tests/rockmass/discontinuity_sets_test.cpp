@@ -5,6 +5,8 @@
 #include <Eigen/Geometry>
 #include <cmath>
 
+#include "test_meshes.hpp"
+#include "tk/core/random.hpp"
 #include "tk/rockmass/planar_patches.hpp"
 
 namespace tk::rockmass {
@@ -115,6 +117,41 @@ TEST(PlanarPatches, RimRingsTakeTiltedElementsOnThePlane) {
     EXPECT_EQ(p.face_patch[8], rings >= 2 ? 0 : -1);
     EXPECT_EQ(p.face_patch[9], -1);
     EXPECT_TRUE(p.patches[0].normal.isApprox(Eigen::Vector3d::UnitZ()));  // the grown part's
+  }
+}
+
+// The relief of a patch (the departure from its plane that neighbouring vertices share): 2 mm of
+// independent vertex noise on a plane leaves it near 0, while a bowl keeps its RMS departure from
+// the plane, with the noise or without.
+TEST(PlanarPatches, ReliefIgnoresNoiseButNotCurvature) {
+  constexpr double kHalf = 0.2, kNoise = 0.002, kBowl = 0.1;  // z = kBowl r^2 [m]
+  // The bowl's RMS departure from its mean plane over the square: kBowl a^2 sqrt(8/45).
+  const double bowl_rms = kBowl * kHalf * kHalf * std::sqrt(8.0 / 45.0);
+  PlanarPatchOptions o;
+  // One patch over everything: a narrower angle keeps the faces whose vertices' noise agrees, which
+  // correlates what is left (2 mm of noise on 1 cm triangles at 30 deg: a relief of 0.97 mm).
+  o.max_angle_deg = 60;
+  o.max_distance_m = 0.05;
+  for (const bool bowl : {false, true}) {
+    for (const bool noisy : {false, true}) {
+      io::TriangleMesh mesh = testing::PlaneGrid(2 * kHalf, 20);
+      core::Rng rng(3);
+      for (auto& v : mesh.vertices.positions) {
+        v -= Eigen::Vector3d(kHalf, kHalf, 0);
+        if (bowl) v.z() += kBowl * v.head<2>().squaredNorm();
+        if (noisy) v.z() += kNoise * rng.Normal();
+      }
+      const PlanarPatches p = GrowPlanarPatches(mesh, ComputeMeshMeasures(mesh), o);
+      ASSERT_EQ(p.patches.size(), 1u);
+      const double relief = p.patches[0].relief_m;
+      SCOPED_TRACE(std::string(bowl ? "bowl" : "plane") + (noisy ? ", noisy" : "") + ": relief " +
+                   std::to_string(relief));
+      if (bowl) {
+        EXPECT_NEAR(relief, bowl_rms, 0.1 * bowl_rms);
+      } else {
+        EXPECT_LT(relief, 0.1 * kNoise);
+      }
+    }
   }
 }
 

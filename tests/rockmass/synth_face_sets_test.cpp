@@ -207,11 +207,11 @@ TEST(SynthFaceSets, ExactMeshPatchesOfAFaceOfAnotherSeed) {
   ExpectTrueSetsFound(s.face, s.scene.sets, PlaneElements::kPatches, 5.0);
 }
 
-// Disabled, the share bar is not met: on the noisy resampled mesh the 80/340 set takes fracture
-// patches as heavy as its own, 13.5 % against the true 7.2 % (80.95/342.54, 2.7 deg off, within
-// its 3 deg), before and after the robust set centre; orientation alone cannot part them
-// (docs/structplanes.md). The other three sets meet every bar.
-TEST(SynthFaceSets, DISABLED_NoisyMeshPatchesOfAFaceOfAnotherSeed) {
+// The share bar is met since a patch's say in its set's centre falls with its relief
+// (discontinuity_sets.cpp SmoothWeight): measured 20.0 / 6.4 / 7.0 % (truth 20.3 / 7.0 / 7.2 %),
+// 80/340 at 79.71/339.86. Before, the 80/340 set took fracture patches 7-9 deg from it (83-85/347,
+// reliefs of 2.6-5.1 mm against 1.2 mm at most for the joint patches), 13.5 % at 80.95/342.54.
+TEST(SynthFaceSets, NoisyMeshPatchesOfAFaceOfAnotherSeed) {
   const auto& s = SecondSeedScene();
   ExpectTrueSetsFound(NoisyResampled(s.face, kResampleCellM), s.scene.sets, PlaneElements::kPatches, 15.0);
 }
@@ -722,6 +722,38 @@ TEST(SynthFaceSets, ScannedCloudOfAnotherFaceMatchesTheTruthAndTheMeshPath) {
                  std::to_string(t.spec.dip_direction_deg) + "; cloud" + Describe(r) + "; mesh" +
                  Describe(mesh));
     ExpectCloudMatchesTruthAndMesh(r, mesh, t, true);
+  }
+}
+
+// Scans of the face of another seed (SecondSeedScene), which no default was chosen on: every
+// true set within 3 deg of the truth and 1 deg of the mesh path's, its share within 2 points of
+// the truth and 1 point of the mesh path, on all six scans; the fresh fracture is the largest set
+// and flagged parallel to the face. Before the relief weighting 80/340 took 16-19 % of such
+// scans, 4-5.4 deg off (docs/structplanes.md "Patches that are not planes").
+TEST(SynthFaceSets, ScannedCloudsOfAFaceOfAnotherSeedMatchTheTruthAndTheMeshPath) {
+  const auto& s = SecondSeedScene();
+  StructPlaneOptions options;
+  core::Rng rng(1);
+  auto frame = geometry::ModelFrame();
+  frame.georeferenced = true;
+  const auto mesh = AnalyseDiscontinuities(s.face, ComputeMeshMeasures(s.face), frame, options, nullptr, rng);
+  for (const std::uint64_t seed : {1, 2, 3, 5, 7, 11}) {
+    double sampled_area = 0;
+    CloudElements elements;
+    const auto r = AnalyseCloud(ScannedCloud(s.face, seed, &sampled_area), &elements);
+    for (const auto& t : s.scene.sets) {
+      SCOPED_TRACE("scan seed " + std::to_string(seed) + ", true set " + std::to_string(t.spec.dip_deg) + "/" +
+                   std::to_string(t.spec.dip_direction_deg) + "; cloud" + Describe(r) + "; mesh" + Describe(mesh));
+      ExpectCloudMatchesTruthAndMesh(r, mesh, t, true);
+      double angle = 0;
+      int pieces = 0;
+      const auto* best = Nearest(r, t.normal, &angle, &pieces);
+      ASSERT_NE(best, nullptr);
+      EXPECT_EQ(pieces, 1);
+      EXPECT_FALSE(best->face_parallel);
+    }
+    ASSERT_FALSE(r.sets.empty());
+    EXPECT_TRUE(r.sets[0].face_parallel) << "scan seed " << seed << Describe(r);
   }
 }
 

@@ -157,7 +157,8 @@ int main(int argc, char** argv) {
                    "patches: a face joins when its normal is this close to the patch's [deg]")
         ->capture_default_str();
     cli.add_option("--patch-distance", options.patches.max_distance_m,
-                   "patches: ... and its centroid this close to the patch plane [m]")
+                   "patches: ... and its centroid this close to the patch plane [m]; a patch whose "
+                   "relief exceeds 0.2 x this has less say in its set's mean and spread")
         ->capture_default_str();
     cli.add_option("--min-patch-area", options.patches.min_area_m2,
                    "patches: smaller patches are noise [m^2]")

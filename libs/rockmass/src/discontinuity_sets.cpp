@@ -9,7 +9,18 @@
 
 namespace tk::rockmass {
 
+// The relief (planar_patches.hpp) of a smooth patch, in patch distances.
+constexpr double kSmoothRelief = 0.2;
+
 namespace {
+
+// The say of a patch in where its set is taken to lie and how wide it is while the patches are
+// labelled (sphere_clustering.hpp ClusterAxes centre_weights): 1 up to a relief of
+// kSmoothRelief x the patch distance, then falling as 1 / relief^2.
+double SmoothWeight(double relief_m, const PlanarPatchOptions& o) {
+  const double smooth_m = kSmoothRelief * o.max_distance_m;
+  return relief_m <= smooth_m ? 1.0 : (smooth_m / relief_m) * (smooth_m / relief_m);
+}
 
 // The analysis on elements (faces of a mesh or points of a cloud: the face_* fields of
 // `measures`); `grow` gives the planar patches.
@@ -45,6 +56,7 @@ StructPlanesResult AnalyseElements(std::size_t nf, const MeshMeasures& measures,
   std::vector<double> weights;
   std::vector<std::size_t> element_patch_count;
   std::vector<double> grown_weights;  // patches: area without the rims (planar_patches.hpp)
+  std::vector<double> centre_weights;  // patches: area x SmoothWeight
   if (options.elements == PlaneElements::kPatches) {
     const PlanarPatches patches = grow();
     face_element = patches.face_patch;
@@ -54,6 +66,7 @@ StructPlanesResult AnalyseElements(std::size_t nf, const MeshMeasures& measures,
       poles.push_back(frame.enu_from_model * n);
       weights.push_back(p.area_m2);
       grown_weights.push_back(p.grown_area_m2);
+      centre_weights.push_back(p.area_m2 * SmoothWeight(p.relief_m, options.patches));
     }
     r.patches = patches.patches.size();
     r.small_patch_area_share = patches.small_patch_area_m2 / measures.total_area;
@@ -62,7 +75,8 @@ StructPlanesResult AnalyseElements(std::size_t nf, const MeshMeasures& measures,
     poles = face_poles;
     weights = measures.face_areas;
   }
-  const SphereClustering clustering = ClusterAxes(poles, weights, options.clustering, rng);
+  const SphereClustering clustering = ClusterAxes(poles, weights, options.clustering, rng,
+                                                  centre_weights.empty() ? nullptr : &centre_weights);
   r.face_set.assign(nf, -1);
   for (std::size_t f = 0; f < nf; ++f) {
     if (face_element[f] >= 0) r.face_set[f] = clustering.label[face_element[f]];

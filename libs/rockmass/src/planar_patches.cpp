@@ -1,5 +1,6 @@
 #include "tk/rockmass/planar_patches.hpp"
 
+#include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
@@ -90,11 +91,47 @@ void AbsorbRims(const std::vector<std::vector<int>>& neighbours, const MeshMeasu
   }
 }
 
+// PlanarPatch::relief_m over the pairs (a, b) of `pairs` of positions `at`, about the least-squares
+// plane of the positions they join (the patch normal, a mean of noisy element normals, can be
+// tilted by a fraction of a degree, which would read as relief across a large patch).
+template <typename Position>
+double Relief(const std::vector<std::pair<int, int>>& pairs, const Position& at) {
+  if (pairs.empty()) return 0.0;
+  std::vector<int> nodes;
+  for (const auto& [a, b] : pairs) nodes.push_back(a), nodes.push_back(b);
+  std::sort(nodes.begin(), nodes.end());
+  nodes.erase(std::unique(nodes.begin(), nodes.end()), nodes.end());
+  Eigen::Vector3d centroid = Eigen::Vector3d::Zero();
+  for (int v : nodes) centroid += at(v);
+  centroid /= static_cast<double>(nodes.size());
+  Eigen::Matrix3d scatter = Eigen::Matrix3d::Zero();
+  for (int v : nodes) scatter += (at(v) - centroid) * (at(v) - centroid).transpose();
+  const Eigen::Vector3d normal = Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(scatter).eigenvectors().col(0);
+  double sum = 0;
+  for (const auto& [a, b] : pairs) sum += (at(a) - centroid).dot(normal) * (at(b) - centroid).dot(normal);
+  return std::sqrt(std::max(0.0, sum / static_cast<double>(pairs.size())));
+}
+
 }  // namespace
 
 PlanarPatches GrowPlanarPatches(const io::TriangleMesh& mesh, const MeshMeasures& measures,
                                 const PlanarPatchOptions& options) {
-  return GrowPlanarPatches(FaceNeighbours(mesh), measures, options, false);
+  PlanarPatches out = GrowPlanarPatches(FaceNeighbours(mesh), measures, options, false);
+  // Vertices, not face centroids: faces sharing an edge share two vertices and their noise.
+  std::vector<std::pair<int, int>> edges;
+  for (auto& patch : out.patches) {
+    edges.clear();
+    for (int f : patch.faces) {
+      for (int k = 0; k < 3; ++k) {
+        const int a = mesh.faces[f][k], b = mesh.faces[f][(k + 1) % 3];
+        edges.emplace_back(std::min(a, b), std::max(a, b));
+      }
+    }
+    std::sort(edges.begin(), edges.end());
+    edges.erase(std::unique(edges.begin(), edges.end()), edges.end());
+    patch.relief_m = Relief(edges, [&](int v) -> const Eigen::Vector3d& { return mesh.vertices.positions[v]; });
+  }
+  return out;
 }
 
 PlanarPatches GrowPlanarPatches(const std::vector<std::vector<int>>& neighbours, const MeshMeasures& measures,
@@ -151,6 +188,17 @@ PlanarPatches GrowPlanarPatches(const std::vector<std::vector<int>>& neighbours,
     out.patches.push_back(std::move(patch));
   }
   AbsorbRims(neighbours, measures, options, &out);
+  std::vector<std::pair<int, int>> pairs;
+  for (std::size_t p = 0; p < out.patches.size(); ++p) {
+    pairs.clear();
+    for (int f : out.patches[p].faces) {
+      for (int g : neighbours[f]) {
+        if (f < g && out.face_patch[g] == static_cast<int>(p)) pairs.emplace_back(f, g);
+      }
+    }
+    out.patches[p].relief_m =
+        Relief(pairs, [&](int e) -> const Eigen::Vector3d& { return measures.face_centroids[e]; });
+  }
   return out;
 }
 

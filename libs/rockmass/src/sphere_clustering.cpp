@@ -501,11 +501,24 @@ Eigen::Vector3d RobustMeanAxis(const std::vector<Eigen::Vector3d>& axes, const s
 
 SphereClustering ClusterAxes(const std::vector<Eigen::Vector3d>& axes,
                              const std::vector<double>& weights,
-                             const SphereClusterOptions& options, core::Rng& rng) {
+                             const SphereClusterOptions& options, core::Rng& rng,
+                             const std::vector<double>* centre_weights) {
   std::string why;
   if (!options.Check(&why)) throw UsageError(why);
   if (axes.size() != weights.size()) throw Error("ClusterAxes: axes and weights differ in size");
+  if (centre_weights && centre_weights->size() != axes.size()) {
+    throw Error("ClusterAxes: axes and centre weights differ in size");
+  }
   const Members m = UsableAxes(axes, weights);
+  // The members as the robust centres weigh them.
+  Members centre = m;
+  if (centre_weights) {
+    for (std::size_t i = 0; i < m.axes.size(); ++i) {
+      const double w = (*centre_weights)[m.source[i]];
+      if (!(w > 0) || !std::isfinite(w)) throw Error("ClusterAxes: centre weights must be positive");
+      centre.weights[i] = w;
+    }
+  }
   SphereClustering out;
   out.label.assign(axes.size(), -1);
   if (m.axes.empty()) return out;
@@ -551,7 +564,8 @@ SphereClustering ClusterAxes(const std::vector<Eigen::Vector3d>& axes,
       std::vector<double> score_offset(means.size()), kappa(means.size());
       for (std::size_t c = 0; c < means.size(); ++c) {
         double w = 0, spread = 0;
-        means[c] = RobustCentre(m, label, static_cast<int>(c), &spread, &w);
+        AxialMean(m, label, static_cast<int>(c), &w);
+        means[c] = RobustCentre(centre, label, static_cast<int>(c), &spread, nullptr);
         const double rms = std::max(spread, kMinSpreadDeg * kDeg);
         kappa[c] = 1.0 / (rms * rms);
         score_offset[c] = std::log(std::max(w, 1e-300) / total) + std::log(kappa[c]);

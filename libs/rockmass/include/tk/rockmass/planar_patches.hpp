@@ -34,6 +34,14 @@ struct PlanarPatch {
   Eigen::Vector3d centroid = Eigen::Vector3d::Zero();
   double area_m2 = 0;
   double grown_area_m2 = 0;  // of the grown part (area_m2 less the rims that joined)
+  // The patch's departure from its plane that neighbours share: sqrt of the mean product of the
+  // distances of the two ends of each edge inside the patch from the least-squares plane of the
+  // ends (a mesh: its vertices over the edges of its faces; other elements: their centroids over
+  // the neighbour graph), 0 when that mean is negative. Independent noise cancels out of it, a
+  // curved or rough surface does not: on `synth face` at 2-5 mm of noise the joint patches have
+  // at most 2.4 mm (95 % of their area under 1.3 mm), the fresh fracture's patches a median of
+  // 2.8-4.9 mm.
+  double relief_m = 0;
   std::vector<int> faces;
 };
 
