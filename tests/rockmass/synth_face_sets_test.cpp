@@ -209,8 +209,9 @@ TEST(SynthFaceSets, ExactMeshPatchesOfAFaceOfAnotherSeed) {
 
 // The share bar is met since a patch's say in its set's centre falls with its relief
 // (discontinuity_sets.cpp SmoothWeight): measured 20.0 / 6.4 / 7.0 % (truth 20.3 / 7.0 / 7.2 %),
-// 80/340 at 79.71/339.86. Before, the 80/340 set took fracture patches 7-9 deg from it (83-85/347,
-// reliefs of 2.6-5.1 mm against 1.2 mm at most for the joint patches), 13.5 % at 80.95/342.54.
+// 80/340 at 79.71/339.86. Before, the 80/340 set took four fracture patches 6.6-9.3 deg from it
+// (83-85/347, 6.5 % of the area, reliefs of 2.8-5.4 mm against 1.3 mm at most for the joint
+// patches), 13.5 % at 80.95/342.54.
 TEST(SynthFaceSets, NoisyMeshPatchesOfAFaceOfAnotherSeed) {
   const auto& s = SecondSeedScene();
   ExpectTrueSetsFound(NoisyResampled(s.face, kResampleCellM), s.scene.sets, PlaneElements::kPatches, 15.0);
@@ -589,13 +590,22 @@ void PrintDissection(const std::string& what, const MeshMeasures& measures, cons
     const Eigen::Vector3d p_foreign =
         AxialMeanOf(pn, pa, [&](std::size_t i) { return pset[i] == sid && !pmajor[i]; }, &w_foreign);
     int n_own = 0, n_foreign = 0;
+    // Relief range (planar_patches.hpp) of the set's own and foreign patches [mm].
+    double own_relief[2] = {1e9, 0}, foreign_relief[2] = {1e9, 0};
     for (std::size_t i = 0; i < pn.size(); ++i) {
-      if (pset[i] == sid) ++(pmajor[i] ? n_own : n_foreign);
+      if (pset[i] != sid) continue;
+      ++(pmajor[i] ? n_own : n_foreign);
+      double* range = pmajor[i] ? own_relief : foreign_relief;
+      range[0] = std::min(range[0], 1000 * patches->patches[i].relief_m);
+      range[1] = std::max(range[1], 1000 * patches->patches[i].relief_m);
     }
-    std::printf("   patches: %d mostly own (%.2f %%, mean %s, %.2f deg), %d mostly foreign (%.2f %%, mean %s, %.2f deg)\n",
+    std::printf("   patches: %d mostly own (%.2f %%, mean %s, %.2f deg, relief %.2f-%.2f mm), %d mostly foreign "
+                "(%.2f %%, mean %s, %.2f deg, relief %.2f-%.2f mm)\n",
                 n_own, 100 * w_own / total, OrientationText(p_own).c_str(),
-                p_own.norm() > 0 ? AxialAngleDeg(p_own, t.normal) : -1.0, n_foreign, 100 * w_foreign / total,
-                OrientationText(p_foreign).c_str(), p_foreign.norm() > 0 ? AxialAngleDeg(p_foreign, t.normal) : -1.0);
+                p_own.norm() > 0 ? AxialAngleDeg(p_own, t.normal) : -1.0, n_own ? own_relief[0] : 0.0, own_relief[1],
+                n_foreign, 100 * w_foreign / total, OrientationText(p_foreign).c_str(),
+                p_foreign.norm() > 0 ? AxialAngleDeg(p_foreign, t.normal) : -1.0, n_foreign ? foreign_relief[0] : 0.0,
+                foreign_relief[1]);
   }
 }
 
@@ -728,8 +738,9 @@ TEST(SynthFaceSets, ScannedCloudOfAnotherFaceMatchesTheTruthAndTheMeshPath) {
 // Scans of the face of another seed (SecondSeedScene), which no default was chosen on: every
 // true set within 3 deg of the truth and 1 deg of the mesh path's, its share within 2 points of
 // the truth and 1 point of the mesh path, on all six scans; the fresh fracture is the largest set
-// and flagged parallel to the face. Before the relief weighting 80/340 took 16-19 % of such
-// scans, 4-5.4 deg off (docs/structplanes.md "Patches that are not planes").
+// and flagged parallel to the face. Measured: 80/340 0.18-0.37 deg off, 7.5-8.0 % (truth 7.2 %);
+// before the relief weighting 14.9-19.5 %, 3.0-5.4 deg off (docs/structplanes.md "Patches that
+// are not planes"). Closest to a bar: 60/180 on scan 11, 0.99 points over the mesh path's share.
 TEST(SynthFaceSets, ScannedCloudsOfAFaceOfAnotherSeedMatchTheTruthAndTheMeshPath) {
   const auto& s = SecondSeedScene();
   StructPlaneOptions options;
