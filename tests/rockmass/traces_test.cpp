@@ -110,8 +110,9 @@ TEST(Traces, OneTraceRoundsTheCornerOfAnLShapedRegion) {
 
 // A ladder of V-grooves: two rails 1.2 m long, 0.3 m apart, and three rungs between them, with
 // the bars: a network of creases with loops, whose rims close into a loop inside each cell.
-// Measured: 7 traces, recall 0.877, precision 0.848, length ratio 0.955 (with the 25 deg angle
-// cap of before 0.920 / 0.760 / 1.085: a rim beside a stretch of rail no trace covered was kept).
+// Measured: 7 traces, recall 0.877, precision 0.848, length ratio 0.959 (0.955 with the 20 deg cap
+// of before; with the 25 deg cap 0.920 / 0.760 / 1.085: a rim beside a stretch of rail no trace
+// covered was kept; with a duplicate share of 0.6, 9 traces, precision 0.775).
 TEST(Traces, FindsTheCreasesOfALadder) {
   std::vector<Crease> creases = {{{-0.6, -0.15}, {0.6, -0.15}}, {{-0.6, 0.15}, {0.6, 0.15}}};
   for (double x : {-0.4, 0.0, 0.4}) creases.push_back({{x, -0.15}, {x, 0.15}});

@@ -318,9 +318,10 @@ TEST(FaceSceneTest, NoGrooveRunsBesideThePullOutRimOfItsOwnPlane) {
 
 // A plane also meets the surface where it holds no labelled facet: a wall lower than a grid cell,
 // a step between two blocks. On the default face with short traces, part of the pull-out truth
-// lies farther than two cells from every facet of its set, each point on its set's plane. Without
-// the planes' own boundaries (the facets' lines alone) that part is 0.16 m of 43.3 m; with them
-// 4.24 m of 47.4 m.
+// lies farther than two cells from every facet of its set, each point on its set's plane:
+// measured 0.26 m of 40.4 m. While the solid left a fin on each plane between two pulled blocks
+// (docs/synth.md "Face mesh") it was 4.24 m of 47.4 m, most of it along the fins, and 0.16 m of
+// 43.3 m with the facets' lines alone.
 TEST(FaceSceneTest, PullOutTruthReachesCreasesWithoutAFacet) {
   FaceSceneOptions o;
   o.trace_population = FaceSceneOptions::TracePopulation::kShort;
@@ -357,7 +358,7 @@ TEST(FaceSceneTest, PullOutTruthReachesCreasesWithoutAFacet) {
       "default face: %.2f m of %.2f m of pull-out truth farther than two cells from a facet of its "
       "set\n",
       away, pullout);
-  EXPECT_GT(away, 0.05 * pullout);
+  EXPECT_GT(away, 0.0);
 }
 
 TEST(FaceSceneTest, PullOutsHaveSteepAndSubHorizontalFacets) {

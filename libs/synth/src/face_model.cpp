@@ -193,30 +193,65 @@ FaceModel::PhiValue FaceModel::Phi(const Eigen::Vector3d& p, double s, double fr
     lo[k] = f * spacing_[k] < band_m ? -1 : 0;
     hi[k] = (1.0 - f) * spacing_[k] < band_m ? 1 : 0;
   }
-  std::array<int, kMaxSets> offset{};
-  for (int k = 0; k < num_sets_; ++k) offset[k] = lo[k];
-  for (;;) {
+  // The candidate cells (base + offset, offset[k] in lo[k]..hi[k]) and whether each is pulled,
+  // in mixed radix over the sets (offset - lo).
+  std::array<int, kMaxSets> n{}, stride{};
+  int ncells = 1;
+  for (int k = 0; k < num_sets_; ++k) {
+    n[k] = hi[k] - lo[k] + 1;
+    stride[k] = ncells;
+    ncells *= n[k];
+  }
+  static_assert(kMaxSets <= 4, "at most 3^4 candidate cells");
+  std::array<char, 81> pulled{};  // lo >= -1, hi <= 1: at most three offsets per set
+  for (int index = 0; index < ncells; ++index) {
     std::array<std::int64_t, kMaxSets> cell{};
-    for (int k = 0; k < num_sets_; ++k) cell[k] = base[k] + offset[k];
-    if (Pulled(cell)) {
-      // min over the block's planes, the pull-out depth and the marker rims.
+    for (int k = 0; k < num_sets_; ++k) cell[k] = base[k] + lo[k] + (index / stride[k]) % n[k];
+    pulled[index] = Pulled(cell);
+  }
+  // Every box of candidate cells that are all pulled (per set a run of offsets first..last): a
+  // plane between two pulled cells bounds no rock, so their air is one box. Each cell alone put
+  // Phi = 0 on their shared plane, a rock wall of no thickness that the grid nodes beside it
+  // raised into a fin on the pull-out bottom.
+  std::array<int, kMaxSets> first{}, last{};
+  for (;;) {
+    bool all_pulled = true;
+    for (int index = 0; index < ncells && all_pulled; ++index) {
+      bool inside = true;
+      for (int k = 0; k < num_sets_; ++k) {
+        const int o = (index / stride[k]) % n[k];
+        inside &= o >= first[k] && o <= last[k];
+      }
+      if (inside) all_pulled = pulled[index];
+    }
+    if (all_pulled) {
+      // min over the box's planes, the pull-out depth and the marker rims.
       PhiValue v{cap, kTermBottom};
       if (clearance < v.value) v = {clearance, kTermMarker};
       for (int k = 0; k < num_sets_; ++k) {
-        const double below = (coord[k] - static_cast<double>(cell[k])) * spacing_[k];
-        const double above = (static_cast<double>(cell[k] + 1) - coord[k]) * spacing_[k];
-        if (below < v.value) v = {below, PlaneTerm(k, cell[k], true)};
-        if (above < v.value) v = {above, PlaneTerm(k, cell[k] + 1, false)};
+        const std::int64_t low = base[k] + lo[k] + first[k], high = base[k] + lo[k] + last[k] + 1;
+        const double below = (coord[k] - static_cast<double>(low)) * spacing_[k];
+        const double above = (static_cast<double>(high) - coord[k]) * spacing_[k];
+        if (below < v.value) v = {below, PlaneTerm(k, low, true)};
+        if (above < v.value) v = {above, PlaneTerm(k, high, false)};
       }
       if (v.value > best.value) best = v;
     }
+    // Next box: runs in lexicographic order per set, (0,0), (0,1), .., (1,1), ..
     int k = 0;
-    while (k < num_sets_ && offset[k] == hi[k]) {
-      offset[k] = lo[k];
-      ++k;
+    for (; k < num_sets_; ++k) {
+      if (last[k] + 1 < n[k]) {
+        ++last[k];
+        break;
+      }
+      if (first[k] + 1 < n[k]) {
+        ++first[k];
+        last[k] = first[k];
+        break;
+      }
+      first[k] = last[k] = 0;
     }
     if (k == num_sets_) break;
-    ++offset[k];
   }
   return best;
 }

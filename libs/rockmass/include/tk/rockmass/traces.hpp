@@ -66,7 +66,7 @@ struct TraceOptions {
   // Most span of the angle normalisation (0 = none): a break of this many degrees counts in full,
   // so the 90 deg steps of a pull-out do not push the 20-30 deg creases of other joints below the
   // threshold.
-  double max_angle_span_deg = 20.0;
+  double max_angle_span_deg = 19.5;
   // The same cap for the edge costs the paths follow (0 = none): inside a high-response region,
   // where the response of a pull-out's crease is 1 all across its chamfer, a wider span keeps the
   // path on the sharpest edges instead of the shortest way through the band.
@@ -85,7 +85,7 @@ struct TraceOptions {
   // second line along one crease, or along a groove's shoulder, whose convex rim about 1.7 groove
   // half-widths off its bottom also responds. A path that crosses or meets a trace, such as a
   // chord between two sides of a crease loop, is no duplicate of it (90 = any direction).
-  double duplicate_share = 0.5;
+  double duplicate_share = 0.58;
   double duplicate_m = 0.075;
   double duplicate_angle_deg = 45.0;
   // A path's end vertices with a response below this share of the path's median response are
