@@ -45,6 +45,13 @@ class Mapper {
   Eigen::Vector3d Center(int i) { return geometry::CameraCenterInWorld(Image(i).cam_from_world); }
 
   void ChooseAndRegisterInitialPair();
+  struct InitialThresholds {
+    int min_inliers;
+    double min_angle_deg;
+    double max_homography_ratio;
+  };
+  bool PassesInitial(const InitialPairInfo& info, const InitialThresholds& t) const;
+  // The pair's relative pose (essential matrix, refined) and its figures; false when none.
   bool TryInitialPair(const ImagePair& pair, std::uint64_t seed_offset, InitialPairInfo* info,
                       geometry::Rigid3d* pose2);
   std::vector<int> RankCandidates();
@@ -138,9 +145,13 @@ bool Mapper::TryInitialPair(const ImagePair& pair, std::uint64_t seed_offset,
   info->num_points = angles.size();
   info->median_tri_angle_deg = Median(angles);
   *pose2 = relative->cam2_from_cam1;
-  return static_cast<int>(relative->num_inliers) >= options_.init_min_num_inliers &&
-         info->median_tri_angle_deg >= options_.init_min_tri_angle_deg &&
-         info->homography_ratio <= options_.init_max_homography_ratio;
+  return true;
+}
+
+bool Mapper::PassesInitial(const InitialPairInfo& info, const InitialThresholds& t) const {
+  return static_cast<int>(info.num_essential_inliers) >= t.min_inliers &&
+         info.median_tri_angle_deg >= t.min_angle_deg &&
+         info.homography_ratio <= t.max_homography_ratio;
 }
 
 void Mapper::ChooseAndRegisterInitialPair() {
@@ -176,49 +187,96 @@ void Mapper::ChooseAndRegisterInitialPair() {
       candidates.resize(static_cast<std::size_t>(options_.init_max_pairs_tried));
     }
   }
+  // COLMAP's relaxation when no pair passes: the inlier count halved, then the angle too; at
+  // that last level a homography may explain the matches as well as E does (ratio up to 1; more
+  // is a pair E explains worse than a homography). A guessed focal length longer than the lens's
+  // shrinks every measured angle by their ratio, and a flatter face raises every pair's ratio: a
+  // 4-image 480 px capture of a synthetic face, guessed focal 1.5x the true one, measured
+  // 3.7-4.0 deg and ratios 0.96-1.00 on every pair.
+  const double h_ratio = options_.init_max_homography_ratio;
+  const InitialThresholds levels[] = {
+      {options_.init_min_num_inliers, options_.init_min_tri_angle_deg, h_ratio},
+      {std::max(5, options_.init_min_num_inliers / 2), options_.init_min_tri_angle_deg, h_ratio},
+      {std::max(5, options_.init_min_num_inliers / 2), 0.5 * options_.init_min_tri_angle_deg,
+       std::max(1.0, h_ratio)}};
+  struct Tried {
+    const ImagePair* pair;
+    InitialPairInfo info;
+    geometry::Rigid3d pose;
+  };
+  std::vector<Tried> tried;
   double best_score = -1.0;
-  const ImagePair* best = nullptr;
-  geometry::Rigid3d best_pose;
-  InitialPairInfo best_info, last_info;
+  const Tried* best = nullptr;
+  InitialPairInfo last_info;
   // A pair's score is at most its number of matches (points <= matches, the angle factor <= 1)
   // and the candidates come by matches, most first: once a pair has fewer matches than the best
   // score, no later pair can beat it. Each candidate's RANSAC seed is its rank, and the later
-  // draws start after all of them, so the pairs left untried change nothing.
+  // draws start after all of them, so the pairs left untried change nothing. Only when no pair
+  // passed have all been tried, so the relaxed levels choose among the same estimates.
   const std::uint64_t first_seed = ransac_calls_;
   ransac_calls_ += candidates.size();
-  for (std::size_t rank = 0; rank < candidates.size(); ++rank) {
-    const ImagePair* pair = candidates[rank];
-    if (static_cast<double>(pair->matches.size()) <= best_score) break;
-    InitialPairInfo info;
-    geometry::Rigid3d pose2;
-    const bool ok = TryInitialPair(*pair, first_seed + rank, &info, &pose2);
-    last_info = info;
-    if (!ok) continue;
-    // Many well-triangulated points, saturating in angle at twice the minimum.
-    const double score = static_cast<double>(info.num_points) *
-                         std::min(1.0, info.median_tri_angle_deg / (2.0 * options_.init_min_tri_angle_deg));
-    if (score > best_score) {
-      best_score = score;
-      best = pair;
-      best_pose = pose2;
-      best_info = info;
+  tried.reserve(candidates.size());
+  std::size_t level = 0;
+  for (; level < std::size(levels) && !best; ++level) {
+    const InitialThresholds& t = levels[level];
+    const auto consider = [&](const Tried& c) {
+      if (!PassesInitial(c.info, t)) return;
+      // Many well-triangulated points, saturating in angle at twice the minimum.
+      const double score = static_cast<double>(c.info.num_points) *
+                           std::min(1.0, c.info.median_tri_angle_deg / (2.0 * t.min_angle_deg));
+      if (score > best_score) {
+        best_score = score;
+        best = &c;
+      }
+    };
+    if (level == 0) {
+      for (std::size_t rank = 0; rank < candidates.size(); ++rank) {
+        const ImagePair* pair = candidates[rank];
+        if (static_cast<double>(pair->matches.size()) <= best_score) break;
+        Tried c{pair, {}, {}};
+        if (!TryInitialPair(*pair, first_seed + rank, &c.info, &c.pose)) {
+          last_info = c.info;
+          continue;
+        }
+        last_info = c.info;
+        tried.push_back(c);
+        consider(tried.back());
+      }
+    } else {
+      for (const Tried& c : tried) consider(c);
     }
   }
   if (!best) {
-    char buf[512];
+    const InitialThresholds& t = levels[std::size(levels) - 1];
+    char buf[640];
     std::snprintf(buf, sizeof buf,
                   "no initial pair: none of the %zu pairs tried has >= %d essential inliers, a "
                   "median triangulation angle >= %.1f deg and a homography/essential inlier "
-                  "ratio <= %.2f (last tried %s-%s: %zu inliers, %.2f deg, ratio %.2f); take "
-                  "images from further apart (more baseline), or name a pair with --init-pair",
+                  "ratio <= %.2f, even relaxed to %d, %.1f deg and %.2f (last tried %s-%s: %zu "
+                  "inliers, %.2f deg, ratio %.2f); take images from further apart (more "
+                  "baseline), or name a pair with --init-pair",
                   candidates.size(), options_.init_min_num_inliers, options_.init_min_tri_angle_deg,
-                  options_.init_max_homography_ratio, last_info.image1.c_str(),
-                  last_info.image2.c_str(), last_info.num_essential_inliers,
+                  options_.init_max_homography_ratio, t.min_inliers, t.min_angle_deg, t.max_homography_ratio,
+                  last_info.image1.c_str(), last_info.image2.c_str(), last_info.num_essential_inliers,
                   last_info.median_tri_angle_deg, last_info.homography_ratio);
     throw Error(buf);
   }
-  init1_ = best->image1;
-  init2_ = best->image2;
+  if (level > 1) {
+    char buf[320];
+    std::snprintf(buf, sizeof buf,
+                  "initial pair %s-%s passed only relaxed thresholds (%d essential inliers, median "
+                  "triangulation angle %.1f deg, homography/essential ratio %.2f): little "
+                  "baseline, or a guessed focal length longer than the lens's; the model may be "
+                  "weak",
+                  best->info.image1.c_str(), best->info.image2.c_str(), levels[level - 1].min_inliers,
+                  levels[level - 1].min_angle_deg, levels[level - 1].max_homography_ratio);
+    summary_.warnings.push_back(buf);
+  }
+  const geometry::Rigid3d best_pose = best->pose;
+  InitialPairInfo best_info = best->info;
+  const ImagePair* best_pair = best->pair;
+  init1_ = best_pair->image1;
+  init2_ = best_pair->image2;
   Image(init1_).cam_from_world = geometry::Rigid3d();
   Image(init1_).registered = true;
   Image(init2_).cam_from_world = best_pose;
