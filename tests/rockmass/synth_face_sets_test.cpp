@@ -241,7 +241,8 @@ constexpr double kReportedSetShare = 0.02;          // sets compared between the
 // 5 mm across the face, three round holes, an occluded strip without points, and a far corner
 // with a quarter of the density at 5 mm.
 std::vector<Eigen::Vector3d> ScannedCloud(const io::TriangleMesh& face, std::uint64_t seed,
-                                          double* sampled_area_m2, std::vector<int>* set_of_point = nullptr) {
+                                          double* sampled_area_m2, std::vector<int>* set_of_point = nullptr,
+                                          std::vector<int>* face_of_point = nullptr) {
   *sampled_area_m2 = 0;
   const io::ScalarField* set_id = face.FindFaceField("set_id");
   const auto& v = face.vertices.positions;
@@ -284,6 +285,7 @@ std::vector<Eigen::Vector3d> ScannedCloud(const io::TriangleMesh& face, std::uin
       out.push_back(a + r1 * (b - a) + r2 * (c - a) +
                     noise * Eigen::Vector3d(rng.Normal(), rng.Normal(), rng.Normal()));
       if (set_of_point) set_of_point->push_back(static_cast<int>(set_id->values[fi]));
+      if (face_of_point) face_of_point->push_back(static_cast<int>(fi));
     }
   }
   return out;
@@ -340,10 +342,28 @@ const DiscontinuitySet* Nearest(const StructPlanesResult& r, const Eigen::Vector
   return best;
 }
 
-// The cloud path's set nearest to true set `t`: within the bar of the truth, 1 deg and 1 point of
-// the mesh path's set, and (`share_vs_truth`) 2 points of the true share.
+// The share of the mesh path's `set` in the area a scan covers: each point of the scan carries
+// the label the mesh path gave the triangle it was sampled from, and weighs its area in the cloud
+// path (the holes and the occluded strip of ScannedCloud leave some sets less of their area than
+// they have on the whole face: on the face of another seed 70/030 keeps 6.3-6.6 % of the scans'
+// area against its 7.3 % of the face's).
+double MeshShareOnScan(const StructPlanesResult& mesh, const DiscontinuitySet& set,
+                       const std::vector<int>& face_of_point, const CloudElements& elements) {
+  double in = 0, total = 0;
+  for (std::size_t i = 0; i < face_of_point.size(); ++i) {
+    const double a = elements.measures.face_areas[i];
+    total += a;
+    if (mesh.face_set[static_cast<std::size_t>(face_of_point[i])] == set.id) in += a;
+  }
+  return total > 0 ? in / total : 0.0;
+}
+
+// The cloud path's set nearest to true set `t`: within the bar of the truth, 1 deg of the mesh
+// path's set and 1 point of its share in the area the scan covers, and (`share_vs_truth`) 2
+// points of the true share.
 void ExpectCloudMatchesTruthAndMesh(const StructPlanesResult& cloud, const StructPlanesResult& mesh,
-                                    const synth::JointSetTruth& t, bool share_vs_truth) {
+                                    const synth::JointSetTruth& t, bool share_vs_truth,
+                                    const std::vector<int>& face_of_point, const CloudElements& elements) {
   double angle = 0, mesh_angle = 0;
   const auto* c = Nearest(cloud, t.normal, &angle);
   const auto* m = Nearest(mesh, t.normal, &mesh_angle);
@@ -355,7 +375,12 @@ void ExpectCloudMatchesTruthAndMesh(const StructPlanesResult& cloud, const Struc
   if (share_vs_truth) {
     EXPECT_NEAR(c->area_share, t.area_share, kCloudShareTolerance);
   }
-  EXPECT_NEAR(c->area_share, m->area_share, kCloudVsMeshShare);
+  const double on_scan = MeshShareOnScan(mesh, *m, face_of_point, elements);
+  EXPECT_NEAR(c->area_share, on_scan, kCloudVsMeshShare)
+      << "the mesh path's share of the whole face: " << m->area_share;
+  std::printf("set %.0f/%.0f: cloud %.2f %%, mesh path on the scan %.2f %% (whole face %.2f %%), truth %.2f %%\n",
+              t.spec.dip_deg, t.spec.dip_direction_deg, 100 * c->area_share, 100 * on_scan,
+              100 * m->area_share, 100 * t.area_share);
 }
 
 TEST(SynthFaceSets, ScannedCloudFindsTheTrueSetsAndTheMeshPathsSets) {
@@ -420,19 +445,21 @@ TEST(SynthFaceSets, ScannedCloudSharesMatchTheTruthAndTheMeshPath) {
 // 11. Measured with the robust normals: 0.02-0.59 deg from the truth, 0.05-0.58 deg from the mesh
 // path (the 80/340 set 0.29-0.58; before the robust set centre 0.59-1.16, the mesh path's own
 // 80/340 then 0.8 deg off the truth), shares within 0.8 points of the mesh path
-// (docs/structplanes.md "Point clouds").
+// (docs/structplanes.md "Point clouds"); on today's face within 0.82 points of the mesh path's
+// share of the scanned area (80/340 on scan 11: 6.38 against 7.20 %).
 TEST(SynthFaceSets, ScannedCloudFindsTheTrueSetsOnEveryScan) {
   const auto& s = DefaultScene();
   const auto& mesh = ScannedFace().mesh;
   for (const std::uint64_t seed : {1, 2, 3, 5, 7, 11}) {
     double sampled_area = 0;
     CloudElements elements;
-    const auto r = AnalyseCloud(ScannedCloud(s.face, seed, &sampled_area), &elements);
+    std::vector<int> face_of_point;
+    const auto r = AnalyseCloud(ScannedCloud(s.face, seed, &sampled_area, nullptr, &face_of_point), &elements);
     for (const auto& t : s.scene.sets) {
       SCOPED_TRACE("scan seed " + std::to_string(seed) + ", true set " + std::to_string(t.spec.dip_deg) +
                    "/" + std::to_string(t.spec.dip_direction_deg) + "; cloud" + Describe(r) + "; mesh" +
                    Describe(mesh));
-      ExpectCloudMatchesTruthAndMesh(r, mesh, t, false);
+      ExpectCloudMatchesTruthAndMesh(r, mesh, t, false, face_of_point, elements);
     }
   }
 }
@@ -718,7 +745,8 @@ TEST(CloudElements, BadCloudsAreClearErrors) {
 TEST(SynthFaceSets, ScannedCloudOfAnotherFaceMatchesTheTruthAndTheMeshPath) {
   const auto& s = AwkwardScene();
   double sampled_area = 0;
-  const auto cloud = ScannedCloud(s.face, 5, &sampled_area);
+  std::vector<int> face_of_point;
+  const auto cloud = ScannedCloud(s.face, 5, &sampled_area, nullptr, &face_of_point);
   CloudElements elements;
   const auto r = AnalyseCloud(cloud, &elements);
   StructPlaneOptions options;
@@ -731,16 +759,19 @@ TEST(SynthFaceSets, ScannedCloudOfAnotherFaceMatchesTheTruthAndTheMeshPath) {
     SCOPED_TRACE("true set " + std::to_string(t.spec.dip_deg) + "/" +
                  std::to_string(t.spec.dip_direction_deg) + "; cloud" + Describe(r) + "; mesh" +
                  Describe(mesh));
-    ExpectCloudMatchesTruthAndMesh(r, mesh, t, true);
+    ExpectCloudMatchesTruthAndMesh(r, mesh, t, true, face_of_point, elements);
   }
 }
 
 // Scans of the face of another seed (SecondSeedScene), which no default was chosen on: every
 // true set within 3 deg of the truth and 1 deg of the mesh path's, its share within 2 points of
 // the truth and 1 point of the mesh path, on all six scans; the fresh fracture is the largest set
-// and flagged parallel to the face. Measured: 80/340 0.18-0.37 deg off, 7.5-8.0 % (truth 7.2 %);
-// before the relief weighting 14.9-19.5 %, 3.0-5.4 deg off (docs/structplanes.md "Patches that
-// are not planes"). Closest to a bar: 60/180 on scan 11, 0.99 points over the mesh path's share.
+// and flagged parallel to the face. Measured on the face before pull-outs stopped leaving walls
+// between neighbouring pulled blocks: 80/340 0.18-0.37 deg off, 7.5-8.0 % (truth 7.2 %); before
+// the relief weighting 14.9-19.5 %, 3.0-5.4 deg off (docs/structplanes.md "Patches that are not
+// planes"). On today's face: 80/340 7.25-7.77 % (truth 7.63 %), 70/030 6.16-6.54 % against the
+// mesh path's 6.36-6.64 % of the scanned area (7.36 % of the whole face, truth 7.27 %: the holes
+// take 70/030 area), 60/180 0.39-0.68 points under the mesh path's share of the scanned area.
 TEST(SynthFaceSets, ScannedCloudsOfAFaceOfAnotherSeedMatchTheTruthAndTheMeshPath) {
   const auto& s = SecondSeedScene();
   StructPlaneOptions options;
@@ -751,11 +782,13 @@ TEST(SynthFaceSets, ScannedCloudsOfAFaceOfAnotherSeedMatchTheTruthAndTheMeshPath
   for (const std::uint64_t seed : {1, 2, 3, 5, 7, 11}) {
     double sampled_area = 0;
     CloudElements elements;
-    const auto r = AnalyseCloud(ScannedCloud(s.face, seed, &sampled_area), &elements);
+    std::vector<int> face_of_point;
+    const auto r = AnalyseCloud(ScannedCloud(s.face, seed, &sampled_area, nullptr, &face_of_point), &elements);
     for (const auto& t : s.scene.sets) {
       SCOPED_TRACE("scan seed " + std::to_string(seed) + ", true set " + std::to_string(t.spec.dip_deg) + "/" +
-                   std::to_string(t.spec.dip_direction_deg) + "; cloud" + Describe(r) + "; mesh" + Describe(mesh));
-      ExpectCloudMatchesTruthAndMesh(r, mesh, t, true);
+                   std::to_string(t.spec.dip_direction_deg) + " share " + std::to_string(t.area_share) +
+                   "; cloud" + Describe(r) + "; mesh" + Describe(mesh));
+      ExpectCloudMatchesTruthAndMesh(r, mesh, t, true, face_of_point, elements);
       double angle = 0;
       int pieces = 0;
       const auto* best = Nearest(r, t.normal, &angle, &pieces);
