@@ -304,6 +304,21 @@ StructPlanesResult AnalyseCloud(const std::vector<Eigen::Vector3d>& cloud, Cloud
   return AnalyseDiscontinuities(*elements, frame, options, nullptr, rng);
 }
 
+// One scan of `face` (ScannedCloud with noise seed `seed`) through the cloud path, with the
+// triangle each point was sampled from.
+struct Scan {
+  CloudElements elements;
+  std::vector<int> face_of_point;
+  StructPlanesResult result;
+};
+
+Scan ScanAndAnalyse(const io::TriangleMesh& face, std::uint64_t seed) {
+  Scan scan;
+  double sampled_area = 0;
+  scan.result = AnalyseCloud(ScannedCloud(face, seed, &sampled_area, nullptr, &scan.face_of_point), &scan.elements);
+  return scan;
+}
+
 // The scanned cloud and both paths' results, computed once for the tests below.
 struct CloudAndMesh {
   std::size_t points = 0;
@@ -451,15 +466,13 @@ TEST(SynthFaceSets, ScannedCloudFindsTheTrueSetsOnEveryScan) {
   const auto& s = DefaultScene();
   const auto& mesh = ScannedFace().mesh;
   for (const std::uint64_t seed : {1, 2, 3, 5, 7, 11}) {
-    double sampled_area = 0;
-    CloudElements elements;
-    std::vector<int> face_of_point;
-    const auto r = AnalyseCloud(ScannedCloud(s.face, seed, &sampled_area, nullptr, &face_of_point), &elements);
+    const Scan scan = ScanAndAnalyse(s.face, seed);
+    const auto& r = scan.result;
     for (const auto& t : s.scene.sets) {
       SCOPED_TRACE("scan seed " + std::to_string(seed) + ", true set " + std::to_string(t.spec.dip_deg) +
                    "/" + std::to_string(t.spec.dip_direction_deg) + "; cloud" + Describe(r) + "; mesh" +
                    Describe(mesh));
-      ExpectCloudMatchesTruthAndMesh(r, mesh, t, false, face_of_point, elements);
+      ExpectCloudMatchesTruthAndMesh(r, mesh, t, false, scan.face_of_point, scan.elements);
     }
   }
 }
@@ -744,11 +757,8 @@ TEST(CloudElements, BadCloudsAreClearErrors) {
 // normals 9.2 / 9.4 / 4.4 %.
 TEST(SynthFaceSets, ScannedCloudOfAnotherFaceMatchesTheTruthAndTheMeshPath) {
   const auto& s = AwkwardScene();
-  double sampled_area = 0;
-  std::vector<int> face_of_point;
-  const auto cloud = ScannedCloud(s.face, 5, &sampled_area, nullptr, &face_of_point);
-  CloudElements elements;
-  const auto r = AnalyseCloud(cloud, &elements);
+  const Scan scan = ScanAndAnalyse(s.face, 5);
+  const auto& r = scan.result;
   StructPlaneOptions options;
   core::Rng rng(1);
   auto frame = geometry::ModelFrame();
@@ -759,7 +769,7 @@ TEST(SynthFaceSets, ScannedCloudOfAnotherFaceMatchesTheTruthAndTheMeshPath) {
     SCOPED_TRACE("true set " + std::to_string(t.spec.dip_deg) + "/" +
                  std::to_string(t.spec.dip_direction_deg) + "; cloud" + Describe(r) + "; mesh" +
                  Describe(mesh));
-    ExpectCloudMatchesTruthAndMesh(r, mesh, t, true, face_of_point, elements);
+    ExpectCloudMatchesTruthAndMesh(r, mesh, t, true, scan.face_of_point, scan.elements);
   }
 }
 
@@ -780,15 +790,13 @@ TEST(SynthFaceSets, ScannedCloudsOfAFaceOfAnotherSeedMatchTheTruthAndTheMeshPath
   frame.georeferenced = true;
   const auto mesh = AnalyseDiscontinuities(s.face, ComputeMeshMeasures(s.face), frame, options, nullptr, rng);
   for (const std::uint64_t seed : {1, 2, 3, 5, 7, 11}) {
-    double sampled_area = 0;
-    CloudElements elements;
-    std::vector<int> face_of_point;
-    const auto r = AnalyseCloud(ScannedCloud(s.face, seed, &sampled_area, nullptr, &face_of_point), &elements);
+    const Scan scan = ScanAndAnalyse(s.face, seed);
+    const auto& r = scan.result;
     for (const auto& t : s.scene.sets) {
       SCOPED_TRACE("scan seed " + std::to_string(seed) + ", true set " + std::to_string(t.spec.dip_deg) + "/" +
                    std::to_string(t.spec.dip_direction_deg) + " share " + std::to_string(t.area_share) +
                    "; cloud" + Describe(r) + "; mesh" + Describe(mesh));
-      ExpectCloudMatchesTruthAndMesh(r, mesh, t, true, face_of_point, elements);
+      ExpectCloudMatchesTruthAndMesh(r, mesh, t, true, scan.face_of_point, scan.elements);
       double angle = 0;
       int pieces = 0;
       const auto* best = Nearest(r, t.normal, &angle, &pieces);

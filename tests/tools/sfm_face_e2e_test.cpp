@@ -482,7 +482,8 @@ TEST_F(SfmOnPrintedTargets, CalibratedCamera) {
   EXPECT_FALSE(res["cameras"].at(0).contains("focal_std_px"));
 }
 
-// sfm's threshold on the refined focal length's relative standard deviation (sfm_run.cpp).
+// sfm's threshold on the refined focal length's relative standard deviation (kMaxFocalStdRelative in
+// tk/sfm/incremental_mapper.hpp; the tool's output is what this test reads).
 constexpr double kFocalStdWarning = 0.002;
 
 // Every view looks along the axis at a near-planar face: without a calibration the focal length

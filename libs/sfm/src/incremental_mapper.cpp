@@ -234,11 +234,9 @@ void Mapper::ChooseAndRegisterInitialPair() {
         const ImagePair* pair = candidates[rank];
         if (static_cast<double>(pair->matches.size()) <= best_score) break;
         Tried c{pair, {}, {}};
-        if (!TryInitialPair(*pair, first_seed + rank, &c.info, &c.pose)) {
-          last_info = c.info;
-          continue;
-        }
+        const bool estimated = TryInitialPair(*pair, first_seed + rank, &c.info, &c.pose);
         last_info = c.info;
+        if (!estimated) continue;
         tried.push_back(c);
         consider(tried.back());
       }
@@ -683,28 +681,32 @@ void Mapper::GlobalBundleAdjust(bool final, bool last) {
 
 void Mapper::TryFullCameraModel() {
   using geometry::CameraModel;
-  const Reconstruction before = rec_;
-  const MapperSummary summary_before = summary_;
   std::vector<std::uint32_t> tried;
   std::map<std::uint32_t, std::string> verdict;
-  for (auto& [id, camera] : rec_.cameras) {
+  for (const auto& [id, camera] : rec_.cameras) {
     if (camera.model != CameraModel::kSimpleRadial && camera.model != CameraModel::kRadial) continue;
     // Adding parameters never shrinks the (linearised) standard deviation of those already
     // there: a focal length the simpler camera leaves poorly determined stays so.
     const double simple = FocalStdRelative(id);
-    if (!(simple <= options_.full_camera_max_focal_std)) {
+    if (simple <= options_.full_camera_max_focal_std) {
+      tried.push_back(id);
+    } else {
       verdict[id] = "not tried: " + FocalStdText(simple) + " already";
-      continue;
     }
-    const std::vector<double> p = camera.params;  // f, cx, cy, k1 [, k2]
-    geometry::Camera full = geometry::Camera::Create(CameraModel::kOpenCV, p[0], camera.width, camera.height);
-    full.params = {p[0], p[0], p[1], p[2], p[3], camera.model == CameraModel::kRadial ? p[4] : 0.0, 0.0, 0.0};
-    camera = full;
-    tried.push_back(id);
   }
   if (tried.empty()) {
     summary_.full_camera_model = verdict;
     return;
+  }
+  // The model as it was, to go back to (copied only when a camera is tried).
+  const Reconstruction before = rec_;
+  const MapperSummary summary_before = summary_;
+  for (std::uint32_t id : tried) {
+    geometry::Camera& camera = rec_.cameras.at(id);
+    const std::vector<double> p = camera.params;  // f, cx, cy, k1 [, k2]
+    geometry::Camera full = geometry::Camera::Create(CameraModel::kOpenCV, p[0], camera.width, camera.height);
+    full.params = {p[0], p[0], p[1], p[2], p[3], camera.model == CameraModel::kRadial ? p[4] : 0.0, 0.0, 0.0};
+    camera = full;
   }
   rec_.ComputeNormalized();
   refine_principal_point_ = true;

@@ -359,13 +359,6 @@ std::vector<double> AllErrors(const Reconstruction& rec) {
   return errors;
 }
 
-// The refined focal length is poorly determined above this relative standard deviation.
-// The relative error of the focal length goes almost one to one into the distance of the cameras
-// from a near-flat face, so into the model's scale: at 0.2 % the 2-sigma band stays inside a
-// 0.5 % scale tolerance. On the synthetic 12-image face (docs/sfm.md) straight views gave
-// 0.39 % (true error 0.73 %), views turned 15 deg toward the middle 0.04 % (true error 0.01 %).
-constexpr double kMaxFocalStdRelative = 0.002;
-
 // A warning for every camera whose refined focal length the images determine poorly.
 std::vector<std::string> FocalPrecisionWarnings(const SfmRun& run) {
   std::vector<std::string> out;

@@ -23,6 +23,14 @@
 
 namespace tk::sfm {
 
+// The refined focal length is poorly determined above this relative standard deviation (sfm
+// warns, and a fuller camera is not kept). The relative error of the focal length goes almost one
+// to one into the distance of the cameras from a near-flat face, so into the model's scale: at
+// 0.2 % the 2-sigma band stays inside a 0.5 % scale tolerance. On the synthetic 12-image face
+// (docs/sfm.md) straight views gave 0.39 % (true error 0.73 %), views turned 15 deg toward the
+// middle 0.04 % (true error 0.01 %).
+inline constexpr double kMaxFocalStdRelative = 0.002;
+
 struct MapperOptions {
   int min_num_matches = 15;            // pairs with fewer verified matches are ignored
   // Initial pair.
@@ -70,7 +78,7 @@ struct MapperOptions {
   // camera holds the principal point at the image centre, which turns every camera by the
   // angle the offset subtends, and only views that determine the focal length determine it too.
   bool try_full_camera_model = false;
-  double full_camera_max_focal_std = 0.002;
+  double full_camera_max_focal_std = kMaxFocalStdRelative;
   BundleAdjustmentOptions ba;
   std::uint64_t seed = 1;
 
