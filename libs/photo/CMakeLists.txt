@@ -5,6 +5,7 @@ tk_library(photo
     src/calibrate.cpp
     src/enhance.cpp
     src/image_list.cpp
+    src/descriptor_dots.cpp
     src/match.cpp
     src/marker_detect.cpp
     src/match_truth.cpp

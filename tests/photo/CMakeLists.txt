@@ -18,3 +18,9 @@ tk_test(photo_marker_detect_test
   SOURCES marker_detect_test.cpp
   DEPS tk_photo opencv_core opencv_aruco
   LABELS unit)
+
+# Unit tests of the exact matcher's dot-product kernels (portable and AVX2).
+tk_test(photo_descriptor_dots_test
+  SOURCES descriptor_dots_test.cpp
+  DEPS tk_photo
+  LABELS unit)

@@ -70,6 +70,17 @@ int main(int argc, char** argv) {
     cli.add_flag("--root-sift,!--no-root-sift", o.features.root_sift,
                  "RootSIFT descriptors (Arandjelovic 2012; COLMAP's default; on unless "
                  "--no-root-sift), or plain SIFT");
+    cli.add_option("--domain-pooling", o.features.pooling_scales,
+                   "Describe each keypoint at this many window sizes from --pooling-min-scale to "
+                   "--pooling-max-scale times its own and average them (DSP-SIFT, Dong and "
+                   "Soatto 2015; COLMAP's domain_size_pooling uses 10); 0: off")
+        ->capture_default_str();
+    cli.add_option("--pooling-min-scale", o.features.pooling_min_scale,
+                   "With --domain-pooling: the smallest window, times the keypoint's")
+        ->capture_default_str();
+    cli.add_option("--pooling-max-scale", o.features.pooling_max_scale,
+                   "With --domain-pooling: the largest window, times the keypoint's")
+        ->capture_default_str();
     cli.add_option("--max-image-size", o.features.max_image_size_px,
                    "Downscale images to this longer side [px] for extraction (0 = full size; "
                    "keypoints are stored in full-size pixels)")

@@ -1,5 +1,7 @@
 #include "tk/photo/match.hpp"
 
+#include "tk/photo/descriptor_dots.hpp"
+
 #include <unistd.h>
 
 #include <algorithm>
@@ -139,6 +141,56 @@ std::vector<cv::KeyPoint> SelectDetections(std::vector<cv::KeyPoint> all, const 
   return out;
 }
 
+// OpenCV's packing of a keypoint's octave (sift.dispatch.cpp unpackOctave): the size of an
+// image pixel in the pixels of the octave it was found in.
+double OctavePixelsPerPixel(const cv::KeyPoint& kp) {
+  int octave = kp.octave & 255;
+  if (octave >= 128) octave |= -128;
+  return octave >= 0 ? 1.0 / (1 << octave) : static_cast<double>(1 << -octave);
+}
+
+// OpenCV 4.6's calcSIFTDescriptor writes the 128 values into a buffer as long as the window's
+// (2 radius + 1)^2 pixels, past its end when the window is smaller (a window of 1/6 of the
+// smallest keypoints': heap corruption). A keypoint size of 1.2 octave pixels gives radius 6.
+constexpr double kMinPooledSizeOctavePx = 1.2;
+
+// SIFT descriptors of `kps` (rows in their order), pooled over window sizes when the options ask
+// for it. The keypoints keep their octave and layer, so every size is described on the same
+// smoothed image (as COLMAP's VLFeat pooling does); one compute call builds the pyramid once.
+cv::Mat Describe(cv::SIFT& sift, const cv::Mat& grey, std::vector<cv::KeyPoint>& kps, const FeatureOptions& o) {
+  cv::Mat desc;
+  if (o.pooling_scales <= 1 || kps.empty()) {
+    sift.compute(grey, kps, desc);
+    return desc;
+  }
+  const std::size_t n = kps.size();
+  std::vector<cv::KeyPoint> scaled;
+  scaled.reserve(n * static_cast<std::size_t>(o.pooling_scales));
+  for (int s = 0; s < o.pooling_scales; ++s) {
+    const double f = o.pooling_min_scale +
+                     (o.pooling_max_scale - o.pooling_min_scale) * s / (o.pooling_scales - 1);
+    for (const cv::KeyPoint& kp : kps) {
+      cv::KeyPoint k = kp;
+      k.size = static_cast<float>(std::max(kp.size * f, kMinPooledSizeOctavePx / OctavePixelsPerPixel(kp)));
+      scaled.push_back(k);
+    }
+  }
+  cv::Mat all;
+  sift.compute(grey, scaled, all);
+  if (static_cast<std::size_t>(all.rows) != scaled.size()) {
+    throw std::runtime_error("SIFT dropped keypoints while pooling descriptors over window sizes");
+  }
+  desc = cv::Mat::zeros(static_cast<int>(n), 128, CV_32F);
+  for (int s = 0; s < o.pooling_scales; ++s) desc += all.rowRange(static_cast<int>(s * n), static_cast<int>((s + 1) * n));
+  // Back to unit length x 512, as one descriptor is stored (the RootSIFT step renormalises anyway).
+  for (int r = 0; r < desc.rows; ++r) {
+    cv::Mat row = desc.row(r);
+    const double norm = cv::norm(row);
+    if (norm > 0) row *= kDescriptorScale / norm;
+  }
+  return desc;
+}
+
 ImageFeatures ExtractFeatures(const ImageInput& im, const FeatureOptions& o) {
   cv::Mat grey = io::ReadPhoto(im.path, io::PhotoChannels::kGrey);
   ImageFeatures f;
@@ -160,7 +212,12 @@ ImageFeatures ExtractFeatures(const ImageInput& im, const FeatureOptions& o) {
   if (o.selection == KeypointSelection::kResponse && o.max_orientations == 0) {
     cv::Ptr<cv::SIFT> sift = cv::SIFT::create(o.max_features, o.octave_layers,
                                               o.contrast_threshold, o.edge_threshold, o.sigma);
-    sift->detectAndCompute(grey, cv::noArray(), kps, desc);
+    if (o.pooling_scales > 1) {
+      sift->detect(grey, kps);
+      desc = Describe(*sift, grey, kps, o);
+    } else {
+      sift->detectAndCompute(grey, cv::noArray(), kps, desc);
+    }
     // OpenCV's order depends on its internal threading: sort for reproducible ids, and cap (its
     // retainBest keeps ties beyond nfeatures).
     order.resize(kps.size());
@@ -174,7 +231,7 @@ ImageFeatures ExtractFeatures(const ImageInput& im, const FeatureOptions& o) {
     std::vector<cv::KeyPoint> all;
     sift->detect(grey, all);
     kps = SelectDetections(all, o);
-    sift->compute(grey, kps, desc);
+    desc = Describe(*sift, grey, kps, o);
     order.resize(kps.size());
     std::iota(order.begin(), order.end(), 0);
   }
@@ -257,8 +314,6 @@ class Searcher {
 void BruteKnn(const ImageFeatures& f1, const ImageFeatures& f2, Knn* fwd, Knn* rev) {
   using RowMajor = Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
   const int n1 = f1.descriptors_f.rows, n2 = f2.descriptors_f.rows;
-  const Eigen::Map<const RowMajor> a(f1.descriptors_f.ptr<float>(), n1, 128);
-  const Eigen::Map<const RowMajor> b(f2.descriptors_f.ptr<float>(), n2, 128);
   // In blocks of rows, so that 8192 x 8192 features need 32 MB per thread, not 256 MB.
   constexpr int kBlockRows = 1024;
   RowMajor dots;
@@ -271,7 +326,9 @@ void BruteKnn(const ImageFeatures& f1, const ImageFeatures& f2, Knn* fwd, Knn* r
   std::vector<int> c_index(static_cast<std::size_t>(n2), -1), c_index2(c_index);
   for (int r = 0; r < n1; ++r) {
     if (r % kBlockRows == 0) {
-      dots.noalias() = a.middleRows(r, std::min(kBlockRows, n1 - r)) * b.transpose();
+      const int rows = std::min(kBlockRows, n1 - r);
+      dots.resize(rows, n2);
+      DescriptorDots(f1.descriptors_f.ptr<float>(r), rows, f2.descriptors_f.ptr<float>(), n2, dots.data());
     }
     const float* row = dots.data() + static_cast<std::ptrdiff_t>(r % kBlockRows) * n2;
     const float na = f1.sq_norms[static_cast<std::size_t>(r)];
@@ -459,13 +516,13 @@ std::vector<Tentative> GuidedMatches(const ImageFeatures& f1, const ImageFeature
                                      const Eigen::Matrix3d& F, bool undistorted,
                                      const MatchRunOptions& options) {
   using RowMajor = Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+  const Eigen::Map<const RowMajor> a(f1.descriptors_f.ptr<float>(), f1.descriptors_f.rows, 128);
+  const Eigen::Map<const RowMajor> b(f2.descriptors_f.ptr<float>(), f2.descriptors_f.rows, 128);
   const auto& x1 = undistorted ? f1.points_undistorted_h : f1.points_h;
   const auto& x2 = undistorted ? f2.points_undistorted_h : f2.points_h;
   const int n1 = static_cast<int>(x1.size()), n2 = static_cast<int>(x2.size());
   std::vector<Tentative> out;
   if (n1 == 0 || n2 == 0) return out;
-  const Eigen::Map<const RowMajor> a(f1.descriptors_f.ptr<float>(), n1, 128);
-  const Eigen::Map<const RowMajor> b(f2.descriptors_f.ptr<float>(), n2, 128);
   std::vector<Eigen::Vector3d> fx1(static_cast<std::size_t>(n1)), ftx2(static_cast<std::size_t>(n2));
   for (int i = 0; i < n1; ++i) fx1[static_cast<std::size_t>(i)] = F * x1[static_cast<std::size_t>(i)];
   for (int j = 0; j < n2; ++j) {
@@ -829,6 +886,14 @@ bool MatchRunOptions::Check(std::string* why) const {
   if (!(features.sigma > 0)) return fail("--sigma must be > 0");
   if (features.max_image_size_px < 0) return fail("--max-image-size must be >= 0");
   if (features.max_orientations < 0) return fail("--max-orientations must be >= 0");
+  if (features.pooling_scales < 0) return fail("--domain-pooling must be >= 0");
+  if (features.pooling_scales > 1 &&
+      !(features.pooling_min_scale > 0 && features.pooling_max_scale >= features.pooling_min_scale)) {
+    return fail("--pooling-min-scale must be > 0 and at most --pooling-max-scale");
+  }
+  if (features.pooling_scales > 1 && features.pooling_max_scale > 4) {
+    return fail("--pooling-max-scale must be at most 4 (a window 4 times the keypoint's)");
+  }
   if (matching.trees < 1 || matching.trees > 64) return fail("--trees must be in [1, 64]");
   if (matching.checks < 1) return fail("--checks must be >= 1");
   if (!(matching.ratio > 0 && matching.ratio <= 1)) return fail("--ratio must be in (0, 1]");

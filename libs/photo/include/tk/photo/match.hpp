@@ -77,6 +77,14 @@ struct FeatureOptions {
   // of the inliers on synth faces (docs/match.md "Real photographs").
   int max_orientations = 4;
   bool root_sift = true;          // COLMAP's default normalisation (L1_ROOT)
+  // Domain-size pooling (Dong and Soatto 2015, DSP-SIFT): > 1 describes each keypoint at this
+  // many window sizes, evenly from pooling_min_scale to pooling_max_scale times its own, and
+  // averages the descriptors; 0 or 1: off. COLMAP's domain_size_pooling (off by default) uses 10
+  // sizes from 1/6 to 3: 3 sizes from 0.7 to 1.4 verified more true matches on every real pair
+  // and synth face tried, at a tenth of the cost (docs/match.md "Domain-size pooling").
+  int pooling_scales = 3;
+  double pooling_min_scale = 0.7;
+  double pooling_max_scale = 1.4;
   int max_image_size_px = 0;      // > 0: images are downscaled to this longer side first
 };
 
