@@ -15,5 +15,6 @@ tk_library(rockmass
     src/trace_skeleton.cpp
     src/traces.cpp
     src/traces_output.cpp
+    src/triangle_relief.cpp
   PUBLIC_DEPS tk_io tk_geometry
   PRIVATE_DEPS nlohmann_json::nlohmann_json)

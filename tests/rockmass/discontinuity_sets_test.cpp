@@ -8,6 +8,7 @@
 #include "test_meshes.hpp"
 #include "tk/core/random.hpp"
 #include "tk/rockmass/planar_patches.hpp"
+#include "tk/rockmass/triangle_relief.hpp"
 
 namespace tk::rockmass {
 namespace {
@@ -150,6 +151,32 @@ TEST(PlanarPatches, ReliefIgnoresNoiseButNotCurvature) {
         EXPECT_NEAR(relief, bowl_rms, 0.1 * bowl_rms);
       } else {
         EXPECT_LT(relief, 0.1 * kNoise);
+      }
+    }
+  }
+}
+
+// A triangle's relief is that of the faces around it: 0 on a plane, on a bowl z = k r^2 the RMS
+// departure of a disc of the radius from its plane, k R^2 / sqrt(12) (r^2 / R^2 is uniform over a
+// disc), within 20 % (the neighbourhood is whole triangles of 0.5 cm, not a disc of 3 cm).
+TEST(PlanarPatches, TriangleReliefIsZeroOnAPlaneAndTheBowlsDeparture) {
+  constexpr double kHalf = 0.2, kBowl = 1.0, kRadius = 0.03;
+  const double expected = kBowl * kRadius * kRadius / std::sqrt(12.0);
+  for (const bool bowl : {false, true}) {
+    io::TriangleMesh mesh = testing::PlaneGrid(2 * kHalf, 80);
+    for (auto& v : mesh.vertices.positions) {
+      v -= Eigen::Vector3d(kHalf, kHalf, 0);
+      if (bowl) v.z() += kBowl * v.head<2>().squaredNorm();
+    }
+    const MeshMeasures measures = ComputeMeshMeasures(mesh);
+    const std::vector<double> relief = TriangleReliefs(mesh, measures, FaceNeighbours(mesh), kRadius);
+    ASSERT_EQ(relief.size(), mesh.faces.size());
+    for (std::size_t f = 0; f < relief.size(); ++f) {
+      if (measures.face_centroids[f].head<2>().cwiseAbs().maxCoeff() > kHalf - kRadius) continue;  // whole discs
+      if (bowl) {
+        ASSERT_NEAR(relief[f], expected, 0.2 * expected) << "face " << f;
+      } else {
+        ASSERT_LT(relief[f], 1e-9) << "face " << f;
       }
     }
   }

@@ -168,9 +168,11 @@ TEST(SynthFaceSets, ExactMeshTriangles) {
   ExpectTrueSetsFound(s.face, s.scene.sets, PlaneElements::kTriangles, 5.0, false);
 }
 
-// Measured 11.72 / 13.35 / 7.73 % (truth 10.28 / 11.63 / 6.71 %): the chamfers along the creases
-// lie between a set and its neighbours. Before the robust set centre (sphere_clustering.cpp
-// RobustCentre) the 80/340 set took 8.97 %, fracture triangles tilted towards it.
+// Measured 11.47 / 13.76 / 7.77 % (truth 10.41 / 12.29 / 7.10 %; 11.54 / 13.67 / 7.83 % before a
+// triangle's say fell with its neighbourhood's relief): the chamfers along the creases lie between
+// a set and its neighbours. Before the robust set centre (sphere_clustering.cpp RobustCentre), on
+// the face before pull-outs stopped leaving walls, the 80/340 set took 8.97 % (truth 6.71 %),
+// fracture triangles tilted towards it.
 TEST(SynthFaceSets, ExactMeshTrianglesShares) {
   const auto& s = DefaultScene();
   ExpectTrueSetsFound(s.face, s.scene.sets, PlaneElements::kTriangles, 5.0, true);
@@ -215,6 +217,18 @@ TEST(SynthFaceSets, ExactMeshPatchesOfAFaceOfAnotherSeed) {
 TEST(SynthFaceSets, NoisyMeshPatchesOfAFaceOfAnotherSeed) {
   const auto& s = SecondSeedScene();
   ExpectTrueSetsFound(NoisyResampled(s.face, kResampleCellM), s.scene.sets, PlaneElements::kPatches, 15.0);
+}
+
+// The triangles of the face of another seed (SecondSeedScene), which the triangle relief's
+// constants were not chosen on: every true set within 3 deg, its share within 2 points of the
+// truth. Measured 60.00/180.00 22.46 %, 70.00/30.00 8.44 %, 80.01/340.00 8.55 % (truth 20.90 /
+// 7.27 / 7.63 %). Before a triangle's say in its set's centre and spread fell with the relief of
+// its neighbourhood (discontinuity_sets.cpp kSmoothTriangleRelief), ISODATA ran all 100
+// iterations and 70/030 was left as noise, while 80/340 held 7.8 points of non-joint area
+// (80.53/340.95, 15.43 %).
+TEST(SynthFaceSets, ExactMeshTrianglesOfAFaceOfAnotherSeed) {
+  const auto& s = SecondSeedScene();
+  ExpectTrueSetsFound(s.face, s.scene.sets, PlaneElements::kTriangles, 5.0, true);
 }
 
 TEST(SynthFaceSets, SubHorizontalAndNorthDippingSetsAreFoundWhole) {

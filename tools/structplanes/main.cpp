@@ -158,7 +158,8 @@ int main(int argc, char** argv) {
         ->capture_default_str();
     cli.add_option("--patch-distance", options.patches.max_distance_m,
                    "patches: ... and its centroid this close to the patch plane [m]; a patch whose "
-                   "relief exceeds 0.2 x this has less say in its set's mean and spread")
+                   "relief exceeds 0.2 x this has less say in its set's mean and spread; triangles: "
+                   "a triangle whose neighbourhood (2 x this) has a relief over 0.001 x this has less say")
         ->capture_default_str();
     cli.add_option("--min-patch-area", options.patches.min_area_m2,
                    "patches: smaller patches are noise [m^2]")

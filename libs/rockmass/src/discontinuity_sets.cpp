@@ -6,28 +6,39 @@
 #include <functional>
 
 #include "tk/core/error.hpp"
+#include "tk/rockmass/triangle_relief.hpp"
 
 namespace tk::rockmass {
 
 // The relief (planar_patches.hpp) of a smooth patch, in patch distances.
 constexpr double kSmoothRelief = 0.2;
+// Triangles: the radius of the neighbourhood whose relief a triangle carries (triangle_relief.hpp)
+// and the relief of a smooth one, in patch distances (2 cm and 0.01 mm by default), chosen on the
+// exact meshes of `synth face`'s default face and awkward scene: there a joint triangle has none
+// (under 1 micrometre) unless its neighbourhood reaches across an edge onto another surface,
+// while 95 % of the fresh fracture's area has over 0.016 mm (its roughness waves are 8 cm and
+// longer: smooth at that radius, not flat). On a mesh coarser than the radius a neighbourhood is
+// the triangle alone, whose relief is 0 (its say stays its area).
+constexpr double kTriangleReliefRadius = 2.0;
+constexpr double kSmoothTriangleRelief = 0.001;
 
 namespace {
 
-// The say of a patch in where its set is taken to lie and how wide it is while the patches are
-// labelled (sphere_clustering.hpp ClusterAxes centre_weights): 1 up to a relief of
-// kSmoothRelief x the patch distance, then falling as 1 / relief^2.
-double SmoothWeight(double relief_m, const PlanarPatchOptions& o) {
-  const double smooth_m = kSmoothRelief * o.max_distance_m;
+// The say of an element in where its set is taken to lie and how wide it is while the elements
+// are labelled (sphere_clustering.hpp ClusterAxes centre_weights): 1 up to a relief of
+// `smooth_m`, then falling as 1 / relief^2.
+double SmoothWeight(double relief_m, double smooth_m) {
   return relief_m <= smooth_m ? 1.0 : (smooth_m / relief_m) * (smooth_m / relief_m);
 }
 
 // The analysis on elements (faces of a mesh or points of a cloud: the face_* fields of
-// `measures`); `grow` gives the planar patches.
+// `measures`); `grow` gives the planar patches, `triangle_reliefs` (when given) the relief of each
+// element's neighbourhood for the triangles path.
 StructPlanesResult AnalyseElements(std::size_t nf, const MeshMeasures& measures, const LevelFrame& frame,
                                    const StructPlaneOptions& options,
                                    const std::vector<unsigned char>* high_mask, core::Rng& rng,
-                                   const std::function<PlanarPatches()>& grow) {
+                                   const std::function<PlanarPatches()>& grow,
+                                   const std::function<std::vector<double>(double radius_m)>& triangle_reliefs) {
   std::string why;
   if (!options.Check(&why)) throw UsageError(why);
   if (!(measures.total_area > 0)) throw Error("the mesh has no face with a positive area");
@@ -56,7 +67,7 @@ StructPlanesResult AnalyseElements(std::size_t nf, const MeshMeasures& measures,
   std::vector<double> weights;
   std::vector<std::size_t> element_patch_count;
   std::vector<double> grown_weights;  // patches: area without the rims (planar_patches.hpp)
-  std::vector<double> centre_weights;  // patches: area x SmoothWeight
+  std::vector<double> centre_weights;  // area x SmoothWeight
   if (options.elements == PlaneElements::kPatches) {
     const PlanarPatches patches = grow();
     face_element = patches.face_patch;
@@ -66,7 +77,7 @@ StructPlanesResult AnalyseElements(std::size_t nf, const MeshMeasures& measures,
       poles.push_back(frame.enu_from_model * n);
       weights.push_back(p.area_m2);
       grown_weights.push_back(p.grown_area_m2);
-      centre_weights.push_back(p.area_m2 * SmoothWeight(p.relief_m, options.patches));
+      centre_weights.push_back(p.area_m2 * SmoothWeight(p.relief_m, kSmoothRelief * options.patches.max_distance_m));
     }
     r.patches = patches.patches.size();
     r.small_patch_area_share = patches.small_patch_area_m2 / measures.total_area;
@@ -74,6 +85,14 @@ StructPlanesResult AnalyseElements(std::size_t nf, const MeshMeasures& measures,
     for (std::size_t f = 0; f < nf; ++f) face_element[f] = static_cast<int>(f);
     poles = face_poles;
     weights = measures.face_areas;
+    if (triangle_reliefs) {
+      const double d = options.patches.max_distance_m;
+      const std::vector<double> relief = triangle_reliefs(kTriangleReliefRadius * d);
+      centre_weights.resize(nf);
+      for (std::size_t f = 0; f < nf; ++f) {
+        centre_weights[f] = measures.face_areas[f] * SmoothWeight(relief[f], kSmoothTriangleRelief * d);
+      }
+    }
   }
   const SphereClustering clustering = ClusterAxes(poles, weights, options.clustering, rng,
                                                   centre_weights.empty() ? nullptr : &centre_weights);
@@ -173,7 +192,8 @@ StructPlanesResult AnalyseDiscontinuities(const io::TriangleMesh& mesh,
                                           const std::vector<unsigned char>* high_mask,
                                           core::Rng& rng) {
   return AnalyseElements(mesh.faces.size(), measures, frame, options, high_mask, rng,
-                         [&] { return GrowPlanarPatches(mesh, measures, options.patches); });
+                         [&] { return GrowPlanarPatches(mesh, measures, options.patches); },
+                         [&](double radius_m) { return TriangleReliefs(mesh, measures, FaceNeighbours(mesh), radius_m); });
 }
 
 StructPlanesResult AnalyseDiscontinuities(const CloudElements& cloud, const LevelFrame& frame,
@@ -181,7 +201,8 @@ StructPlanesResult AnalyseDiscontinuities(const CloudElements& cloud, const Leve
                                           const std::vector<unsigned char>* high_mask,
                                           core::Rng& rng) {
   return AnalyseElements(cloud.measures.face_areas.size(), cloud.measures, frame, options, high_mask, rng,
-                         [&] { return GrowPlanarPatches(cloud.neighbours, cloud.measures, options.patches, true); });
+                         [&] { return GrowPlanarPatches(cloud.neighbours, cloud.measures, options.patches, true); },
+                         nullptr);
 }
 
 std::array<unsigned char, 3> OrientationColour(const Orientation& o) {

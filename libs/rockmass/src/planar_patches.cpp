@@ -1,12 +1,12 @@
 #include "tk/rockmass/planar_patches.hpp"
 
-#include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <deque>
 
 #include "tk/core/error.hpp"
+#include "relief.hpp"
 
 namespace tk::rockmass {
 
@@ -91,27 +91,6 @@ void AbsorbRims(const std::vector<std::vector<int>>& neighbours, const MeshMeasu
   }
 }
 
-// PlanarPatch::relief_m over the pairs (a, b) of `pairs` of positions `at`, about the least-squares
-// plane of the positions they join (the patch normal, a mean of noisy element normals, can be
-// tilted by a fraction of a degree, which would read as relief across a large patch).
-template <typename Position>
-double Relief(const std::vector<std::pair<int, int>>& pairs, const Position& at) {
-  if (pairs.empty()) return 0.0;
-  std::vector<int> nodes;
-  for (const auto& [a, b] : pairs) nodes.push_back(a), nodes.push_back(b);
-  std::sort(nodes.begin(), nodes.end());
-  nodes.erase(std::unique(nodes.begin(), nodes.end()), nodes.end());
-  Eigen::Vector3d centroid = Eigen::Vector3d::Zero();
-  for (int v : nodes) centroid += at(v);
-  centroid /= static_cast<double>(nodes.size());
-  Eigen::Matrix3d scatter = Eigen::Matrix3d::Zero();
-  for (int v : nodes) scatter += (at(v) - centroid) * (at(v) - centroid).transpose();
-  const Eigen::Vector3d normal = Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(scatter).eigenvectors().col(0);
-  double sum = 0;
-  for (const auto& [a, b] : pairs) sum += (at(a) - centroid).dot(normal) * (at(b) - centroid).dot(normal);
-  return std::sqrt(std::max(0.0, sum / static_cast<double>(pairs.size())));
-}
-
 }  // namespace
 
 PlanarPatches GrowPlanarPatches(const io::TriangleMesh& mesh, const MeshMeasures& measures,
@@ -119,6 +98,7 @@ PlanarPatches GrowPlanarPatches(const io::TriangleMesh& mesh, const MeshMeasures
   PlanarPatches out = GrowPlanarPatches(FaceNeighbours(mesh), measures, options, false);
   // Vertices, not face centroids: faces sharing an edge share two vertices and their noise.
   std::vector<std::pair<int, int>> edges;
+  std::vector<int> nodes;
   for (auto& patch : out.patches) {
     edges.clear();
     for (int f : patch.faces) {
@@ -129,7 +109,7 @@ PlanarPatches GrowPlanarPatches(const io::TriangleMesh& mesh, const MeshMeasures
     }
     std::sort(edges.begin(), edges.end());
     edges.erase(std::unique(edges.begin(), edges.end()), edges.end());
-    patch.relief_m = Relief(edges, [&](int v) -> const Eigen::Vector3d& { return mesh.vertices.positions[v]; });
+    patch.relief_m = Relief(edges, [&](int v) -> const Eigen::Vector3d& { return mesh.vertices.positions[v]; }, &nodes);
   }
   return out;
 }
@@ -189,6 +169,7 @@ PlanarPatches GrowPlanarPatches(const std::vector<std::vector<int>>& neighbours,
   }
   AbsorbRims(neighbours, measures, options, &out);
   std::vector<std::pair<int, int>> pairs;
+  std::vector<int> nodes;
   for (std::size_t p = 0; p < out.patches.size(); ++p) {
     pairs.clear();
     for (int f : out.patches[p].faces) {
@@ -197,7 +178,7 @@ PlanarPatches GrowPlanarPatches(const std::vector<std::vector<int>>& neighbours,
       }
     }
     out.patches[p].relief_m =
-        Relief(pairs, [&](int e) -> const Eigen::Vector3d& { return measures.face_centroids[e]; });
+        Relief(pairs, [&](int e) -> const Eigen::Vector3d& { return measures.face_centroids[e]; }, &nodes);
   }
   return out;
 }

@@ -243,8 +243,9 @@ class SphereDensity {
   mutable std::vector<double> d2_;
 };
 
-// ISODATA iterations; k-means when `adapt` is false.
-std::vector<Eigen::Vector3d> Iterate(const Members& m, const SphereClusterOptions& o, bool adapt,
+// ISODATA iterations; k-means when `adapt` is false. `centre`: the members as the robust centres
+// weigh them (ClusterAxes centre_weights), which also measure the spread of the split test.
+std::vector<Eigen::Vector3d> Iterate(const Members& m, const Members& centre, const SphereClusterOptions& o, bool adapt,
                                      core::Rng& rng, std::vector<int>* label, int* iterations) {
   // ISODATA starts from the density peaks topped up to `initial_clusters` by k-means++ seeds: a
   // random start alone can leave a set unseeded, which no later split recovers when a larger
@@ -332,14 +333,18 @@ std::vector<Eigen::Vector3d> Iterate(const Members& m, const SphereClusterOption
           means = std::move(next);
           continue;
         }
-        // Split the widest cluster whose spread exceeds the threshold.
+        // Split the widest cluster whose spread exceeds the threshold. The spread weighs the
+        // members as the robust centres do: a joint set's cluster is not split for the tail of
+        // fresh fracture it holds, to be merged back and split again (weighed by area, the
+        // triangles of `synth face` ran all 100 iterations so, and on the face of seed 2 ended
+        // with 70/030 lost to noise; weighed by their relief, 1-2 iterations).
         Assign(m, next, noise_cos, label);
         int widest = -1;
         double widest_rms = o.split_spread_deg * kDeg;
         Eigen::Vector3d widest_axis;
         for (std::size_t c = 0; c < next.size(); ++c) {
           Eigen::Vector3d axis;
-          const double rms = RmsAngle(m, *label, static_cast<int>(c), next[c], &axis);
+          const double rms = RmsAngle(centre, *label, static_cast<int>(c), next[c], &axis);
           if (rms > widest_rms) {
             widest_rms = rms;
             widest = static_cast<int>(c);
@@ -538,7 +543,7 @@ SphereClustering ClusterAxes(const std::vector<Eigen::Vector3d>& axes,
     Assign(m, means, noise_cos, &label);
     out.iterations = 1;
   } else {
-    means = Iterate(m, options, options.method == ClusterMethod::kIsodata, rng, &label,
+    means = Iterate(m, centre, options, options.method == ClusterMethod::kIsodata, rng, &label,
                     &out.iterations);
   }
 

@@ -68,10 +68,11 @@ Eigen::Vector3d RobustMeanAxis(const std::vector<Eigen::Vector3d>& axes, const s
 
 // `axes` need not be unit or upward; zero vectors and zero weights are left as noise.
 // `centre_weights` (when given, one per axis, positive): the weights of the robust centre and
-// spread of each set in the final likelihood relabelling, in place of `weights` (which still give
-// the mixture weights, the reported means and everything else): structplanes gives a patch whose
-// surface departs from its plane less say in where a set is taken to lie and how wide it is
-// while the elements are labelled.
+// spread of each set in the final likelihood relabelling and of the spread that ISODATA's split
+// test measures, in place of `weights` (which still give the mixture weights, the reported means
+// and everything else): structplanes gives an element (a patch, or a triangle by its
+// neighbourhood) whose surface departs from its plane less say in where a set is taken to lie and
+// how wide it is while the elements are labelled.
 SphereClustering ClusterAxes(const std::vector<Eigen::Vector3d>& axes,
                              const std::vector<double>& weights,
                              const SphereClusterOptions& options, core::Rng& rng,
