@@ -1,7 +1,7 @@
 # End-to-end tests of calibrate, enhance and match (run the binaries on synthetic data).
 tk_test(photo_tools_test
   SOURCES calibrate_tool_test.cpp enhance_tool_test.cpp match_tool_test.cpp face_match_test.cpp
-          wedge_scene.cpp
+          real_pair_match_test.cpp wedge_scene.cpp
   DEPS tk_io tk_photo nlohmann_json::nlohmann_json opencv_core opencv_imgproc opencv_imgcodecs
        opencv_calib3d opencv_features2d
   LABELS e2e)

@@ -395,6 +395,13 @@ TEST_F(MatchTool, BadInputs) {
   EXPECT_EQ(res.exit_code, 2);
   EXPECT_NE(res.err.find("--strong-contrast must be >= 0"), std::string::npos) << res.err;
   EXPECT_FALSE(std::filesystem::exists(dir / "db.db"));
+  res = RunTool("match", {Images().string(), "-o", (dir / "db.db").string(), "--pooling-sizes", "1.4", "0.7"});
+  EXPECT_EQ(res.exit_code, 2);
+  EXPECT_NE(res.err.find("--pooling-sizes: the smallest must be > 0 and at most the largest"), std::string::npos)
+      << res.err;
+  res = RunTool("match", {Images().string(), "-o", (dir / "db.db").string(), "--pooling-sizes", "0.7", "6"});
+  EXPECT_EQ(res.exit_code, 2);
+  EXPECT_NE(res.err.find("--pooling-sizes: the largest must be at most 4"), std::string::npos) << res.err;
   res = RunTool("match", {Images().string(), "-o", (dir / "db.db").string(), "--select", "biggest"});
   EXPECT_EQ(res.exit_code, 2);
   EXPECT_FALSE(std::filesystem::exists(dir / "db.db"));

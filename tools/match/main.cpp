@@ -70,16 +70,14 @@ int main(int argc, char** argv) {
     cli.add_flag("--root-sift,!--no-root-sift", o.features.root_sift,
                  "RootSIFT descriptors (Arandjelovic 2012; COLMAP's default; on unless "
                  "--no-root-sift), or plain SIFT");
+    std::pair<double, double> pooling_sizes{o.features.pooling_min_scale, o.features.pooling_max_scale};
     cli.add_option("--domain-pooling", o.features.pooling_scales,
-                   "Describe each keypoint at this many window sizes from --pooling-min-scale to "
-                   "--pooling-max-scale times its own and average them (DSP-SIFT, Dong and "
-                   "Soatto 2015; COLMAP's domain_size_pooling uses 10); 0: off")
+                   "Describe each keypoint at this many window sizes, evenly over --pooling-sizes, "
+                   "and average them (DSP-SIFT, Dong and Soatto 2015; COLMAP's "
+                   "domain_size_pooling uses 10 from 1/6 to 3); 0: off")
         ->capture_default_str();
-    cli.add_option("--pooling-min-scale", o.features.pooling_min_scale,
-                   "With --domain-pooling: the smallest window, times the keypoint's")
-        ->capture_default_str();
-    cli.add_option("--pooling-max-scale", o.features.pooling_max_scale,
-                   "With --domain-pooling: the largest window, times the keypoint's")
+    cli.add_option("--pooling-sizes", pooling_sizes,
+                   "With --domain-pooling: the smallest and largest window, times the keypoint's")
         ->capture_default_str();
     cli.add_option("--max-image-size", o.features.max_image_size_px,
                    "Downscale images to this longer side [px] for extraction (0 = full size; "
@@ -166,6 +164,8 @@ int main(int argc, char** argv) {
       o.pair_list = pair_list;
     }
     o.seed = app.common().seed;
+    o.features.pooling_min_scale = pooling_sizes.first;
+    o.features.pooling_max_scale = pooling_sizes.second;
     std::string why;
     if (!o.Check(&why)) throw tk::UsageError(why);
     const auto images = tk::photo::ExpandImageInputs(inputs);

@@ -889,10 +889,10 @@ bool MatchRunOptions::Check(std::string* why) const {
   if (features.pooling_scales < 0) return fail("--domain-pooling must be >= 0");
   if (features.pooling_scales > 1 &&
       !(features.pooling_min_scale > 0 && features.pooling_max_scale >= features.pooling_min_scale)) {
-    return fail("--pooling-min-scale must be > 0 and at most --pooling-max-scale");
+    return fail("--pooling-sizes: the smallest must be > 0 and at most the largest");
   }
   if (features.pooling_scales > 1 && features.pooling_max_scale > 4) {
-    return fail("--pooling-max-scale must be at most 4 (a window 4 times the keypoint's)");
+    return fail("--pooling-sizes: the largest must be at most 4 (a window 4 times the keypoint's)");
   }
   if (matching.trees < 1 || matching.trees > 64) return fail("--trees must be in [1, 64]");
   if (matching.checks < 1) return fail("--checks must be >= 1");
