@@ -242,6 +242,36 @@ TEST(SynthFaceSets, SubHorizontalAndNorthDippingSetsAreFoundWholeOnTheNoisyMesh)
                       PlaneElements::kPatches, 15.0);
 }
 
+// The triangles of the noisy resampled meshes (3 cm triangles, 2 mm of vertex noise: a joint set's
+// triangles spread 16-18 deg, over the 15 deg split spread). ISODATA splits such a set and the
+// halves' descendants are merged back; a cluster whose split was undone is not split again
+// (sphere_clustering.cpp SplitHistory). Before, split and merge alternated until the 100-iteration
+// cap on the default and seed-2 faces; measured now 8, 10 and 2 iterations.
+TEST(SynthFaceSets, NoisyMeshTrianglesIsodataConverges) {
+  for (const Scene* s : {&DefaultScene(), &SecondSeedScene(), &AwkwardScene()}) {
+    const auto noisy = NoisyResampled(s->face, kResampleCellM);
+    StructPlaneOptions options;
+    options.elements = PlaneElements::kTriangles;
+    core::Rng rng(1);
+    auto frame = geometry::ModelFrame();
+    frame.georeferenced = true;
+    const auto r = AnalyseDiscontinuities(noisy, ComputeMeshMeasures(noisy), frame, options, nullptr, rng);
+    EXPECT_LT(r.iterations, options.clustering.max_iterations) << Describe(r);
+  }
+}
+
+// The bars on those triangles: not met. Measured (k-means++ seed 1; truth in brackets): default
+// 59.03/180.46 10.39 % [10.41], 69.97/30.19 13.06 % [12.29], 78.37/340.94 (1.87 deg) 11.53 % [7.10]
+// (+4.43 points: 5.77 points of fracture and crease triangles, tilted towards it by the noise);
+// seed 2 59.73/180.22 22.05 % [20.90], 70.02/29.97 7.77 % [7.27], 79.30/340.31 13.04 % [7.63]
+// (+5.41); awkward 9.77/199.31 15.30 % [13.46], 54.87/357.75 13.65 % [12.48], 69.04/101.29
+// 7.75 % [8.55] and a second piece of it, 79.90/90.51 2.03 %. Patches meet every bar there.
+TEST(SynthFaceSets, DISABLED_NoisyMeshTrianglesFindTheTrueSets) {
+  for (const Scene* s : {&DefaultScene(), &SecondSeedScene(), &AwkwardScene()}) {
+    ExpectTrueSetsFound(NoisyResampled(s->face, kResampleCellM), s->scene.sets, PlaneElements::kTriangles, 15.0);
+  }
+}
+
 // ---------------------------------------------------------------- the face as a point cloud
 
 constexpr double kCloudShareTolerance = 0.02;       // 2 points of the truth
@@ -703,6 +733,8 @@ TEST(SynthFaceSets, DISABLED_PrintSetDissection) {
     const auto noisy = NoisyResampled(s.face, kResampleCellM, &noisy_label);
     DissectMesh(name + " noisy resampled, patches 15 deg", noisy, noisy_label, s.scene.sets,
                 PlaneElements::kPatches, 15.0);
+    DissectMesh(name + " noisy resampled, triangles", noisy, noisy_label, s.scene.sets, PlaneElements::kTriangles,
+                15.0);
     for (const std::uint64_t seed : {2, 5}) {
       double sampled_area = 0;
       std::vector<int> cloud_label;

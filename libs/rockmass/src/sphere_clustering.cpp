@@ -243,6 +243,62 @@ class SphereDensity {
   mutable std::vector<double> d2_;
 };
 
+// The split history of ISODATA's clusters, by id. A split that the later steps undo (the halves'
+// descendants merged back into one cluster, or discarded but for one) showed a single set wider
+// than the split spread: the cluster it leaves is not split again. Without this the triangles of
+// the noisy resampled meshes, whose joint sets spread 16-18 deg (3 cm triangles, 2 mm of vertex
+// noise), were split and merged back in turn until the iteration cap.
+class SplitHistory {
+ public:
+  int Add() {
+    parent_.push_back(-1);
+    frozen_.push_back(false);
+    return static_cast<int>(parent_.size()) - 1;
+  }
+  std::pair<int, int> Split(int id) {
+    const int a = Add(), b = Add();
+    parent_[a] = parent_[b] = id;
+    return {a, b};
+  }
+  bool Frozen(int id) const { return frozen_[id]; }
+  // The id of the cluster that merging x and y gives, `alive` the ids before the merge: their
+  // nearest common ancestor when no other cluster descends from it (the split undone), else new.
+  int Merged(int x, int y, const std::vector<int>& alive) {
+    for (int a = x; a >= 0; a = parent_[a]) {
+      if (!Descends(y, a)) continue;
+      for (int other : alive) {
+        if (other != x && other != y && Descends(other, a)) return Add();
+      }
+      frozen_[a] = true;
+      return a;
+    }
+    return Add();
+  }
+  // `gone` was discarded; when one cluster of `alive` alone descends from its parent, that split
+  // is undone: the cluster takes the parent's id.
+  void Discarded(int gone, std::vector<int>* alive) {
+    const int p = parent_[gone];
+    if (p < 0) return;
+    int heir = -1, count = 0;
+    for (std::size_t c = 0; c < alive->size(); ++c) {
+      if (Descends((*alive)[c], p)) heir = static_cast<int>(c), ++count;
+    }
+    if (count != 1) return;
+    (*alive)[heir] = p;
+    frozen_[p] = true;
+  }
+
+ private:
+  bool Descends(int id, int ancestor) const {
+    for (int a = id; a >= 0; a = parent_[a]) {
+      if (a == ancestor) return true;
+    }
+    return false;
+  }
+  std::vector<int> parent_;
+  std::vector<char> frozen_;
+};
+
 // ISODATA iterations; k-means when `adapt` is false. `centre`: the members as the robust centres
 // weigh them (ClusterAxes centre_weights), which also measure the spread of the split test.
 std::vector<Eigen::Vector3d> Iterate(const Members& m, const Members& centre, const SphereClusterOptions& o, bool adapt,
@@ -276,20 +332,27 @@ std::vector<Eigen::Vector3d> Iterate(const Members& m, const Members& centre, co
   const double total_weight = std::accumulate(m.weights.begin(), m.weights.end(), 0.0);
   label->assign(m.axes.size(), -2);
   bool tight_seeded = false;
+  SplitHistory history;
+  std::vector<int> ids;  // per mean, its id in `history`
+  for (std::size_t c = 0; c < means.size(); ++c) ids.push_back(history.Add());
   for (*iterations = 0; *iterations < o.max_iterations; ++*iterations) {
     bool changed = Assign(m, means, noise_cos, label);
     std::vector<Eigen::Vector3d> next;
     std::vector<double> next_weight;
+    std::vector<int> next_ids, discarded;
     for (std::size_t c = 0; c < means.size(); ++c) {
       double w = 0;
       const Eigen::Vector3d mean = AxialMean(m, *label, static_cast<int>(c), &w);
       if (w <= 0 || (adapt && w < o.min_cluster_share * total_weight)) {
         changed = true;  // discarded: its members join other clusters next round
+        discarded.push_back(ids[c]);
         continue;
       }
       next.push_back(mean);
       next_weight.push_back(w);
+      next_ids.push_back(ids[c]);
     }
+    for (int gone : discarded) history.Discarded(gone, &next_ids);
     if (adapt) {
       // Merge the closest pair below the merge angle (one per iteration keeps it stable).
       double best = o.merge_angle_deg * kDeg;
@@ -310,8 +373,10 @@ std::vector<Eigen::Vector3d> Iterate(const Members& m, const Members& centre, co
         Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> solver(t);
         next[bi] = Upward(solver.eigenvectors().col(2));
         next_weight[bi] += next_weight[bj];
+        next_ids[bi] = history.Merged(next_ids[bi], next_ids[bj], next_ids);
         next.erase(next.begin() + bj);
         next_weight.erase(next_weight.begin() + bj);
+        next_ids.erase(next_ids.begin() + bj);
         changed = true;
       } else if (static_cast<int>(next.size()) < o.max_clusters) {
         Eigen::Vector3d seed;
@@ -320,7 +385,9 @@ std::vector<Eigen::Vector3d> Iterate(const Members& m, const Members& centre, co
                         std::cos(o.merge_angle_deg * kDeg), o.min_cluster_share * total_weight,
                         &seed)) {
           next.push_back(seed);
+          next_ids.push_back(history.Add());
           means = std::move(next);
+          ids = std::move(next_ids);
           continue;
         }
         // A tight set beside a broad one; once per run: a seed that the iterations merge back is
@@ -330,7 +397,9 @@ std::vector<Eigen::Vector3d> Iterate(const Members& m, const Members& centre, co
                                          o.min_cluster_share * total_weight, &seed)) {
           tight_seeded = true;
           next.push_back(seed);
+          next_ids.push_back(history.Add());
           means = std::move(next);
+          ids = std::move(next_ids);
           continue;
         }
         // Split the widest cluster whose spread exceeds the threshold. The spread weighs the
@@ -344,6 +413,8 @@ std::vector<Eigen::Vector3d> Iterate(const Members& m, const Members& centre, co
         Eigen::Vector3d widest_axis;
         for (std::size_t c = 0; c < next.size(); ++c) {
           Eigen::Vector3d axis;
+          if (history.Frozen(next_ids[c])) continue;  // its split was undone once
+
           const double rms = RmsAngle(centre, *label, static_cast<int>(c), next[c], &axis);
           if (rms > widest_rms) {
             widest_rms = rms;
@@ -355,14 +426,21 @@ std::vector<Eigen::Vector3d> Iterate(const Members& m, const Members& centre, co
           const Eigen::Vector3d mean = next[widest];
           next[widest] = Upward(std::cos(widest_rms) * mean + std::sin(widest_rms) * widest_axis);
           next.push_back(Upward(std::cos(widest_rms) * mean - std::sin(widest_rms) * widest_axis));
+          const auto [a, b] = history.Split(next_ids[widest]);
+          next_ids[widest] = a;
+          next_ids.push_back(b);
           changed = true;
         }
       }
     }
     means = std::move(next);
+    ids = std::move(next_ids);
     if (means.empty()) break;
     if (!changed) break;
   }
+  // The labels of the means returned (also when the cap ended the iterations after a split or a
+  // merge; converged, they are the last round's).
+  if (!means.empty()) Assign(m, means, noise_cos, label);
   return means;
 }
 
