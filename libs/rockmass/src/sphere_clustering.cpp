@@ -414,7 +414,6 @@ std::vector<Eigen::Vector3d> Iterate(const Members& m, const Members& centre, co
         for (std::size_t c = 0; c < next.size(); ++c) {
           Eigen::Vector3d axis;
           if (history.Frozen(next_ids[c])) continue;  // its split was undone once
-
           const double rms = RmsAngle(centre, *label, static_cast<int>(c), next[c], &axis);
           if (rms > widest_rms) {
             widest_rms = rms;
