@@ -31,6 +31,22 @@ TEST(ToolApp, CommonOptionsAreParsed) {
   EXPECT_EQ(params["seed"], 5);
 }
 
+TEST(ToolApp, OptionsOfTwoValuesAreListsInTheReport) {
+  for (const bool given : {false, true}) {
+    ToolApp app("demo", "A demo tool");
+    std::pair<double, double> range{0.7, 1.4};
+    app.cli().add_option("--range", range, "a range")->default_str("[0.7,1.4]");
+    std::vector<std::string> words = {"demo"};
+    if (given) words.insert(words.end(), {"--range", "0.5", "2"});
+    ASSERT_TRUE(ParseWords(app, words));
+    const auto& r = app.report().document()["parameters"]["range"];
+    ASSERT_TRUE(r.is_array()) << r.dump();
+    ASSERT_EQ(r.size(), 2u);
+    EXPECT_DOUBLE_EQ(r[0].get<double>(), given ? 0.5 : 0.7);
+    EXPECT_DOUBLE_EQ(r[1].get<double>(), given ? 2.0 : 1.4);
+  }
+}
+
 TEST(ToolApp, UnknownOptionIsAUsageError) {
   ToolApp app("demo", "A demo tool");
   try {

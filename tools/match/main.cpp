@@ -78,7 +78,8 @@ int main(int argc, char** argv) {
         ->capture_default_str();
     cli.add_option("--pooling-sizes", pooling_sizes,
                    "With --domain-pooling: the smallest and largest window, times the keypoint's")
-        ->capture_default_str();
+        ->default_str("[" + CLI::detail::to_string(pooling_sizes.first) + "," +
+                      CLI::detail::to_string(pooling_sizes.second) + "]");
     cli.add_option("--max-image-size", o.features.max_image_size_px,
                    "Downscale images to this longer side [px] for extraction (0 = full size; "
                    "keypoints are stored in full-size pixels)")

@@ -28,6 +28,21 @@ nlohmann::json TypedValue(const std::string& text) {
   return text;
 }
 
+// An option's default as the report records it: a list for an option of several values (CLI11
+// writes their default as "[a,b]").
+nlohmann::json DefaultValue(const std::string& text, bool several) {
+  if (!several || text.size() < 2 || text.front() != '[' || text.back() != ']') return TypedValue(text);
+  nlohmann::json list = nlohmann::json::array();
+  std::size_t begin = 1;
+  while (begin < text.size() - 1) {
+    std::size_t end = text.find(',', begin);
+    if (end == std::string::npos || end > text.size() - 1) end = text.size() - 1;
+    list.push_back(TypedValue(text.substr(begin, end - begin)));
+    begin = end + 1;
+  }
+  return list;
+}
+
 void CollectOptions(const CLI::App& app, nlohmann::json& out) {
   for (const CLI::Option* opt : app.get_options()) {
     std::string name = opt->get_single_name();
@@ -46,7 +61,7 @@ void CollectOptions(const CLI::App& app, nlohmann::json& out) {
         out[name] = std::move(list);
       }
     } else if (!opt->get_default_str().empty()) {
-      out[name] = TypedValue(opt->get_default_str());
+      out[name] = DefaultValue(opt->get_default_str(), opt->get_items_expected_max() > 1);
     } else {
       out[name] = nullptr;
     }
