@@ -36,7 +36,7 @@ nlohmann::json DefaultValue(const std::string& text, bool several) {
   std::size_t begin = 1;
   while (begin < text.size() - 1) {
     std::size_t end = text.find(',', begin);
-    if (end == std::string::npos || end > text.size() - 1) end = text.size() - 1;
+    if (end == std::string::npos) end = text.size() - 1;
     list.push_back(TypedValue(text.substr(begin, end - begin)));
     begin = end + 1;
   }

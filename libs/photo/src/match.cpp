@@ -516,13 +516,13 @@ std::vector<Tentative> GuidedMatches(const ImageFeatures& f1, const ImageFeature
                                      const Eigen::Matrix3d& F, bool undistorted,
                                      const MatchRunOptions& options) {
   using RowMajor = Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
-  const Eigen::Map<const RowMajor> a(f1.descriptors_f.ptr<float>(), f1.descriptors_f.rows, 128);
-  const Eigen::Map<const RowMajor> b(f2.descriptors_f.ptr<float>(), f2.descriptors_f.rows, 128);
   const auto& x1 = undistorted ? f1.points_undistorted_h : f1.points_h;
   const auto& x2 = undistorted ? f2.points_undistorted_h : f2.points_h;
   const int n1 = static_cast<int>(x1.size()), n2 = static_cast<int>(x2.size());
   std::vector<Tentative> out;
   if (n1 == 0 || n2 == 0) return out;
+  const Eigen::Map<const RowMajor> a(f1.descriptors_f.ptr<float>(), n1, 128);
+  const Eigen::Map<const RowMajor> b(f2.descriptors_f.ptr<float>(), n2, 128);
   std::vector<Eigen::Vector3d> fx1(static_cast<std::size_t>(n1)), ftx2(static_cast<std::size_t>(n2));
   for (int i = 0; i < n1; ++i) fx1[static_cast<std::size_t>(i)] = F * x1[static_cast<std::size_t>(i)];
   for (int j = 0; j < n2; ++j) {
