@@ -70,7 +70,7 @@ int main(int argc, char** argv) {
     tk::sfm::SfmOptions options;
     auto& mapper = options.mapper;
     bool two_view_tracks = false;
-    std::string database, output, format = "binary", ply, png, loss = "cauchy", solver = "auto",
+    std::string database, output, format = "binary", ply, png, loss = "cauchy", global_loss = "trivial", solver = "auto",
                 camera, images, detections, detect_markers, control, init_pair;
     std::vector<std::string> scale_bars;
     auto& cli = app.cli();
@@ -137,7 +137,14 @@ int main(int argc, char** argv) {
     cli.add_option("--global-ba-ratio", mapper.global_ba_images_ratio,
                    "Global bundle adjustment when the model grew by this factor")
         ->capture_default_str();
-    cli.add_option("--ba-loss", loss, "Robust loss: trivial, huber, cauchy")->capture_default_str();
+    cli.add_option("--ba-loss", loss,
+                   "Loss of the local adjustments, which see each new image's observations before "
+                   "they are filtered: trivial, huber, cauchy")
+        ->capture_default_str();
+    cli.add_option("--global-ba-loss", global_loss,
+                   "Loss of the global adjustments, which follow the filtering (least squares: "
+                   "trivial; or huber, cauchy)")
+        ->capture_default_str();
     cli.add_option("--ba-loss-scale", mapper.ba.loss_scale_px, "Robust loss scale [px]")
         ->capture_default_str();
     cli.add_option("--ba-solver", solver, "auto, dense_schur, sparse_schur, iterative_schur")
@@ -175,6 +182,7 @@ int main(int argc, char** argv) {
       mapper.init_pair = std::make_pair(init_pair.substr(0, comma), init_pair.substr(comma + 1));
     }
     mapper.ba.loss = tk::sfm::RobustLossFromName(loss);
+    mapper.global_ba_loss = tk::sfm::RobustLossFromName(global_loss);
     mapper.ba.linear_solver = tk::sfm::BaLinearSolverFromName(solver);
     mapper.ba.threads = tk::core::ThreadCount();
     mapper.seed = app.common().seed;

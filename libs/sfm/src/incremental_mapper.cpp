@@ -663,6 +663,7 @@ void Mapper::GlobalBundleAdjust(bool final, bool last) {
   config.constant_images.push_back(init1_);
   config.scale_image = init2_;
   BundleAdjustmentOptions ba = options_.ba;
+  ba.loss = options_.global_ba_loss;
   ba.max_iterations = options_.global_ba_max_iterations;
   ba.function_tolerance =
       final ? options_.final_ba_function_tolerance : options_.growth_ba_function_tolerance;

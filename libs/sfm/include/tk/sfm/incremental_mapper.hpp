@@ -79,7 +79,13 @@ struct MapperOptions {
   // angle the offset subtends, and only views that determine the focal length determine it too.
   bool try_full_camera_model = false;
   double full_camera_max_focal_std = kMaxFocalStdRelative;
-  BundleAdjustmentOptions ba;
+  BundleAdjustmentOptions ba;  // ba.loss: the local adjustments' loss
+  // The global adjustments' loss. Their observations all passed a max_reproj_error_px check
+  // (at triangulation and after the local adjustments), so least squares weighs every one alike;
+  // a robust loss there weighs down the image corners, where a camera model short of the lens
+  // leaves residuals of about a pixel, and the focal length then rests on the image centre.
+  // Chosen on 11 synthetic faces, held on 3 more and a 60-image capture (docs/sfm.md).
+  RobustLoss global_ba_loss = RobustLoss::kTrivial;
   std::uint64_t seed = 1;
 
   bool Check(std::string* why) const;
