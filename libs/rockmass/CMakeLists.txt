@@ -15,6 +15,7 @@ tk_library(rockmass
     src/trace_skeleton.cpp
     src/traces.cpp
     src/traces_output.cpp
+    src/triangle_normals.cpp
     src/triangle_relief.cpp
   PUBLIC_DEPS tk_io tk_geometry
   PRIVATE_DEPS nlohmann_json::nlohmann_json)

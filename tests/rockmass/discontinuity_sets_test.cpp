@@ -3,11 +3,14 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/Geometry>
+#include <algorithm>
 #include <cmath>
+#include <vector>
 
 #include "test_meshes.hpp"
 #include "tk/core/random.hpp"
 #include "tk/rockmass/planar_patches.hpp"
+#include "tk/rockmass/triangle_normals.hpp"
 #include "tk/rockmass/triangle_relief.hpp"
 
 namespace tk::rockmass {
@@ -179,6 +182,53 @@ TEST(PlanarPatches, TriangleReliefIsZeroOnAPlaneAndTheBowlsDeparture) {
         ASSERT_LT(relief[f], 1e-9) << "face " << f;
       }
     }
+  }
+}
+
+// A plane of 3 cm triangles: exact, it shows no normal noise and keeps its normals; with 2 mm of
+// vertex noise the neighbourhood that averaging (noise / target)^2 faces needs is a disc of that
+// many faces' area, and the averaged normals lie at most half as far from the plane's as the
+// faces' own (the median angle; averaging N faces would divide it by sqrt(N) were their errors
+// independent, and neighbours share vertices).
+TEST(DiscontinuitySets, NoisyTriangleNormalsAreAveragedAndExactOnesKept) {
+  constexpr double kSide = 1.2, kNoise = 0.002, kTargetDeg = 1.5;
+  constexpr int kCells = 40;  // 3 cm squares, two triangles each
+  EXPECT_DOUBLE_EQ(NormalSmoothingRadius(6.0, 4e-4, kTargetDeg), std::sqrt(16 * 4e-4 / M_PI));
+  EXPECT_EQ(NormalSmoothingRadius(1.5 * std::sqrt(1.9), 4e-4, kTargetDeg), 0.0);  // under two faces
+  for (const bool noisy : {false, true}) {
+    io::TriangleMesh mesh = testing::PlaneGrid(kSide, kCells);
+    core::Rng rng(5);
+    if (noisy) {
+      for (auto& v : mesh.vertices.positions) v += kNoise * Eigen::Vector3d(rng.Normal(), rng.Normal(), rng.Normal());
+    }
+    const MeshMeasures measures = ComputeMeshMeasures(mesh);
+    const auto neighbours = FaceNeighbours(mesh);
+    const double noise = TriangleNormalNoiseDeg(measures, neighbours);
+    const double face_area = kSide * kSide / (2.0 * kCells * kCells);
+    const double radius = NormalSmoothingRadius(noise, face_area, kTargetDeg);
+    SCOPED_TRACE(std::string(noisy ? "noisy" : "exact") + ": noise " + std::to_string(noise) + " deg, radius " +
+                 std::to_string(radius) + " m");
+    if (!noisy) {
+      EXPECT_LT(noise, 1e-6);
+      EXPECT_EQ(radius, 0.0);
+      continue;
+    }
+    ASSERT_GT(radius, 0.0);
+    const std::vector<Eigen::Vector3d> smoothed = SmoothedFaceNormals(measures, neighbours, radius);
+    ASSERT_EQ(smoothed.size(), mesh.faces.size());
+    std::vector<double> own, averaged;
+    for (std::size_t f = 0; f < smoothed.size(); ++f) {
+      if (measures.face_centroids[f].head<2>().maxCoeff() > kSide - radius ||
+          measures.face_centroids[f].head<2>().minCoeff() < radius) {
+        continue;  // whole discs
+      }
+      own.push_back(std::acos(std::min(1.0, std::abs(measures.face_normals[f].z()))));
+      averaged.push_back(std::acos(std::min(1.0, std::abs(smoothed[f].z()))));
+    }
+    ASSERT_FALSE(own.empty());
+    std::nth_element(own.begin(), own.begin() + own.size() / 2, own.end());
+    std::nth_element(averaged.begin(), averaged.begin() + averaged.size() / 2, averaged.end());
+    EXPECT_LT(averaged[averaged.size() / 2], 0.5 * own[own.size() / 2]);
   }
 }
 

@@ -243,10 +243,11 @@ TEST(SynthFaceSets, SubHorizontalAndNorthDippingSetsAreFoundWholeOnTheNoisyMesh)
 }
 
 // The triangles of the noisy resampled meshes (3 cm triangles, 2 mm of vertex noise: a joint set's
-// triangles spread 16-18 deg, over the 15 deg split spread). ISODATA splits such a set and the
+// own triangles spread 16-18 deg, over the 15 deg split spread). ISODATA splits such a set and the
 // halves' descendants are merged back; a cluster whose split was undone is not split again
 // (sphere_clustering.cpp SplitHistory). Before, split and merge alternated until the 100-iteration
-// cap on the default and seed-2 faces; measured now 8, 10 and 2 iterations.
+// cap on the default and seed-2 faces; then 8, 10 and 2 iterations (default, seed 2, awkward).
+// Measured now 2, 23 and 3, with the normals averaged over 4.2-4.4 cm (triangle_normals.hpp).
 TEST(SynthFaceSets, NoisyMeshTrianglesIsodataConverges) {
   for (const Scene* s : {&DefaultScene(), &SecondSeedScene(), &AwkwardScene()}) {
     const auto noisy = NoisyResampled(s->face, kResampleCellM);
@@ -260,12 +261,18 @@ TEST(SynthFaceSets, NoisyMeshTrianglesIsodataConverges) {
   }
 }
 
-// The bars on those triangles: not met. Measured (k-means++ seed 1; truth in brackets): default
-// 59.03/180.46 10.39 % [10.41], 69.97/30.19 13.06 % [12.29], 78.37/340.94 (1.87 deg) 11.53 % [7.10]
-// (+4.43 points: 5.77 points of fracture and crease triangles, tilted towards it by the noise);
-// seed 2 59.73/180.22 22.05 % [20.90], 70.02/29.97 7.77 % [7.27], 79.30/340.31 13.04 % [7.63]
-// (+5.41); awkward 9.77/199.31 15.30 % [13.46], 54.87/357.75 13.65 % [12.48], 69.04/101.29
-// 7.75 % [8.55] and a second piece of it, 79.90/90.51 2.03 %. Patches meet every bar there.
+// The bars on those triangles: met on the default face and the awkward scene, not on the face of
+// seed 2, which is held out (the normal averaging's target noise was chosen on the other two).
+// Measured with the triangles' normals averaged over a neighbourhood sized from the measured
+// normal noise (discontinuity_sets.cpp kSmoothedNormalNoiseDeg; k-means++ seeds 1-4 alike; truth
+// in brackets): default 60.09/179.92 10.00 % [10.41], 70.02/29.95 12.44 % [12.29], 79.99/340.06
+// 7.29 % [7.10]; awkward 10.04/200.24 13.73 % [13.46], 55.05/357.96 13.69 % [12.48] (+1.22),
+// 70.12/100.05 8.41 % [8.55], each whole; seed 2 60.08/180.00 20.20 % [20.90], 70.15/29.79 7.33 %
+// [7.27], 80.77/341.23 (1.44 deg) 11.75 % [7.63]: +4.12 points, 4.73 of fracture and crease
+// triangles (its fracture holds surfaces 5-7 deg from the set, which the patches path tells apart
+// by their relief). Before (each triangle's own normal): default 80/340 78.37/340.94 (1.87 deg)
+// 11.53 % (+4.43), seed 2 79.30/340.31 13.04 % (+5.41), awkward 70/100 in two pieces (69.04/101.29
+// 7.75 % and 79.90/90.51 2.03 %). Patches meet every bar on all three.
 TEST(SynthFaceSets, DISABLED_NoisyMeshTrianglesFindTheTrueSets) {
   for (const Scene* s : {&DefaultScene(), &SecondSeedScene(), &AwkwardScene()}) {
     ExpectTrueSetsFound(NoisyResampled(s->face, kResampleCellM), s->scene.sets, PlaneElements::kTriangles, 15.0);

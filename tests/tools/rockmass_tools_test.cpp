@@ -3,6 +3,7 @@
 
 #include <cmath>
 #include <fstream>
+#include <random>
 #include <nlohmann/json.hpp>
 
 #include "../rockmass/test_meshes.hpp"
@@ -176,6 +177,40 @@ TEST(StructplanesTool, SawtoothSetsOrientationsSharesAndOutputs) {
   EXPECT_GT(std::filesystem::file_size(dir / "net.png"), 1000u);
   EXPECT_GT(std::filesystem::file_size(dir / "face.png"), 1000u);
   EXPECT_NE(tk::testing::ReadBytes(dir / "sets.csv").find("set,dip_deg"), std::string::npos);
+}
+
+// --elements triangles on a level plane of 3 cm squares: exact, no normal noise and no averaging;
+// with 2 mm of vertex noise the normals are averaged over a neighbourhood (docs/structplanes.md
+// "Noisy triangles") and the plane is one set within the 3 deg and 2 point bars of the truth
+// (dip 0, the whole area).
+TEST(StructplanesTool, NoisyTrianglesAreAveragedExactOnesKept) {
+  TempDir dir;
+  for (const bool noisy : {false, true}) {
+    auto mesh = tk::rockmass::testing::PlaneGrid(1.2, 40);
+    std::mt19937 gen(5);
+    std::normal_distribution<double> normal(0.0, 0.002);
+    if (noisy) {
+      for (auto& v : mesh.vertices.positions) v += Eigen::Vector3d(normal(gen), normal(gen), normal(gen));
+    }
+    tk::io::WritePlyMesh(dir / "plane.ply", mesh);
+    const auto res = RunTool("structplanes", {(dir / "plane.ply").string(), "--frame", "enu", "--elements",
+                                              "triangles", "--report", (dir / "p.json").string(), "-q"});
+    ASSERT_EQ(res.exit_code, 0) << res.err;
+    const auto results = ReadJson(dir / "p.json")["results"];
+    SCOPED_TRACE(results.dump());
+    const double noise = results["triangle_normal_noise_deg"].get<double>();
+    const double radius = results["normal_smoothing_radius_m"].get<double>();
+    if (!noisy) {
+      EXPECT_LT(noise, 1e-3);  // float coordinates
+      EXPECT_EQ(radius, 0.0);
+    } else {
+      EXPECT_GT(noise, 1.0);
+      EXPECT_GT(radius, 0.03);  // more than a triangle
+    }
+    ASSERT_FALSE(results["sets"].empty());
+    EXPECT_LT(results["sets"][0]["dip_deg"].get<double>(), 3.0);
+    EXPECT_NEAR(results["sets"][0]["area_share"].get<double>(), 1.0, 0.02);
+  }
 }
 
 TEST(StructplanesTool, BadInputs) {

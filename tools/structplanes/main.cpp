@@ -151,7 +151,8 @@ int main(int argc, char** argv) {
     cli.add_option("--elements", elements,
                    "patches: cluster planar patches grown over the mesh (joint surfaces are large "
                    "planar patches; rough fracture breaks into small ones = noise); triangles: "
-                   "every triangle on its own, as the paper")
+                   "every triangle on its own, as the paper (on a noisy mesh each with its normal "
+                   "averaged over a neighbourhood sized from the measured normal noise)")
         ->capture_default_str();
     cli.add_option("--patch-angle", options.patches.max_angle_deg,
                    "patches: a face joins when its normal is this close to the patch's [deg]")
@@ -268,6 +269,10 @@ int main(int argc, char** argv) {
     const StructPlanesResult result = tk::rockmass::AnalyseDiscontinuities(
         mesh, measures, frame, options, mask.empty() ? nullptr : &mask, rng);
     app.report().results() = tk::rockmass::StructPlanesResultsJson(result, frame, method, elements);
+    if (result.normal_smoothing_radius_m > 0) {
+      tk::core::LogInfo("triangle normal noise " + std::to_string(result.triangle_normal_noise_deg) +
+                        " deg: normals averaged over " + std::to_string(result.normal_smoothing_radius_m) + " m");
+    }
 
     if (!output.empty()) {
       tk::rockmass::AddSetFaceFields(result, &mesh);

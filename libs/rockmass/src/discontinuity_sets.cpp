@@ -6,6 +6,7 @@
 #include <functional>
 
 #include "tk/core/error.hpp"
+#include "tk/rockmass/triangle_normals.hpp"
 #include "tk/rockmass/triangle_relief.hpp"
 
 namespace tk::rockmass {
@@ -21,6 +22,11 @@ constexpr double kSmoothRelief = 0.2;
 // the triangle alone, whose relief is 0 (its say stays its area).
 constexpr double kTriangleReliefRadius = 2.0;
 constexpr double kSmoothTriangleRelief = 0.001;
+// Triangles: the normal noise (triangle_normals.hpp) that averaging over a neighbourhood brings
+// the triangles' normals down to before they are clustered, chosen on the noisy resampled meshes
+// of the default face and the awkward scene (docs/structplanes.md "Noisy triangles"); an exact
+// mesh shows 0.3 deg and keeps its normals.
+constexpr double kSmoothedNormalNoiseDeg = 1.5;
 
 namespace {
 
@@ -31,14 +37,22 @@ double SmoothWeight(double relief_m, double smooth_m) {
   return relief_m <= smooth_m ? 1.0 : (smooth_m / relief_m) * (smooth_m / relief_m);
 }
 
+// The triangles of a mesh as the triangles path clusters them: their normals, averaged over a
+// neighbourhood where the mesh is noisy.
+struct TriangleNormals {
+  double noise_deg = 0, radius_m = 0;
+  std::vector<Eigen::Vector3d> normals;  // empty: the faces' own
+};
+
 // The analysis on elements (faces of a mesh or points of a cloud: the face_* fields of
 // `measures`); `grow` gives the planar patches, `triangle_reliefs` (when given) the relief of each
-// element's neighbourhood for the triangles path.
+// element's neighbourhood and `triangle_normals` (when given) the normals for the triangles path.
 StructPlanesResult AnalyseElements(std::size_t nf, const MeshMeasures& measures, const LevelFrame& frame,
                                    const StructPlaneOptions& options,
                                    const std::vector<unsigned char>* high_mask, core::Rng& rng,
                                    const std::function<PlanarPatches()>& grow,
-                                   const std::function<std::vector<double>(double radius_m)>& triangle_reliefs) {
+                                   const std::function<std::vector<double>(double radius_m)>& triangle_reliefs,
+                                   const std::function<TriangleNormals()>& triangle_normals) {
   std::string why;
   if (!options.Check(&why)) throw UsageError(why);
   if (!(measures.total_area > 0)) throw Error("the mesh has no face with a positive area");
@@ -84,6 +98,17 @@ StructPlanesResult AnalyseElements(std::size_t nf, const MeshMeasures& measures,
   } else {
     for (std::size_t f = 0; f < nf; ++f) face_element[f] = static_cast<int>(f);
     poles = face_poles;
+    if (triangle_normals) {
+      // The clustered poles only: face_orientation stays each face's own.
+      const TriangleNormals smoothed = triangle_normals();
+      r.triangle_normal_noise_deg = smoothed.noise_deg;
+      r.normal_smoothing_radius_m = smoothed.radius_m;
+      for (std::size_t f = 0; f < smoothed.normals.size(); ++f) {
+        Eigen::Vector3d n = smoothed.normals[f];
+        if (n.dot(out) < 0) n = -n;
+        poles[f] = frame.enu_from_model * n;
+      }
+    }
     weights = measures.face_areas;
     if (triangle_reliefs) {
       const double d = options.patches.max_distance_m;
@@ -191,9 +216,24 @@ StructPlanesResult AnalyseDiscontinuities(const io::TriangleMesh& mesh,
                                           const StructPlaneOptions& options,
                                           const std::vector<unsigned char>* high_mask,
                                           core::Rng& rng) {
-  return AnalyseElements(mesh.faces.size(), measures, frame, options, high_mask, rng,
-                         [&] { return GrowPlanarPatches(mesh, measures, options.patches); },
-                         [&](double radius_m) { return TriangleReliefs(mesh, measures, FaceNeighbours(mesh), radius_m); });
+  std::vector<std::vector<int>> neighbours;  // FaceNeighbours, for the triangles path
+  const auto face_neighbours = [&]() -> const std::vector<std::vector<int>>& {
+    if (neighbours.empty()) neighbours = FaceNeighbours(mesh);
+    return neighbours;
+  };
+  return AnalyseElements(
+      mesh.faces.size(), measures, frame, options, high_mask, rng,
+      [&] { return GrowPlanarPatches(mesh, measures, options.patches); },
+      [&](double radius_m) { return TriangleReliefs(mesh, measures, face_neighbours(), radius_m); },
+      [&] {
+        TriangleNormals t;
+        t.noise_deg = TriangleNormalNoiseDeg(measures, face_neighbours());
+        const std::size_t faces = mesh.faces.size() - measures.degenerate_faces;
+        const double mean_area = faces > 0 ? measures.total_area / static_cast<double>(faces) : 0.0;
+        t.radius_m = NormalSmoothingRadius(t.noise_deg, mean_area, kSmoothedNormalNoiseDeg);
+        if (t.radius_m > 0) t.normals = SmoothedFaceNormals(measures, face_neighbours(), t.radius_m);
+        return t;
+      });
 }
 
 StructPlanesResult AnalyseDiscontinuities(const CloudElements& cloud, const LevelFrame& frame,
@@ -202,7 +242,7 @@ StructPlanesResult AnalyseDiscontinuities(const CloudElements& cloud, const Leve
                                           core::Rng& rng) {
   return AnalyseElements(cloud.measures.face_areas.size(), cloud.measures, frame, options, high_mask, rng,
                          [&] { return GrowPlanarPatches(cloud.neighbours, cloud.measures, options.patches, true); },
-                         nullptr);
+                         nullptr, nullptr);
 }
 
 std::array<unsigned char, 3> OrientationColour(const Orientation& o) {

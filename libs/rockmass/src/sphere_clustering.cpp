@@ -8,6 +8,7 @@
 
 #include "tk/core/error.hpp"
 #include "tk/geometry/point_index.hpp"
+#include "weighted_median.hpp"
 
 namespace tk::rockmass {
 namespace {
@@ -59,20 +60,10 @@ Eigen::Vector3d AxialMean(const Members& m, const std::vector<int>& label, int c
 // Weighted median of the angles [rad] of cluster c's members to `mean`.
 double MedianAngle(const Members& m, const std::vector<int>& label, int c, const Eigen::Vector3d& mean) {
   std::vector<std::pair<double, double>> angle_weight;
-  double total = 0;
   for (std::size_t i = 0; i < m.axes.size(); ++i) {
-    if (label[i] != c) continue;
-    angle_weight.emplace_back(AxialAngle(m.axes[i], mean), m.weights[i]);
-    total += m.weights[i];
+    if (label[i] == c) angle_weight.emplace_back(AxialAngle(m.axes[i], mean), m.weights[i]);
   }
-  if (angle_weight.empty()) return 0.0;
-  std::sort(angle_weight.begin(), angle_weight.end());
-  double run = 0;
-  for (const auto& [a, w] : angle_weight) {
-    run += w;
-    if (run >= 0.5 * total) return a;
-  }
-  return angle_weight.back().first;
+  return WeightedMedian(&angle_weight);
 }
 
 // Mode-seeking mean (mean shift): the principal axis of the members' tensor weighted by a Gaussian

@@ -70,7 +70,7 @@ nlohmann::json StructPlanesResultsJson(const StructPlanesResult& r, const geomet
                     {"overlap_ratio", std::isnan(s.overlap_ratio) ? nlohmann::json(nullptr)
                                                                   : nlohmann::json(s.overlap_ratio)}});
   }
-  return {{"frame", {{"georeferenced", frame.georeferenced}, {"description", frame.description}}},
+  nlohmann::json out = {{"frame", {{"georeferenced", frame.georeferenced}, {"description", frame.description}}},
           {"angles", frame.georeferenced ? "true dip / dip direction"
                                          : "relative to the mesh axes (--frame model)"},
           {"method", method},
@@ -82,6 +82,11 @@ nlohmann::json StructPlanesResultsJson(const StructPlanesResult& r, const geomet
           {"small_patch_area_share", r.small_patch_area_share},
           {"out_direction", {r.out_direction_model.x(), r.out_direction_model.y(), r.out_direction_model.z()}},
           {"sets", sets}};
+  if (elements == "triangles") {
+    out["triangle_normal_noise_deg"] = r.triangle_normal_noise_deg;
+    out["normal_smoothing_radius_m"] = r.normal_smoothing_radius_m;
+  }
+  return out;
 }
 
 void WriteSetsCsv(const std::string& path, const StructPlanesResult& r) {

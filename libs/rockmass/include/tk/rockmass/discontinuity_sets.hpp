@@ -81,6 +81,10 @@ struct StructPlanesResult {
   double small_patch_area_share = 0;        // area in patches below the minimum size
   Eigen::Vector3d out_direction_model = Eigen::Vector3d::Zero();
   int iterations = 0;
+  // Triangles of a mesh: the normal noise measured (triangle_normals.hpp) and the radius of the
+  // neighbourhood their normals were averaged over before clustering (0: their own normals).
+  double triangle_normal_noise_deg = 0;
+  double normal_smoothing_radius_m = 0;
 };
 
 // `high_mask`: per-face 1 for the high-curvature region (from `curvature`), or null.
