@@ -329,8 +329,44 @@ TEST(RunSfm, FailuresSayWhatToDo) {
   const std::string rot = ErrorOf(Options(dir / "rot.db"));
   EXPECT_NE(rot.find("no initial pair"), std::string::npos) << rot;
   EXPECT_NE(rot.find("baseline"), std::string::npos) << rot;
+  // Named, a pair is taken below the thresholds with a warning while its points clear
+  // --min-tri-angle (here 1.53 deg: the rig turns about a point off the optical centres), and
+  // refused with what to do when they do not.
+  auto named = Options(dir / "rot.db");
+  named.mapper.init_pair = std::make_pair("s00_img00.png", "s00_img02.png");
+  const auto weak = tk::sfm::RunSfm(named, tk::core::NullProgress());
+  EXPECT_TRUE(std::any_of(weak.warnings.begin(), weak.warnings.end(), [](const std::string& w) {
+    return w.find("--init-pair s00_img00.png,s00_img02.png fails even the relaxed") != std::string::npos;
+  }));
+  named.mapper.min_tri_angle_deg = 2.0;
+  const std::string named_rot = ErrorOf(named);
+  EXPECT_NE(named_rot.find("--init-pair s00_img00.png,s00_img02.png"), std::string::npos) << named_rot;
+  EXPECT_NE(named_rot.find("too little baseline"), std::string::npos) << named_rot;
   // A missing database.
   EXPECT_NE(ErrorOf(Options(dir / "missing.db")).find("missing.db"), std::string::npos);
+}
+
+// The error above says to name a pair with --init-pair: a named pair is taken even when it fails
+// the relaxed thresholds, with a warning, as long as its points clear --min-tri-angle. Here no
+// pair can pass (100,000 inliers asked, 50,000 relaxed).
+TEST(RunSfm, ANamedInitialPairIsTakenBelowTheThresholdsWithAWarning) {
+  tk::testing::TempDir dir;
+  tk::testing::SyntheticSceneOptions scene_options;
+  scene_options.stations = 2;
+  scene_options.images_per_station = 4;
+  scene_options.num_points = 1500;
+  tk::testing::WriteSyntheticScene(scene_options, dir / "db.db");
+  auto options = Options(dir / "db.db");
+  options.mapper.init_min_num_inliers = 100000;
+  EXPECT_NE(ErrorOf(options).find("no initial pair"), std::string::npos);
+  options.mapper.init_pair = std::make_pair("s00_img01.png", "s01_img01.png");
+  const auto run = tk::sfm::RunSfm(options, tk::core::NullProgress());
+  EXPECT_EQ(run.reconstruction.NumRegistered(), 8u);
+  const auto& pair = run.mapper.initial_pair;
+  EXPECT_EQ(std::minmax(pair.image1, pair.image2), std::minmax(std::string("s00_img01.png"), std::string("s01_img01.png")));
+  EXPECT_TRUE(std::any_of(run.warnings.begin(), run.warnings.end(), [](const std::string& w) {
+    return w.find("used as named") != std::string::npos;
+  }));
 }
 
 }  // namespace

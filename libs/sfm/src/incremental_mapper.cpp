@@ -194,11 +194,17 @@ void Mapper::ChooseAndRegisterInitialPair() {
   // 4-image 480 px capture of a synthetic face, guessed focal 1.5x the true one, measured
   // 3.7-4.0 deg and ratios 0.96-1.00 on every pair.
   const double h_ratio = options_.init_max_homography_ratio;
-  const InitialThresholds levels[] = {
+  std::vector<InitialThresholds> levels = {
       {options_.init_min_num_inliers, options_.init_min_tri_angle_deg, h_ratio},
       {std::max(5, options_.init_min_num_inliers / 2), options_.init_min_tri_angle_deg, h_ratio},
       {std::max(5, options_.init_min_num_inliers / 2), 0.5 * options_.init_min_tri_angle_deg,
        std::max(1.0, h_ratio)}};
+  // A pair the user named is taken below the relaxed thresholds too (with a warning), as long as
+  // its points can stand: a median angle of at least what any point needs (--min-tri-angle).
+  const std::size_t relaxed_levels = levels.size();
+  if (options_.init_pair) {
+    levels.push_back({5, options_.min_tri_angle_deg, std::numeric_limits<double>::infinity()});
+  }
   struct Tried {
     const ImagePair* pair;
     InitialPairInfo info;
@@ -217,7 +223,7 @@ void Mapper::ChooseAndRegisterInitialPair() {
   ransac_calls_ += candidates.size();
   tried.reserve(candidates.size());
   std::size_t level = 0;
-  for (; level < std::size(levels) && !best; ++level) {
+  for (; level < levels.size() && !best; ++level) {
     const InitialThresholds& t = levels[level];
     const auto consider = [&](const Tried& c) {
       if (!PassesInitial(c.info, t)) return;
@@ -244,8 +250,26 @@ void Mapper::ChooseAndRegisterInitialPair() {
       for (const Tried& c : tried) consider(c);
     }
   }
+  if (!best && options_.init_pair) {
+    char buf[512];
+    if (tried.empty()) {
+      std::snprintf(buf, sizeof buf,
+                    "--init-pair %s,%s: no relative pose fits the pair's %zu verified matches; "
+                    "choose another pair",
+                    last_info.image1.c_str(), last_info.image2.c_str(), last_info.num_matches);
+    } else {
+      std::snprintf(buf, sizeof buf,
+                    "--init-pair %s,%s: the pair's points are seen under a median angle of %.2f deg "
+                    "(%zu essential inliers), under the %.1f deg any point needs "
+                    "(--min-tri-angle): the two images have too little baseline; choose a pair "
+                    "taken further apart",
+                    last_info.image1.c_str(), last_info.image2.c_str(), last_info.median_tri_angle_deg,
+                    last_info.num_essential_inliers, options_.min_tri_angle_deg);
+    }
+    throw Error(buf);
+  }
   if (!best) {
-    const InitialThresholds& t = levels[std::size(levels) - 1];
+    const InitialThresholds& t = levels[relaxed_levels - 1];
     char buf[640];
     std::snprintf(buf, sizeof buf,
                   "no initial pair: none of the %zu pairs tried has >= %d essential inliers, a "
@@ -259,7 +283,18 @@ void Mapper::ChooseAndRegisterInitialPair() {
                   last_info.median_tri_angle_deg, last_info.homography_ratio);
     throw Error(buf);
   }
-  if (level > 1) {
+  if (level > relaxed_levels) {
+    char buf[400];
+    std::snprintf(buf, sizeof buf,
+                  "--init-pair %s,%s fails even the relaxed initial-pair thresholds (%zu essential "
+                  "inliers, median triangulation angle %.1f deg, homography/essential ratio %.2f; "
+                  "relaxed: %d, %.1f deg, %.2f): used as named, the model may be weak",
+                  best->info.image1.c_str(), best->info.image2.c_str(), best->info.num_essential_inliers,
+                  best->info.median_tri_angle_deg, best->info.homography_ratio,
+                  levels[relaxed_levels - 1].min_inliers, levels[relaxed_levels - 1].min_angle_deg,
+                  levels[relaxed_levels - 1].max_homography_ratio);
+    summary_.warnings.push_back(buf);
+  } else if (level > 1) {
     char buf[320];
     std::snprintf(buf, sizeof buf,
                   "initial pair %s-%s passed only relaxed thresholds (%d essential inliers, median "

@@ -274,7 +274,9 @@ Reconstruction SubsetOf(const Reconstruction& full, const std::vector<int>& keep
 }
 
 // Starts further models from the images no model holds yet, as long as one can be started.
-void SplitModels(const MapperOptions& mapper, core::Progress& progress, SfmRun* run) {
+void SplitModels(const MapperOptions& first_mapper, core::Progress& progress, SfmRun* run) {
+  MapperOptions mapper = first_mapper;
+  mapper.init_pair.reset();  // the named pair started the first model; the others choose their own
   const Reconstruction& first = run->reconstruction;
   std::vector<std::string> remaining_names;
   for (const SfmImage& image : first.images) {
