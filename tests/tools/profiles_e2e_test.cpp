@@ -341,10 +341,13 @@ TEST_F(ProfilesOnSynthTunnel, BreakOnTheLookoutStepsMatchesTheTruth) {
 // pockets break the line; areas of 0.013-0.56 m^2) measured between the steps (7 / 10 / 16 / 25 m)
 // over-break -5.0 / -0.2 / +0.5 / -1.4 % and under-break -4.2 / +15.3 / +0.0 / -0.3 %, on the steps
 // (9 / 12 / 21 m) over-break +1.1 / +1.5 / +2.3 % and under-break -3.1 / -1.0 / -3.0 % (bar 5 %).
-// What is left is the range noise and the slab's averaging along the axis, not a setting
-// (docs/profiles.md, "Break against the tunnel's own design"): on 8 draws of 1 cm noise on this
-// wall the 10 m under-break (0.013 m^2, where 5 % is 0.4 mm of mean radial error over 1.6 m of
-// crown) scatters by 6.9 % and the 7 m over-break sits 2.0 % low with 1.9 % scatter.
+// Noise-limited at this scene's point density (docs/profiles.md, "Is the estimator efficient and
+// unbiased?"): the 10 m under-break lies on 1.51 m of crown holding 282 slab points, so 1 cm of
+// range noise alone gives it 8.1 % (1 sigma) with the triangle weights, 7.0 % with uniform ones;
+// measured over 24 noise draws on this scene's noise-free wall: 8.5 %. Over those draws the
+// areas err by 4.9 % RMS (bias 3.4 %, scatter 3.5 %; 7 m over -1.9 +- 1.2 %) and no draw has all
+// 14 within 5 %; without noise 3.1 % RMS and 3 of 14 beyond 5 % (resolution of the 0.3 m slab
+// and the 0.07 m spline, and the wall in the roof duct's shadow that no point sees).
 TEST_F(ProfilesOnSynthTunnel, DISABLED_BreakAgainstTheTunnelsOwnDesignMatchesTheTruth) {
   CheckAgainstTruth(dir(), "out_own", kWidth_m, kHeight_m, 0.01, BreakAt::kAll);
 }
