@@ -285,13 +285,18 @@ TEST(RunSfm, SixtyImageCaptureWithControlPoints) {
               run.MeanReprojectionErrorPx(), e.scale - 1.0, run.control_rms_m);
 }
 
-TEST(RunSfm, WithoutScaleTheModelIsInArbitraryUnits) {
-  tk::testing::TempDir dir;
+// Two stations of four images, 1,500 points.
+void WriteSmallScene(const std::filesystem::path& db) {
   tk::testing::SyntheticSceneOptions scene_options;
   scene_options.stations = 2;
   scene_options.images_per_station = 4;
   scene_options.num_points = 1500;
-  tk::testing::WriteSyntheticScene(scene_options, dir / "db.db");
+  tk::testing::WriteSyntheticScene(scene_options, db);
+}
+
+TEST(RunSfm, WithoutScaleTheModelIsInArbitraryUnits) {
+  tk::testing::TempDir dir;
+  WriteSmallScene(dir / "db.db");
   const auto run = tk::sfm::RunSfm(Options(dir / "db.db"), tk::core::NullProgress());
   EXPECT_EQ(run.frame, "arbitrary");
   EXPECT_EQ(tk::sfm::SfmResultsJson(run)["units"], "arbitrary");
@@ -351,11 +356,7 @@ TEST(RunSfm, FailuresSayWhatToDo) {
 // pair can pass (100,000 inliers asked, 50,000 relaxed).
 TEST(RunSfm, ANamedInitialPairIsTakenBelowTheThresholdsWithAWarning) {
   tk::testing::TempDir dir;
-  tk::testing::SyntheticSceneOptions scene_options;
-  scene_options.stations = 2;
-  scene_options.images_per_station = 4;
-  scene_options.num_points = 1500;
-  tk::testing::WriteSyntheticScene(scene_options, dir / "db.db");
+  WriteSmallScene(dir / "db.db");
   auto options = Options(dir / "db.db");
   options.mapper.init_min_num_inliers = 100000;
   EXPECT_NE(ErrorOf(options).find("no initial pair"), std::string::npos);
