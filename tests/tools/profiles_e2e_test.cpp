@@ -18,6 +18,7 @@
 #include "tk/testing/run_tool.hpp"
 #include "tk/testing/temp_dir.hpp"
 #include "tk/tunnel/design.hpp"
+#include "tk/tunnel/section.hpp"
 
 namespace {
 
@@ -410,6 +411,115 @@ TEST_F(ProfilesOnSynthTunnel, PlantedConvergenceIsDetectedWithinHalfACentimetre)
                 kConvergenceTolerance_m);
     EXPECT_NEAR(s["deformation"]["vertical_convergence_m"].get<double>(), true_vertical,
                 kConvergenceTolerance_m);
+  }
+}
+
+// The wall no point sees. The truth is the synth's cloud itself: its wall points (label 0) in
+// each section's slab (within thickness / 2 = 0.15 m of the plane profiles reports), as polar
+// angles about the profile's centre in its frame. profiles keeps one point per 2.5 cm cell of
+// them, so a reported arc, shrunk by one cell diagonal at each end, holds no truth point, and
+// every stretch of the truth's slab longer than --unseen-gap (0.2 m, the default) without a
+// point is a reported arc, its ends within one cell diagonal. The roof duct (synth: its axis at
+// h = 1.5 m, 0.32 m under the roof; 47.5 deg from the section centre) shadows the wall beyond it
+// from the scanner below: the truth has that stretch at every station, and profiles reports it.
+TEST_F(ProfilesOnSynthTunnel, WallNoPointSeesIsReportedAsUnseen) {
+  constexpr double kCell_m = 0.025 * 1.4142135623730951;  // one section cell's diagonal
+  constexpr double kUnseenGap_m = 0.2;
+  constexpr double kHalfSlab_m = 0.15;
+  const tk::io::PointCloud cloud = tk::io::ReadPly(dir() / "a/cloud.ply");
+  const auto* label = cloud.FindField("label");
+  ASSERT_NE(label, nullptr);
+  const auto result = tk::testing::ReadJson(dir() / "out/profiles.json");
+  int duct_stations = 0;
+  for (const auto& s : result["sections"]) {
+    const double c = s["chainage_m"].get<double>();
+    SCOPED_TRACE("chainage " + std::to_string(c));
+    const Eigen::Vector3d o(s["origin"][0].get<double>(), s["origin"][1].get<double>(), s["origin"][2].get<double>());
+    const Eigen::Vector3d n(s["normal"][0].get<double>(), s["normal"][1].get<double>(), s["normal"][2].get<double>());
+    const Eigen::Vector3d right = n.cross(Eigen::Vector3d::UnitZ()).normalized();
+    const Eigen::Vector3d up = right.cross(n).normalized();
+    const Eigen::Vector2d centre(s["centre"][0].get<double>(), s["centre"][1].get<double>());
+    // The truth slab: (angle about the centre in deg, section coordinates), by angle.
+    std::vector<std::pair<double, Eigen::Vector2d>> truth;
+    for (std::size_t i = 0; i < cloud.size(); ++i) {
+      if (label->values[i] != 0) continue;
+      const Eigen::Vector3d d = cloud.positions[i] + cloud.origin - o;
+      if (std::abs(d.dot(n)) >= kHalfSlab_m || d.norm() > 15.0) continue;
+      const Eigen::Vector2d q(d.dot(right), d.dot(up));
+      double a = std::atan2(q.y() - centre.y(), q.x() - centre.x()) * 180 / kPi;
+      if (a < 0) a += 360;
+      truth.emplace_back(a, q);
+    }
+    ASSERT_GT(truth.size(), 1000u);
+    std::sort(truth.begin(), truth.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
+    auto cell_deg = [&](double a) {  // one cell diagonal at the wall, in degrees, at angle a
+      double r = 1e300;
+      for (const auto& t : truth) {
+        if (std::abs(std::remainder(t.first - a, 360.0)) < 2) r = std::min(r, (t.second - centre).norm());
+      }
+      return kCell_m / r * 180 / kPi;
+    };
+    std::vector<tk::tunnel::UnseenArc> reported;
+    for (const auto& u : s["unseen"]) {
+      reported.push_back({u["from_deg"].get<double>(), u["to_deg"].get<double>(), u["length_m"].get<double>()});
+    }
+    // (1) No truth point inside a reported arc (shrunk by a cell at each end).
+    for (const auto& u : reported) {
+      const double from = u.from_deg + cell_deg(u.from_deg), to = u.to_deg - cell_deg(u.to_deg);
+      int inside = 0;
+      for (const auto& t : truth) inside += tk::tunnel::OnArc(t.first, from, to) ? 1 : 0;
+      EXPECT_EQ(inside, 0) << "arc " << u.from_deg << "-" << u.to_deg << " deg";
+    }
+    // (2) Every truth stretch without a point, longer than the option, is reported.
+    for (std::size_t k = 0; k < truth.size(); ++k) {
+      const auto& a = truth[k];
+      const auto& b = truth[(k + 1) % truth.size()];
+      const double gap = (b.second - a.second).norm();
+      if (gap <= kUnseenGap_m + 2 * kCell_m) continue;  // within a cell of the bar either way
+      const bool duct = a.first > 30 && b.first < 75;
+      duct_stations += duct ? 1 : 0;
+      const tk::tunnel::UnseenArc* match = nullptr;
+      for (const auto& u : reported) {
+        if (std::abs(std::remainder(u.from_deg - a.first, 360.0)) < cell_deg(a.first) &&
+            std::abs(std::remainder(u.to_deg - b.first, 360.0)) < cell_deg(b.first)) {
+          match = &u;
+        }
+      }
+      std::printf("%5.1f m: truth %.1f-%.1f deg %.3f m%s, reported %s\n", c, a.first, b.first, gap,
+                  duct ? " (duct)" : "",
+                  match ? (std::to_string(match->from_deg) + "-" + std::to_string(match->to_deg) + " deg " +
+                           std::to_string(match->length_m) + " m").c_str()
+                        : "nothing");
+      ASSERT_NE(match, nullptr) << "truth gap " << a.first << "-" << b.first << " deg, " << gap << " m";
+      // Along the fitted curve against the chord between the truth points; the ends within a cell.
+      EXPECT_NEAR(match->length_m, gap, 2 * kCell_m);
+    }
+    if (s.contains("design")) {
+      EXPECT_LE(s["design"]["over_area_unseen_m2"].get<double>(), s["design"]["over_area_m2"].get<double>());
+      EXPECT_LE(s["design"]["under_area_unseen_m2"].get<double>(), s["design"]["under_area_m2"].get<double>());
+    }
+  }
+  // The duct's shadow at every station.
+  EXPECT_EQ(duct_stations, static_cast<int>(kStations.size()));
+}
+
+// Both paths report the same unseen arcs.
+TEST_F(ProfilesOnSynthTunnel, StreamedAndInMemoryRunsReportTheSameUnseenWall) {
+  const auto a = tk::testing::ReadJson(dir() / "out/profiles.json");
+  const auto b = tk::testing::ReadJson(dir() / "out_memory/profiles.json");
+  ASSERT_EQ(a["sections"].size(), b["sections"].size());
+  for (std::size_t i = 0; i < a["sections"].size(); ++i) {
+    const auto& ua = a["sections"][i]["unseen"];
+    const auto& ub = b["sections"][i]["unseen"];
+    ASSERT_EQ(ua.size(), ub.size()) << "section " << i;
+    for (std::size_t k = 0; k < ua.size(); ++k) {
+      EXPECT_NEAR(ua[k]["from_deg"].get<double>(), ub[k]["from_deg"].get<double>(), 0.01);
+      EXPECT_NEAR(ua[k]["to_deg"].get<double>(), ub[k]["to_deg"].get<double>(), 0.01);
+      EXPECT_NEAR(ua[k]["length_m"].get<double>(), ub[k]["length_m"].get<double>(), kPathsLength_m);
+    }
+    EXPECT_NEAR(a["sections"][i]["design"]["under_area_unseen_m2"].get<double>(),
+                b["sections"][i]["design"]["under_area_unseen_m2"].get<double>(),
+                kPathsAreaRel * a["sections"][i]["design"]["under_area_m2"].get<double>());
   }
 }
 

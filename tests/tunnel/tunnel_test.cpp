@@ -128,6 +128,73 @@ TEST(FitProfile, FootAtTheSeamOfAClosedProfileWraps) {
   for (const auto& q : p.curve) EXPECT_NEAR(q.norm(), r, 0.003);
 }
 
+// A circle of radius 3 m with 1 cm range noise, one point every `spacing` metres of wall, the
+// wall between 45 and 55 deg left out when `hole` (0.524 m of arc): the hole is reported as one
+// unseen arc, whose bounding points lie within one spacing outside it, so its ends within one
+// spacing of the hole's edges (in angle: spacing / r) and its length within two; without the hole nothing is
+// reported. The break against a design circle 5 cm outside splits by the arc (the totals are
+// those of a fit without the report). Measured: 44.996-55.124 deg, 0.5315 m; under-break inside
+// the arc 0.0227 of 0.9385 m^2 (the ring's share of the arc 0.0264: the bridge runs about 7 mm
+// outside the circle).
+TEST(FitProfile, UnseenArcIsReportedWhereNoPointSeesTheWall) {
+  SectionFrame frame;
+  frame.right = Eigen::Vector3d::UnitY();
+  frame.up = Eigen::Vector3d::UnitZ();
+  const double r = 3.0, spacing = 0.01, from = 45.0, to = 55.0;
+  const double arc_m = (to - from) * kPi / 180 * r;
+  const double angle_tol_deg = spacing / r * 180 / kPi;
+  const int count = static_cast<int>(std::round(2 * kPi * r / spacing));
+  const auto design = MakeDesignShape("circle", 2 * (r + 0.05), 2 * (r + 0.05));
+  const Eigen::Vector2d design_origin(0, -(r + 0.05));
+  const double ring_m2 = 0.5 * ((r + 0.05) * (r + 0.05) - r * r) * 2 * kPi;
+  for (const bool hole : {true, false}) {
+    SCOPED_TRACE(hole ? "with the hole" : "without it");
+    tk::core::Rng rng(7);
+    std::vector<Eigen::Vector2d> pts;
+    for (int i = 0; i < count; ++i) {
+      const double a = 360.0 * (i + 0.5) / count;
+      const double rr = r + rng.Normal(0, 0.01);
+      if (hole && a > from && a < to) continue;
+      pts.push_back(rr * Eigen::Vector2d(std::cos(a * kPi / 180), std::sin(a * kPi / 180)));
+    }
+    ProfileFitOptions o;
+    const Profile p = FitProfile(frame, pts, o);
+    ASSERT_TRUE(p.closed);
+    ProfileFitOptions off = o;
+    off.unseen_gap_m = 0;
+    const Profile q = FitProfile(frame, pts, off);
+    EXPECT_TRUE(q.unseen.empty());
+    const BreakResult b = CompareWithDesign(p, design, design_origin, 12);
+    const BreakResult bq = CompareWithDesign(q, design, design_origin, 12);
+    EXPECT_EQ(b.under_area_m2, bq.under_area_m2);
+    EXPECT_EQ(b.over_area_m2, bq.over_area_m2);
+    EXPECT_EQ(bq.under_area_unseen_m2, 0.0);
+    EXPECT_EQ(b.over_area_unseen_m2, 0.0);
+    if (!hole) {
+      EXPECT_TRUE(p.unseen.empty());
+      EXPECT_EQ(p.unseen_share, 0.0);
+      EXPECT_EQ(b.under_area_unseen_m2, 0.0);
+      continue;
+    }
+    ASSERT_EQ(p.unseen.size(), 1u);
+    const UnseenArc& u = p.unseen.front();
+    std::printf("unseen arc %.3f-%.3f deg, %.4f m (truth %.1f-%.1f deg, %.4f m); under-break in it "
+                "%.5f m^2 of %.5f\n",
+                u.from_deg, u.to_deg, u.length_m, from, to, arc_m, b.under_area_unseen_m2, b.under_area_m2);
+    EXPECT_NEAR(u.from_deg, from, angle_tol_deg);
+    EXPECT_NEAR(u.to_deg, to, angle_tol_deg);
+    EXPECT_NEAR(u.length_m, arc_m, 2 * spacing);
+    EXPECT_NEAR(p.unseen_share, u.length_m / p.perimeter_m, 1e-12);
+    // Seen: measured, the break bar. Unseen: the ring's share of the arc, within what the arc's
+    // ends (two spacings of angle) and a bridge within the fit's bar of the circle change.
+    const double seen = ring_m2 * (1 - (to - from) / 360.0);
+    EXPECT_NEAR(b.under_area_m2 - b.under_area_unseen_m2, seen, kBreakRelTolerance * seen);
+    const double unseen = ring_m2 * (to - from) / 360.0;
+    const double tol = ring_m2 / (2 * kPi) * 2 * spacing / r + r * (to - from) * kPi / 180 * kFitTolerance;
+    EXPECT_NEAR(b.under_area_unseen_m2, unseen, tol);
+  }
+}
+
 TEST(Centreline, CurvedCircularTunnelWithinTwoCentimetres) {
   Alignment al{20.0, 30.0, 60.0, 10.0};
   SweepOptions so;

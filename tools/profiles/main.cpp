@@ -114,6 +114,10 @@ int main(int argc, char** argv) {
                    "Profile spline penalty per point (per unit of the points' --along-weight)")
         ->capture_default_str();
     cli.add_option("--max-gap", o.fit.max_gap_deg, "Wider angular gaps make an open profile [deg]")->capture_default_str();
+    cli.add_option("--unseen-gap", o.fit.unseen_gap_m,
+                   "Report the arcs of a profile longer than this between consecutive slab points "
+                   "along the curve as unseen (interpolated; 0: off) [m]")
+        ->capture_default_str();
     cli.add_option("--rmse-threshold", o.fit.rmse_threshold_m, "Filtered RMSE threshold [m] (§3.6.2)")
         ->capture_default_str();
     cli.add_option("--sectors", o.fit.sectors, "Clock sectors for the sector RMSE")->capture_default_str();

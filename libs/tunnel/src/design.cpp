@@ -219,6 +219,15 @@ BreakResult CompareWithDesign(const Profile& profile, const DesignProfile& desig
     const double dev = rm - rd;
     const double area = 0.5 * (rm * rm - rd * rd) * da;
     const double deg = a * 180 / kPi;
+    // Where the ray meets the measured curve, as a polar angle about the profile's centre (the
+    // angles its unseen arcs are given in).
+    bool unseen = false;
+    if (!profile.unseen.empty()) {
+      const double hit = PolarDeg(c + rm * Eigen::Vector2d(std::cos(a), std::sin(a)), profile.centre);
+      for (const UnseenArc& u : profile.unseen) unseen = unseen || OnArc(hit, u.from_deg, u.to_deg);
+    }
+    if (unseen && dev > 0) r.over_area_unseen_m2 += area;
+    if (unseen && dev <= 0) r.under_area_unseen_m2 -= area;
     if (dev > 0) {
       r.over_area_m2 += area;
       if (dev > r.max_over_m) {

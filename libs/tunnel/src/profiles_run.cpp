@@ -344,6 +344,12 @@ nlohmann::json ProfilesJson(const ProfilesResult& result, const ProfilesOptions&
     if (!p.closed) {
       e["gap"] = {{"from_deg", p.gap_from_deg}, {"to_deg", p.gap_to_deg}, {"chord_m", p.gap_chord_m}};
     }
+    nlohmann::json unseen = nlohmann::json::array();
+    for (const UnseenArc& u : p.unseen) {
+      unseen.push_back({{"from_deg", u.from_deg}, {"to_deg", u.to_deg}, {"length_m", u.length_m}});
+    }
+    e["unseen"] = unseen;
+    e["unseen_share"] = p.unseen_share;
     e["centre"] = {p.centre.x(), p.centre.y()};
     e["width_m"] = p.width_m;
     e["height_m"] = p.height_m;
@@ -359,6 +365,8 @@ nlohmann::json ProfilesJson(const ProfilesResult& result, const ProfilesOptions&
                      {"max_over_m", d.max_over_m},       {"max_under_m", d.max_under_m},
                      {"max_over_deg", d.max_over_deg},   {"max_under_deg", d.max_under_deg},
                      {"covered_share", d.covered_share}, {"sector_mean_m", Vec(d.sector_mean_m)},
+                     {"over_area_unseen_m2", d.over_area_unseen_m2},
+                     {"under_area_unseen_m2", d.under_area_unseen_m2},
                      {"origin", {d.design_origin.x(), d.design_origin.y()}}};
     }
     if (s.deformation) {
@@ -409,7 +417,7 @@ void WriteSectionsCsv(const std::filesystem::path& path, const ProfilesResult& r
     out << "chainage_m,points,closed,width_m,height_m,area_m2,perimeter_m,rmse_raw_m,"
            "rmse_filtered_m,outlier_share,over_area_m2,under_area_m2,max_over_m,max_under_m,"
            "width_change_m,height_change_m,horizontal_convergence_m,vertical_convergence_m,"
-           "alignment_chainage_m\n";
+           "alignment_chainage_m,unseen_share\n";
     for (const auto& s : result.sections) {
       const auto& p = s.profile;
       out << Fmt(p.frame.chainage_m, 3) << ',' << p.point_count << ',' << (p.closed ? 1 : 0) << ','
@@ -431,7 +439,7 @@ void WriteSectionsCsv(const std::filesystem::path& path, const ProfilesResult& r
       }
       out << ',';
       if (s.alignment_chainage_m) out << Fmt(*s.alignment_chainage_m, 3);
-      out << '\n';
+      out << ',' << Fmt(p.unseen_share, 5) << '\n';
     }
   });
 }

@@ -45,6 +45,7 @@ bool ProfileFitOptions::Check(std::string* why) const {
   if (!(control_spacing_m > 0)) return fail("--profile-control-spacing must be > 0");
   if (!(smoothing >= 0)) return fail("--profile-smoothing must be >= 0");
   if (!(max_gap_deg > 0 && max_gap_deg < 360)) return fail("--max-gap must be in (0, 360)");
+  if (!(unseen_gap_m >= 0)) return fail("--unseen-gap must be >= 0");
   if (!(rmse_threshold_m > 0)) return fail("--rmse-threshold must be > 0");
   if (sectors < 1 || sectors > 360) return fail("--sectors must be in [1, 360]");
   if (curve_samples < 36) return fail("--curve-samples must be >= 36");
@@ -133,6 +134,10 @@ double PolarDeg(const Eigen::Vector2d& q, const Eigen::Vector2d& c) {
   if (a < 0) a += 360.0;
   if (a >= 360.0) a -= 360.0;
   return a;
+}
+
+bool OnArc(double deg, double from_deg, double to_deg) {
+  return from_deg <= to_deg ? deg >= from_deg && deg <= to_deg : deg >= from_deg || deg <= to_deg;
 }
 
 double PolygonArea(const std::vector<Eigen::Vector2d>& poly) {
@@ -225,6 +230,59 @@ double WindowDistance(const std::vector<Eigen::Vector2d>& curve, bool closed, co
   }
   if (param) *param = best_param;
   return best;
+}
+
+// The arcs of the curve longer than `min_gap_m` between consecutive feet of the points (`feet`:
+// curve parameters in samples, as WindowDistance gives them). The feet are taken in their order
+// along the curve rather than by the points' polar angles: the two agree on the wall, but a
+// point off the wall can have its foot away from its angle, which would give negative spacings.
+// On an open curve the stretch between its ends (the profile's gap) is left out.
+void FindUnseenArcs(Profile* prof, const std::vector<double>& feet, double min_gap_m) {
+  const std::vector<Eigen::Vector2d>& curve = prof->curve;
+  const int m = static_cast<int>(curve.size());
+  const bool closed = prof->closed;
+  std::vector<double> arc(static_cast<std::size_t>(m) + 1, 0.0);
+  for (int i = 0; i < m; ++i) {
+    const int j = closed ? (i + 1) % m : std::min(i + 1, m - 1);
+    arc[static_cast<std::size_t>(i) + 1] =
+        arc[static_cast<std::size_t>(i)] + (curve[static_cast<std::size_t>(j)] - curve[static_cast<std::size_t>(i)]).norm();
+  }
+  const double total = closed ? arc[static_cast<std::size_t>(m)] : arc[static_cast<std::size_t>(m) - 1];
+  if (!(min_gap_m > 0) || feet.empty() || !(total > 0)) return;
+  // Arc length and curve point at a parameter (the closing segment of a closed curve included).
+  auto split = [&](double param, int* i0, double* f) {
+    *i0 = std::clamp(static_cast<int>(std::floor(param)), 0, closed ? m - 1 : m - 2);
+    *f = std::clamp(param - *i0, 0.0, 1.0);
+  };
+  auto position = [&](double param) {
+    int i0 = 0;
+    double f = 0;
+    split(param, &i0, &f);
+    return arc[static_cast<std::size_t>(i0)] + f * (arc[static_cast<std::size_t>(i0) + 1] - arc[static_cast<std::size_t>(i0)]);
+  };
+  auto angle = [&](double param) {
+    int i0 = 0;
+    double f = 0;
+    split(param, &i0, &f);
+    const Eigen::Vector2d a = curve[static_cast<std::size_t>(i0)];
+    const Eigen::Vector2d b = curve[static_cast<std::size_t>((i0 + 1) % m)];
+    return PolarDeg(a + f * (b - a), prof->centre);
+  };
+  std::vector<std::pair<double, double>> along;  // (arc length, parameter)
+  along.reserve(feet.size());
+  for (double p : feet) along.emplace_back(position(p), p);
+  std::sort(along.begin(), along.end());
+  const std::size_t n = along.size();
+  double unseen = 0;
+  for (std::size_t k = 0; k < (closed ? n : n - 1); ++k) {
+    const auto& a = along[k];
+    const auto& b = along[(k + 1) % n];
+    const double d = k + 1 < n ? b.first - a.first : b.first + total - a.first;
+    if (d <= min_gap_m) continue;
+    prof->unseen.push_back({angle(a.second), angle(b.second), d});
+    unseen += d;
+  }
+  prof->unseen_share = unseen / total;
 }
 
 }  // namespace
@@ -333,10 +391,11 @@ Profile FitProfile(const SectionFrame& frame, const std::vector<Eigen::Vector2d>
   double sum_raw = 0, sum_filtered = 0;
   int filtered = 0;
   const double per = prof.closed ? m : m - 1;
+  std::vector<double> feet(points.size());
   for (int i = 0; i < n; ++i) {
     const auto& q = points[static_cast<std::size_t>(i)];
     const int hint = static_cast<int>(std::lround(t[static_cast<std::size_t>(i)] * per));
-    const double d = WindowDistance(curve, prof.closed, q, hint, window, nullptr);
+    const double d = WindowDistance(curve, prof.closed, q, hint, window, &feet[static_cast<std::size_t>(i)]);
     sum_raw += d * d;
     if (d <= options.rmse_threshold_m) {
       sum_filtered += d * d;
@@ -384,6 +443,7 @@ Profile FitProfile(const SectionFrame& frame, const std::vector<Eigen::Vector2d>
   prof.area_m2 = PolygonArea(curve);
   prof.perimeter_m = PolylineLength(curve, prof.closed);
   if (!prof.closed) prof.gap_chord_m = (curve.front() - curve.back()).norm();
+  FindUnseenArcs(&prof, feet, options.unseen_gap_m);
   if (keep_points) prof.points = points;
   return prof;
 }

@@ -51,6 +51,10 @@ struct BreakResult {
   double max_under_m = 0.0;    // largest radial shortfall (>= 0)
   double max_over_deg = 0.0, max_under_deg = 0.0;
   double covered_share = 0.0;  // share of the rays that hit the measured curve
+  // The parts of the two areas whose rays hit the measured curve on one of its unseen arcs
+  // (Profile::unseen): interpolated by the spline, not measured.
+  double over_area_unseen_m2 = 0.0;
+  double under_area_unseen_m2 = 0.0;
   Eigen::Vector2d design_origin = Eigen::Vector2d::Zero();
   std::vector<Eigen::Vector2d> design_polygon;  // placed, section coordinates
   std::vector<double> sector_mean_m;            // mean radial deviation per sector (> 0 over)

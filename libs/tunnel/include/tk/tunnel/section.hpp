@@ -70,6 +70,9 @@ struct ProfileFitOptions {
   double control_spacing_m = 0.07;  // spline control points every so many metres of perimeter
   double smoothing = 0.002;         // lambda = smoothing * number of points
   double max_gap_deg = 30.0;       // a wider angular gap makes the profile open (not bridged)
+  // Arcs of the fitted curve longer than this between consecutive slab points are reported as
+  // unseen (the spline interpolates there); 0: none reported.
+  double unseen_gap_m = 0.2;
   double rmse_threshold_m = 0.05;  // §3.6.2: roughness vs structural backbone
   int sectors = 12;                // clock-position sectors for the sector RMSE
   int curve_samples = 720;         // samples of the fitted curve
@@ -77,6 +80,13 @@ struct ProfileFitOptions {
   AlongWeight along_weight = AlongWeight::kTriangle;  // slab points' weights in the fit
 
   bool Check(std::string* why) const;
+};
+
+// An arc of the fitted curve that no slab point sees: from_deg to to_deg counterclockwise (polar
+// angles about the profile centre of the feet of the two points that bound it), its length along
+// the curve.
+struct UnseenArc {
+  double from_deg = 0.0, to_deg = 0.0, length_m = 0.0;
 };
 
 struct Profile {
@@ -87,6 +97,10 @@ struct Profile {
   // Open profiles: the gap (no data) from gap_from_deg to gap_to_deg counterclockwise, its chord.
   double gap_from_deg = 0.0, gap_to_deg = 0.0, gap_chord_m = 0.0;
   std::vector<Eigen::Vector2d> curve;  // the fitted curve, section coordinates, in order
+  // Arcs longer than unseen_gap_m between consecutive slab points along the curve (an open
+  // profile's gap is not one of them), and their share of the perimeter.
+  std::vector<UnseenArc> unseen;
+  double unseen_share = 0.0;
   // Measures of the fitted curve (area and perimeter of an open profile: closed by the chord).
   double width_m = 0.0, height_m = 0.0, area_m2 = 0.0, perimeter_m = 0.0;
   // Accuracy (§3.6.2): distances of the slab points to the curve in the section plane.
@@ -123,6 +137,8 @@ Profile FitProfile(const SectionFrame& frame, const std::vector<Eigen::Vector2d>
 
 // Polar angle in degrees [0, 360) of q about c.
 double PolarDeg(const Eigen::Vector2d& q, const Eigen::Vector2d& c);
+// Whether the polar angle `deg` lies on the arc from `from_deg` counterclockwise to `to_deg`.
+bool OnArc(double deg, double from_deg, double to_deg);
 
 // Area (shoelace, absolute) and perimeter of a closed polygon.
 double PolygonArea(const std::vector<Eigen::Vector2d>& poly);
