@@ -501,6 +501,15 @@ TEST_F(ProfilesOnSynthTunnel, WallNoPointSeesIsReportedAsUnseen) {
   }
   // The duct's shadow at every station.
   EXPECT_EQ(duct_stations, static_cast<int>(kStations.size()));
+  // sections.csv carries the same share and unseen break areas, row by row.
+  const auto csv = ReadCsvColumns(dir() / "out/sections.csv");
+  ASSERT_EQ(csv.at("unseen_share").size(), result["sections"].size());
+  for (std::size_t k = 0; k < result["sections"].size(); ++k) {
+    const auto& s = result["sections"][k];
+    EXPECT_NEAR(csv.at("unseen_share")[k], s["unseen_share"].get<double>(), 1e-5);
+    EXPECT_NEAR(csv.at("over_area_unseen_m2")[k], s["design"]["over_area_unseen_m2"].get<double>(), 1e-6);
+    EXPECT_NEAR(csv.at("under_area_unseen_m2")[k], s["design"]["under_area_unseen_m2"].get<double>(), 1e-6);
+  }
 }
 
 // Both paths report the same unseen arcs.
