@@ -129,11 +129,19 @@ void WriteProfilePlotPng(const std::filesystem::path& path, const ProfilePlot& p
   for (std::size_t i = 0; i + 1 < plot.curve.size() + (plot.closed ? 1 : 0); ++i) {
     const auto& a = plot.curve[i];
     const auto& b = plot.curve[(i + 1) % plot.curve.size()];
+    const Eigen::Vector2d mid = 0.5 * (a + b) - plot.centre;
+    double deg = std::atan2(mid.y(), mid.x()) * 180 / kPi;
+    if (deg < 0) deg += 360;
+    bool unseen = false;
+    for (const auto& [from, to] : plot.unseen_deg) {
+      unseen = unseen || (from <= to ? deg >= from && deg <= to : deg >= from || deg <= to);
+    }
+    if (unseen) {
+      if ((i / 4) % 2 == 0) cv::line(img, m(a), m(b), kInk, 3, cv::LINE_AA);  // dashed
+      continue;
+    }
     cv::Scalar colour = kBlue;
     if (sectors > 0) {
-      const Eigen::Vector2d mid = 0.5 * (a + b) - plot.centre;
-      double deg = std::atan2(mid.y(), mid.x()) * 180 / kPi;
-      if (deg < 0) deg += 360;
       const int s = std::min(sectors - 1, static_cast<int>(deg / (360.0 / sectors)));
       const double r = plot.sector_rmse_m[static_cast<std::size_t>(s)];
       colour = std::isfinite(r) ? Heat(r / vmax) : kGreyDots;
@@ -148,7 +156,7 @@ void WriteProfilePlotPng(const std::filesystem::path& path, const ProfilePlot& p
   char buf[64];
   std::snprintf(buf, sizeof buf, "sector RMSE 0 - %.1f cm", 100 * vmax);
   Text(img, buf, {bx, by - 6}, 0.45);
-  Text(img, "grey: points  green: design  orange: 2nd epoch", {margin + 120, h - 20}, 0.45);
+  Text(img, "grey: points  green: design  orange: 2nd epoch  dashed: unseen (no point sees it)", {margin, 52}, 0.45);
   WritePng(path, img);
 }
 

@@ -24,6 +24,7 @@ report::ProfilePlot MakePlot(const SectionResult& s) {
   plot.closed = s.profile.closed;
   plot.centre = s.profile.centre;
   plot.sector_rmse_m = s.profile.sector_rmse_m;
+  for (const UnseenArc& u : s.profile.unseen) plot.unseen_deg.emplace_back(u.from_deg, u.to_deg);
   if (s.design) plot.design = s.design->design_polygon;
   if (s.epoch_b) plot.second = s.epoch_b->curve;
   return plot;

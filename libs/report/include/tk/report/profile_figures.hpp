@@ -30,6 +30,9 @@ struct ProfilePlot {
   std::vector<double> sector_rmse_m;    // colours the fit by sector (NaN: grey)
   std::vector<Eigen::Vector2d> design;  // closed, empty = none
   std::vector<Eigen::Vector2d> second;  // second epoch fit, empty = none
+  // Arcs of the fit no point sees (polar angles about `centre`, counterclockwise from the first
+  // to the second): drawn dashed in dark grey, as interpolated.
+  std::vector<std::pair<double, double>> unseen_deg;
   int size_px = 900;
 };
 void WriteProfilePlotPng(const std::filesystem::path& path, const ProfilePlot& plot);
