@@ -70,8 +70,11 @@ int main(int argc, char** argv) {
     tk::sfm::SfmOptions options;
     auto& mapper = options.mapper;
     bool two_view_tracks = false;
-    std::string database, output, format = "binary", ply, png, loss = "cauchy", global_loss = "trivial", solver = "auto",
-                camera, images, detections, detect_markers, control, init_pair;
+    std::string database, output, format = "binary", ply, png, solver = "auto", camera, images,
+                detections, detect_markers, control, init_pair;
+    // The losses' defaults are the library's.
+    std::string loss = tk::sfm::RobustLossName(mapper.ba.loss),
+                global_loss = tk::sfm::RobustLossName(mapper.global_ba_loss);
     std::vector<std::string> scale_bars;
     auto& cli = app.cli();
     cli.add_option("database", database, "COLMAP database with verified matches")->required();

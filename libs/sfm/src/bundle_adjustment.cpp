@@ -362,6 +362,15 @@ RobustLoss RobustLossFromName(const std::string& name) {
   throw UsageError("unknown robust loss '" + name + "' (trivial, huber, cauchy)");
 }
 
+const char* RobustLossName(RobustLoss loss) {
+  switch (loss) {
+    case RobustLoss::kHuber: return "huber";
+    case RobustLoss::kCauchy: return "cauchy";
+    case RobustLoss::kTrivial:
+    default: return "trivial";
+  }
+}
+
 BaLinearSolver BaLinearSolverFromName(const std::string& name) {
   if (name == "auto") return BaLinearSolver::kAuto;
   if (name == "dense_schur") return BaLinearSolver::kDenseSchur;

@@ -22,6 +22,7 @@ enum class RobustLoss { kTrivial, kHuber, kCauchy };
 enum class BaLinearSolver { kAuto, kDenseSchur, kSparseSchur, kIterativeSchur };
 
 RobustLoss RobustLossFromName(const std::string& name);     // trivial, huber, cauchy
+const char* RobustLossName(RobustLoss loss);                  // the name RobustLossFromName takes
 BaLinearSolver BaLinearSolverFromName(const std::string& name);  // auto, dense_schur, ...
 const char* BaLinearSolverName(BaLinearSolver solver);
 
