@@ -68,12 +68,15 @@ StructPlanesResult AnalyseElements(std::size_t nf, const MeshMeasures& measures,
   const Eigen::Vector3d out = axes.out;
   r.out_direction_model = out;
 
+  // A plane's pole: its normal turned out of the rock, in east-north-up.
+  const auto pole_of = [&](const Eigen::Vector3d& normal) -> Eigen::Vector3d {
+    return frame.enu_from_model * (normal.dot(out) < 0 ? Eigen::Vector3d(-normal) : normal);
+  };
+
   r.face_orientation.resize(nf);
   std::vector<Eigen::Vector3d> face_poles(nf, Eigen::Vector3d::Zero());
   for (std::size_t f = 0; f < nf; ++f) {
-    Eigen::Vector3d n = measures.face_normals[f];
-    if (n.dot(out) < 0) n = -n;
-    face_poles[f] = frame.enu_from_model * n;
+    face_poles[f] = pole_of(measures.face_normals[f]);
     if (face_poles[f].norm() > 0) r.face_orientation[f] = geometry::OrientationFromNormal(face_poles[f]);
   }
   std::vector<int> face_element(nf);
@@ -86,9 +89,7 @@ StructPlanesResult AnalyseElements(std::size_t nf, const MeshMeasures& measures,
     const PlanarPatches patches = grow();
     face_element = patches.face_patch;
     for (const auto& p : patches.patches) {
-      Eigen::Vector3d n = p.normal;
-      if (n.dot(out) < 0) n = -n;
-      poles.push_back(frame.enu_from_model * n);
+      poles.push_back(pole_of(p.normal));
       weights.push_back(p.area_m2);
       grown_weights.push_back(p.grown_area_m2);
       centre_weights.push_back(p.area_m2 * SmoothWeight(p.relief_m, kSmoothRelief * options.patches.max_distance_m));
@@ -103,11 +104,7 @@ StructPlanesResult AnalyseElements(std::size_t nf, const MeshMeasures& measures,
       const TriangleNormals smoothed = triangle_normals();
       r.triangle_normal_noise_deg = smoothed.noise_deg;
       r.normal_smoothing_radius_m = smoothed.radius_m;
-      for (std::size_t f = 0; f < smoothed.normals.size(); ++f) {
-        Eigen::Vector3d n = smoothed.normals[f];
-        if (n.dot(out) < 0) n = -n;
-        poles[f] = frame.enu_from_model * n;
-      }
+      for (std::size_t f = 0; f < smoothed.normals.size(); ++f) poles[f] = pole_of(smoothed.normals[f]);
     }
     weights = measures.face_areas;
     if (triangle_reliefs) {
