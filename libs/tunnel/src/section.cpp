@@ -232,6 +232,41 @@ double WindowDistance(const std::vector<Eigen::Vector2d>& curve, bool closed, co
   return best;
 }
 
+// Arc length along a sampled curve at a foot parameter (in samples, as WindowDistance gives it).
+// On a closed curve the last segment runs from sample m - 1 back to sample 0, so a foot at its
+// very end has param == m: it is taken as the end of segment m - 1 (arc[m], the closure).
+class CurveArcLength {
+ public:
+  CurveArcLength(const std::vector<Eigen::Vector2d>& curve, bool closed)
+      : m_(static_cast<int>(curve.size())), closed_(closed), arc_(curve.size() + 1, 0.0) {
+    for (int i = 0; i < m_; ++i) {
+      const int j = closed ? (i + 1) % m_ : std::min(i + 1, m_ - 1);
+      arc_[static_cast<std::size_t>(i) + 1] =
+          arc_[static_cast<std::size_t>(i)] + (curve[static_cast<std::size_t>(j)] - curve[static_cast<std::size_t>(i)]).norm();
+    }
+    total_ = closed ? arc_[static_cast<std::size_t>(m_)] : arc_[static_cast<std::size_t>(m_) - 1];
+  }
+  double total() const { return total_; }
+  // The segment a parameter lies on and the fraction along it.
+  void Split(double param, int* i0, double* f) const {
+    *i0 = std::clamp(static_cast<int>(std::floor(param)), 0, closed_ ? m_ - 1 : m_ - 2);
+    *f = std::clamp(param - *i0, 0.0, 1.0);
+  }
+  double At(double param) const {
+    int i0 = 0;
+    double f = 0;
+    Split(param, &i0, &f);
+    const auto k = static_cast<std::size_t>(i0);
+    return arc_[k] + f * (arc_[k + 1] - arc_[k]);
+  }
+
+ private:
+  int m_;
+  bool closed_;
+  std::vector<double> arc_;
+  double total_ = 0.0;
+};
+
 // The arcs of the curve longer than `min_gap_m` between consecutive feet of the points (`feet`:
 // curve parameters in samples, as WindowDistance gives them). The feet are taken in their order
 // along the curve rather than by the points' polar angles: the two agree on the wall, but a
@@ -241,36 +276,20 @@ void FindUnseenArcs(Profile* prof, const std::vector<double>& feet, double min_g
   const std::vector<Eigen::Vector2d>& curve = prof->curve;
   const int m = static_cast<int>(curve.size());
   const bool closed = prof->closed;
-  std::vector<double> arc(static_cast<std::size_t>(m) + 1, 0.0);
-  for (int i = 0; i < m; ++i) {
-    const int j = closed ? (i + 1) % m : std::min(i + 1, m - 1);
-    arc[static_cast<std::size_t>(i) + 1] =
-        arc[static_cast<std::size_t>(i)] + (curve[static_cast<std::size_t>(j)] - curve[static_cast<std::size_t>(i)]).norm();
-  }
-  const double total = closed ? arc[static_cast<std::size_t>(m)] : arc[static_cast<std::size_t>(m) - 1];
+  const CurveArcLength arc(curve, closed);
+  const double total = arc.total();
   if (!(min_gap_m > 0) || feet.empty() || !(total > 0)) return;
-  // Arc length and curve point at a parameter (the closing segment of a closed curve included).
-  auto split = [&](double param, int* i0, double* f) {
-    *i0 = std::clamp(static_cast<int>(std::floor(param)), 0, closed ? m - 1 : m - 2);
-    *f = std::clamp(param - *i0, 0.0, 1.0);
-  };
-  auto position = [&](double param) {
+  auto angle = [&](double param) {  // of the curve point at a parameter, about the centre
     int i0 = 0;
     double f = 0;
-    split(param, &i0, &f);
-    return arc[static_cast<std::size_t>(i0)] + f * (arc[static_cast<std::size_t>(i0) + 1] - arc[static_cast<std::size_t>(i0)]);
-  };
-  auto angle = [&](double param) {
-    int i0 = 0;
-    double f = 0;
-    split(param, &i0, &f);
+    arc.Split(param, &i0, &f);
     const Eigen::Vector2d a = curve[static_cast<std::size_t>(i0)];
     const Eigen::Vector2d b = curve[static_cast<std::size_t>((i0 + 1) % m)];
     return PolarDeg(a + f * (b - a), prof->centre);
   };
   std::vector<std::pair<double, double>> along;  // (arc length, parameter)
   along.reserve(feet.size());
-  for (double p : feet) along.emplace_back(position(p), p);
+  for (double p : feet) along.emplace_back(arc.At(p), p);
   std::sort(along.begin(), along.end());
   const std::size_t n = along.size();
   double unseen = 0;
@@ -361,23 +380,14 @@ Profile FitProfile(const SectionFrame& frame, const std::vector<Eigen::Vector2d>
   // Pass 2: parameter = arc-length fraction of the point's foot on the pass-1 curve, so the
   // control points are spread evenly along the boundary (corners far from the centre).
   {
-    std::vector<double> arc(static_cast<std::size_t>(m) + 1, 0.0);
-    for (int i = 0; i < m; ++i) {
-      const int j = prof.closed ? (i + 1) % m : std::min(i + 1, m - 1);
-      arc[static_cast<std::size_t>(i) + 1] = arc[static_cast<std::size_t>(i)] + (curve[static_cast<std::size_t>(j)] - curve[static_cast<std::size_t>(i)]).norm();
-    }
-    const double total = prof.closed ? arc[static_cast<std::size_t>(m)] : arc[static_cast<std::size_t>(m) - 1];
+    const CurveArcLength arc(curve, prof.closed);
+    const double total = arc.total();
     const double per = prof.closed ? m : m - 1;
     for (int i = 0; i < n; ++i) {
       double param = 0;
       const int hint = static_cast<int>(std::lround(t[static_cast<std::size_t>(i)] * per));
       WindowDistance(curve, prof.closed, points[static_cast<std::size_t>(i)], hint, window, &param);
-      // On a closed curve the last segment runs from sample m - 1 back to sample 0, so a foot at
-      // its very end has param == m: take it as the end of segment m - 1 (arc[m], the closure).
-      const int i0 = std::clamp(static_cast<int>(std::floor(param)), 0, prof.closed ? m - 1 : m - 2);
-      const double f = std::clamp(param - i0, 0.0, 1.0);
-      const double a = arc[static_cast<std::size_t>(i0)] + f * (arc[static_cast<std::size_t>(i0) + 1] - arc[static_cast<std::size_t>(i0)]);
-      t[static_cast<std::size_t>(i)] = std::clamp(a / total, 0.0, 1.0);
+      t[static_cast<std::size_t>(i)] = std::clamp(arc.At(param) / total, 0.0, 1.0);
     }
     const int k2 = std::clamp(static_cast<int>(std::ceil(total / options.control_spacing_m)), 8, 600) +
                    (prof.closed ? 0 : 3);
