@@ -579,6 +579,10 @@ TEST_F(ProfilesBadInputs, EmptyNanAndNonTunnelCloudsAreDataErrors) {
   EXPECT_EQ(r.exit_code, 1) << r.err;
   EXPECT_NE(r.err.find("axis.csv"), std::string::npos) << r.err;
   EXPECT_NE(r.err.find("'z'"), std::string::npos) << r.err;
+  // A negative unseen gap is a usage error that names the option.
+  r = Run(dir_ / "ball.ply", {"--unseen-gap", "-1"});
+  EXPECT_EQ(r.exit_code, 2) << r.err;
+  EXPECT_NE(r.err.find("--unseen-gap"), std::string::npos) << r.err;
 }
 
 TEST_F(ProfilesBadInputs, TooSparseSectionIsSkippedWithAWarning) {
