@@ -285,6 +285,51 @@ TEST(RunSfm, SixtyImageCaptureWithControlPoints) {
               run.MeanReprojectionErrorPx(), e.scale - 1.0, run.control_rms_m);
 }
 
+// The database declares SIMPLE_RADIAL, the intrinsics are refined. Through a lens with a
+// fourth-order term (RADIAL, k1 = -0.08, k2 = 0.02: about 8 px in the image corners) sfm tries
+// the camera as RADIAL, keeps it, finds k2 within three of its standard deviations, and its
+// camera centres are closer to the truth than with the trial turned off. Through a lens without
+// one (SIMPLE_RADIAL, the same k1) the extra term only fits noise: the database's camera stays.
+TEST(RunSfm, ARadialCameraIsKeptOnlyWhereTheLensHasAFourthOrderTerm) {
+  for (const bool fourth_order : {true, false}) {
+    SCOPED_TRACE(fourth_order ? "RADIAL lens" : "SIMPLE_RADIAL lens");
+    tk::testing::TempDir dir;
+    tk::testing::SyntheticSceneOptions scene_options;
+    scene_options.model = fourth_order ? tk::geometry::CameraModel::kRadial : tk::geometry::CameraModel::kSimpleRadial;
+    scene_options.k1 = -0.08;
+    scene_options.k2 = fourth_order ? 0.02 : 0.0;
+    scene_options.database_simple_radial = true;
+    const auto truth = tk::testing::WriteSyntheticScene(scene_options, dir / "db.db");
+    auto options = Options(dir / "db.db");
+    options.refine_intrinsics = true;
+    options.try_full_camera_model = false;  // these views determine an OPENCV camera: the trial alone
+    const auto run = tk::sfm::RunSfm(options, tk::core::NullProgress());
+    ASSERT_EQ(run.reconstruction.cameras.size(), 1u);
+    const auto& camera = run.reconstruction.cameras.begin()->second;
+    ASSERT_EQ(run.mapper.radial_camera_model.size(), 1u);
+    const std::string verdict = run.mapper.radial_camera_model.begin()->second;
+    std::printf("%s lens: %s\n", fourth_order ? "RADIAL" : "SIMPLE_RADIAL", verdict.c_str());
+    if (!fourth_order) {
+      EXPECT_EQ(camera.model, tk::geometry::CameraModel::kSimpleRadial);
+      EXPECT_EQ(verdict.rfind("not kept", 0), 0u) << verdict;
+      continue;
+    }
+    ASSERT_EQ(camera.model, tk::geometry::CameraModel::kRadial);
+    EXPECT_EQ(verdict.rfind("kept", 0), 0u) << verdict;
+    const auto& std_of = run.mapper.intrinsics_std.at(run.reconstruction.cameras.begin()->first);
+    ASSERT_EQ(std_of.size(), 5u);
+    EXPECT_LT(std::abs(camera.params[4] - 0.02), 3 * std_of[4]) << "k2 " << camera.params[4] << " +- " << std_of[4];
+    auto without = options;
+    without.try_radial_camera_model = false;
+    const auto simple = tk::sfm::RunSfm(without, tk::core::NullProgress());
+    const auto e = Compare(truth, run), es = Compare(truth, simple);
+    std::printf("centres within %.6f of the extent as RADIAL, %.6f as SIMPLE_RADIAL\n",
+                e.max_center_error / truth.extent_m, es.max_center_error / truth.extent_m);
+    EXPECT_LT(e.max_center_error, es.max_center_error);
+    EXPECT_LT(e.max_center_error / truth.extent_m, kMaxCenterErrorOfExtent);
+  }
+}
+
 // Two stations of four images, 1,500 points.
 void WriteSmallScene(const std::filesystem::path& db) {
   tk::testing::SyntheticSceneOptions scene_options;

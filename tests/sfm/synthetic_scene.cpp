@@ -23,6 +23,9 @@ SyntheticScene WriteSyntheticScene(const SyntheticSceneOptions& o,
       o.model == geometry::CameraModel::kOpenCV) {
     scene.camera.params[o.model == geometry::CameraModel::kOpenCV ? 4 : 3] = o.k1;
   }
+  if (o.model == geometry::CameraModel::kRadial || o.model == geometry::CameraModel::kOpenCV) {
+    scene.camera.params[o.model == geometry::CameraModel::kOpenCV ? 5 : 4] = o.k2;
+  }
   const double face_y = o.face_distance_m;
   const auto relief = [&](double x, double z) {
     return 0.35 * std::sin(1.3 * x) * std::cos(0.9 * z) + 0.2 * std::sin(3.1 * x + 2.0 * z);
@@ -65,7 +68,10 @@ SyntheticScene WriteSyntheticScene(const SyntheticSceneOptions& o,
 
   io::ColmapDatabase db(database, io::ColmapDatabaseMode::kCreate);
   db.BeginTransaction();
-  const std::uint32_t camera_id = db.AddCamera(scene.camera, true);
+  const std::uint32_t camera_id =
+      o.database_simple_radial
+          ? db.AddCamera(geometry::Camera::Create(geometry::CameraModel::kSimpleRadial, o.focal_px, o.width, o.height), true)
+          : db.AddCamera(scene.camera, true);
   const std::size_t n = scene.names.size();
   // keypoint_of[i][p]: index of point p's keypoint in image i, or -1.
   std::vector<std::vector<int>> keypoint_of(n, std::vector<int>(scene.points.size(), -1));

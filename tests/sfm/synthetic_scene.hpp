@@ -32,6 +32,10 @@ struct SyntheticSceneOptions {
   int width = 1920, height = 1280;
   geometry::CameraModel model = geometry::CameraModel::kPinhole;
   double k1 = 0.0;                  // for models with distortion
+  double k2 = 0.0;                  // for RADIAL and OPENCV
+  // The database declares a SIMPLE_RADIAL camera at the true focal length with k1 = 0, whatever
+  // the lens (`model`, k1, k2) is: a guess for sfm to refine.
+  bool database_simple_radial = false;
   double marker_noise_px = 0.2;
   // Share of a point's keypoints that get a second detection `second_detection_px` away (as a
   // detector can find one blob twice); each match then takes either of the two at random, so

@@ -487,9 +487,10 @@ TEST_F(SfmOnPrintedTargets, CalibratedCamera) {
 constexpr double kFocalStdWarning = 0.002;
 
 // Every view looks along the axis at a near-planar face: without a calibration the focal length
-// trades against the camera distance. Measured: focal 632.6 px for the true 627.9 (+0.73 %),
-// aligned scale -0.65 % and tunnel-frame centres 0.58 % of extent (bars 0.5 %). sfm must say
-// so: a reported std of 2.5 px (0.39 %) and the warning.
+// trades against the camera distance. sfm must say so: the warning, and a reported std that
+// covers the true error. Measured: as RADIAL (kept) focal +1.63 px from the true 627.9, std
+// 3.42 px (0.54 %); as SIMPLE_RADIAL before the RADIAL trial, 632.6 px (+0.73 %), std 2.5 px
+// (0.39 %), aligned scale -0.65 % and tunnel-frame centres 0.58 % of extent (bars 0.5 %).
 TEST_F(SfmOnPrintedTargets, GuessedFocalOfStraightViewsIsFlagged) {
   std::vector<std::string> warnings;
   const auto res = RunDetected("guess.db", "guessed", {"--refine-intrinsics", "1"}, &warnings);
@@ -503,7 +504,10 @@ TEST_F(SfmOnPrintedTargets, GuessedFocalOfStraightViewsIsFlagged) {
   // The focal length is poorly determined, so the fuller camera is not even tried.
   EXPECT_EQ(res["full_camera_model"]["1"].get<std::string>().rfind("not tried", 0), 0u)
       << res["full_camera_model"];
-  EXPECT_EQ(res["cameras"][0]["model"], "SIMPLE_RADIAL");
+  // The renderer's lens has k2 = 0.02: the database's SIMPLE_RADIAL camera is kept as RADIAL.
+  EXPECT_EQ(res["radial_camera_model"]["1"].get<std::string>().rfind("kept", 0), 0u)
+      << res["radial_camera_model"];
+  EXPECT_EQ(res["cameras"][0]["model"], "RADIAL");
 }
 
 // The same face shot as a user without a calibration is told to (docs/sfm.md): every image

@@ -96,6 +96,11 @@ int main(int argc, char** argv) {
                    "length is determined within 0.2 % (convergent views); the report's "
                    "full_camera_model says what happened")
         ->capture_default_str();
+    cli.add_option("--radial-camera", options.try_radial_camera_model,
+                   "With intrinsics refined, then: try a SIMPLE_RADIAL camera as RADIAL (k2 added), "
+                   "kept when k2 lowers the squared reprojection error beyond chance (chi-square, "
+                   "p = 0.001); the report's radial_camera_model says what happened")
+        ->capture_default_str();
     cli.add_option("--detections", detections, "Marker detections CSV: image,id,x,y [px, COLMAP]");
     cli.add_option("--detect-markers", detect_markers,
                    "Detect printed ArUco markers of this dictionary (e.g. DICT_4X4_50) in the "

@@ -91,6 +91,11 @@ class Mapper {
   // MapperOptions::try_full_camera_model, after the last adjustment (which estimated the
   // intrinsics' standard deviations).
   void TryFullCameraModel();
+  // MapperOptions::try_radial_camera_model, after TryFullCameraModel.
+  void TryRadialCameraModel();
+  // Sum of squared reprojection errors [px^2] over the points' observations, and the degrees of
+  // freedom of the adjustment that minimised it.
+  double SquaredErrorSum(double* degrees_of_freedom) const;
   double FocalStdRelative(std::uint32_t camera_id) const;  // infinity when not estimated
   static std::string FocalStdText(double relative);
   double MaxTriangulationAngleDeg(const Track& track);
@@ -767,6 +772,67 @@ void Mapper::TryFullCameraModel() {
   summary_.full_camera_model = verdict;
 }
 
+double Mapper::SquaredErrorSum(double* degrees_of_freedom) const {
+  double sum = 0.0, observations = 0.0, points = 0.0;
+  for (const Track& track : rec_.tracks) {
+    if (!track.triangulated) continue;
+    points += 1.0;
+    for (std::size_t e = 0; e < track.elements.size(); ++e) {
+      if (!track.in_point[e]) continue;
+      const double error = ReprojectionErrorPx(rec_, track, track.elements[e]);
+      sum += error * error;
+      observations += 1.0;
+    }
+  }
+  double intrinsics = 0.0;
+  for (const auto& [id, camera] : rec_.cameras) intrinsics += static_cast<double>(camera.params.size());
+  // Two residuals an observation; three unknowns a point, six a pose, less the similarity gauge.
+  *degrees_of_freedom = 2.0 * observations - 3.0 * points -
+                        6.0 * static_cast<double>(rec_.NumRegistered()) - intrinsics + 7.0;
+  return sum;
+}
+
+void Mapper::TryRadialCameraModel() {
+  using geometry::CameraModel;
+  std::vector<std::uint32_t> tried;
+  for (const auto& [id, camera] : rec_.cameras) {
+    if (camera.model == CameraModel::kSimpleRadial) tried.push_back(id);
+  }
+  if (tried.empty() || !options_.ba.refine_distortion) return;
+  const Reconstruction before = rec_;
+  const MapperSummary summary_before = summary_;
+  double dof_simple = 0.0, dof_radial = 0.0;
+  const double simple = SquaredErrorSum(&dof_simple);
+  for (std::uint32_t id : tried) {
+    geometry::Camera& camera = rec_.cameras.at(id);
+    const std::vector<double> p = camera.params;  // f, cx, cy, k1
+    camera.model = CameraModel::kRadial;
+    camera.params = {p[0], p[1], p[2], p[3], 0.0};
+  }
+  rec_.ComputeNormalized();
+  // The same observations as the simpler camera's sum: no filtering before the comparison.
+  GlobalBundleAdjust(true);
+  const double radial = SquaredErrorSum(&dof_radial);
+  const double chi2 = dof_radial > 0 && radial > 0 ? (simple - radial) / (radial / dof_radial) : 0.0;
+  const bool keep = chi2 > options_.radial_camera_min_chi2;
+  std::map<std::uint32_t, std::string> verdict;
+  for (std::uint32_t id : tried) {
+    char text[160];
+    std::snprintf(text, sizeof text, "%s: k2 %.4g, squared error %.6g -> %.6g px^2, chi-square %.1f (%s %.2f)",
+                  keep ? "kept" : "not kept", rec_.cameras.at(id).params[4], simple, radial, chi2,
+                  keep ? "above" : "at most", options_.radial_camera_min_chi2);
+    verdict[id] = text;
+  }
+  if (keep) {
+    FilterAll();
+    GlobalBundleAdjust(true, true);
+  } else {
+    rec_ = before;
+    summary_ = summary_before;
+  }
+  summary_.radial_camera_model = verdict;
+}
+
 double Mapper::FocalStdRelative(std::uint32_t camera_id) const {
   const auto it = summary_.intrinsics_std.find(camera_id);
   if (it == summary_.intrinsics_std.end() || it->second.empty()) return std::numeric_limits<double>::infinity();
@@ -831,6 +897,7 @@ MapperSummary Mapper::Run() {
   }
   GlobalBundleAdjust(true, true);
   if (options_.try_full_camera_model && options_.ba.refine_focal_length) TryFullCameraModel();
+  if (options_.try_radial_camera_model && options_.ba.refine_focal_length) TryRadialCameraModel();
   for (Track& track : rec_.tracks) {
     if (!track.triangulated) continue;
     double sum = 0.0;

@@ -475,6 +475,7 @@ SfmRun RunSfm(const SfmOptions& options, core::Progress& progress) {
     mapper.ba.refine_focal_length = true;
     mapper.ba.refine_distortion = true;
     mapper.try_full_camera_model = options.try_full_camera_model;
+    mapper.try_radial_camera_model = options.try_radial_camera_model;
     if (!options.refine_intrinsics) {
       run.warnings.push_back(
           "the database's focal lengths are guesses (prior_focal_length = 0): focal length and "
@@ -622,11 +623,15 @@ nlohmann::json SfmResultsJson(const SfmRun& run) {
   r["points_triangulated_again"] = m.num_points_retriangulated_whole;
   r["merged_observations"] = m.num_merged_observations;
   r["two_view_points_dropped"] = m.num_two_view_points_dropped;
-  if (!m.full_camera_model.empty()) {
-    json verdicts = json::object();
-    for (const auto& [id, v] : m.full_camera_model) verdicts[std::to_string(id)] = v;
-    r["full_camera_model"] = verdicts;
-  }
+  // Camera id -> verdict of a camera-model trial.
+  const auto add_verdicts = [&r](const char* key, const std::map<std::uint32_t, std::string>& verdicts) {
+    if (verdicts.empty()) return;
+    json out = json::object();
+    for (const auto& [id, v] : verdicts) out[std::to_string(id)] = v;
+    r[key] = out;
+  };
+  add_verdicts("full_camera_model", m.full_camera_model);
+  add_verdicts("radial_camera_model", m.radial_camera_model);
   json cameras = json::array();
   for (const auto& [id, c] : rec.cameras) {
     cameras.push_back({{"camera_id", id}, {"model", geometry::CameraModelName(c.model)},

@@ -79,6 +79,14 @@ struct MapperOptions {
   // angle the offset subtends, and only views that determine the focal length determine it too.
   bool try_full_camera_model = false;
   double full_camera_max_focal_std = kMaxFocalStdRelative;
+  // Then (or when the OPENCV camera was not kept) a SIMPLE_RADIAL camera whose intrinsics are
+  // refined is tried as RADIAL (k2 added) on the same observations, and kept when k2 lowers the
+  // squared reprojection error by more than chance would: (SSR_simple - SSR_radial) / sigma^2
+  // above radial_camera_min_chi2, sigma^2 = SSR_radial / its degrees of freedom. A lens with a
+  // fourth-order term leaves SIMPLE_RADIAL's residuals in the image corners, and the focal length
+  // then bends to fit them.
+  bool try_radial_camera_model = false;
+  double radial_camera_min_chi2 = 10.83;  // chi-square, one degree of freedom, p = 0.001
   BundleAdjustmentOptions ba;  // ba.loss: the local adjustments' loss
   // The global adjustments' loss. Their observations all passed a max_reproj_error_px check
   // (at triangulation and after the local adjustments), so least squares weighs every one alike;
@@ -123,6 +131,8 @@ struct MapperSummary {
   std::map<std::uint32_t, std::vector<double>> intrinsics_std;
   // try_full_camera_model: "kept", or why not ("focal length +-x %"), per camera tried.
   std::map<std::uint32_t, std::string> full_camera_model;
+  // try_radial_camera_model: "kept: ..." or "not kept: ...", with k2 and the test statistic.
+  std::map<std::uint32_t, std::string> radial_camera_model;
   double intrinsics_std_seconds = 0.0;
   std::vector<std::string> warnings;
 };

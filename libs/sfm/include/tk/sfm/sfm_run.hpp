@@ -53,6 +53,8 @@ struct SfmOptions {
   bool refine_intrinsics = false;         // focal length and distortion in global BA
   // With intrinsics refined: also try the camera as OPENCV at the end (MapperOptions::try_full_camera_model).
   bool try_full_camera_model = true;
+  // Then try a SIMPLE_RADIAL camera as RADIAL (MapperOptions::try_radial_camera_model).
+  bool try_radial_camera_model = true;
   bool split_models = true;               // build further models from unregistered images
   MapperOptions mapper;
 
