@@ -339,6 +339,43 @@ void WriteSmallScene(const std::filesystem::path& db) {
   tk::testing::WriteSyntheticScene(scene_options, db);
 }
 
+// Two photos: the initial pair's points are the model (no third image can check them, so
+// they are kept rather than dropped as in larger models), and the relative pose is right.
+TEST(RunSfm, TwoImagesGiveTheInitialPairsPoints) {
+  tk::testing::TempDir dir;
+  tk::testing::SyntheticSceneOptions scene_options;
+  scene_options.stations = 1;
+  scene_options.images_per_station = 2;
+  scene_options.across_spacing_m = 1.0;
+  scene_options.num_points = 1500;
+  const auto truth = tk::testing::WriteSyntheticScene(scene_options, dir / "db.db");
+  std::vector<int> images_of_point(truth.points.size(), 0);
+  for (const auto& keypoints : truth.point_of_keypoint) {
+    std::set<int> seen(keypoints.begin(), keypoints.end());
+    for (int p : seen) if (p >= 0) ++images_of_point[static_cast<std::size_t>(p)];
+  }
+  const auto in_both = std::count(images_of_point.begin(), images_of_point.end(), 2);
+  const auto run = tk::sfm::RunSfm(Options(dir / "db.db"), tk::core::NullProgress());
+  ASSERT_EQ(run.reconstruction.NumRegistered(), 2u);
+  EXPECT_EQ(run.mapper.num_two_view_points_dropped, 0u);
+  std::size_t points = 0;
+  for (const auto& track : run.reconstruction.tracks) points += track.triangulated ? 1 : 0;
+  // Every point both photos see is a candidate; wrong matches and the filters take some.
+  EXPECT_GT(static_cast<double>(points), 0.8 * static_cast<double>(in_both));
+  EXPECT_LT(run.MeanReprojectionErrorPx(), kMaxMeanReprojPx);
+  const auto& images = run.reconstruction.images;
+  const auto relative = [](const tk::geometry::Rigid3d& a, const tk::geometry::Rigid3d& b) {
+    return Eigen::Quaterniond(b.rotation * a.rotation.inverse());
+  };
+  const int first = images[0].name == truth.names[0] ? 0 : 1;
+  const double rotation_deg =
+      relative(images[static_cast<std::size_t>(first)].cam_from_world, images[static_cast<std::size_t>(1 - first)].cam_from_world)
+          .angularDistance(relative(truth.cams_from_world[0], truth.cams_from_world[1])) * 180 / M_PI;
+  EXPECT_LT(rotation_deg, kMaxRotationErrorDeg);
+  std::printf("two images: %zu points of %td both see, reproj %.3f px, relative rotation %.4f deg off\n",
+              points, in_both, run.MeanReprojectionErrorPx(), rotation_deg);
+}
+
 TEST(RunSfm, WithoutScaleTheModelIsInArbitraryUnits) {
   tk::testing::TempDir dir;
   WriteSmallScene(dir / "db.db");

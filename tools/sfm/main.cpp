@@ -99,7 +99,7 @@ int main(int argc, char** argv) {
     cli.add_option("--radial-camera", options.try_radial_camera_model,
                    "With intrinsics refined, then: try a SIMPLE_RADIAL camera as RADIAL (k2 added), "
                    "kept when k2 lowers the squared reprojection error beyond chance (chi-square, "
-                   "p = 0.001); the report's radial_camera_model says what happened")
+                   "p = 1e-6); the report's radial_camera_model says what happened")
         ->capture_default_str();
     cli.add_option("--detections", detections, "Marker detections CSV: image,id,x,y [px, COLMAP]");
     cli.add_option("--detect-markers", detect_markers,

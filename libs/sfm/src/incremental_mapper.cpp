@@ -885,7 +885,8 @@ MapperSummary Mapper::Run() {
     }
   }
   progress_.Finish();
-  if (options_.ignore_two_view_tracks) DropTwoViewPoints();
+  // With two images the initial pair's points are the whole model: no third view could check them.
+  if (options_.ignore_two_view_tracks && rec_.NumRegistered() > 2) DropTwoViewPoints();
   for (int round = 0; round < std::max(1, options_.retriangulate_rounds); ++round) {
     auto start = Clock::now();
     Retriangulate();

@@ -84,9 +84,11 @@ struct MapperOptions {
   // squared reprojection error by more than chance would: (SSR_simple - SSR_radial) / sigma^2
   // above radial_camera_min_chi2, sigma^2 = SSR_radial / its degrees of freedom. A lens with a
   // fourth-order term leaves SIMPLE_RADIAL's residuals in the image corners, and the focal length
-  // then bends to fit them.
+  // then bends to fit them. The level is stricter than a textbook 0.001 (10.83) since real
+  // residuals carry more than a lens's radial terms: on a real two-photo pair (289 points) 0.001
+  // kept k1 = 0.074 with k2 = -0.109 at 11.9, a fit to noise (docs/sfm.md).
   bool try_radial_camera_model = false;
-  double radial_camera_min_chi2 = 10.83;  // chi-square, one degree of freedom, p = 0.001
+  double radial_camera_min_chi2 = 23.93;  // chi-square, one degree of freedom, p = 1e-6
   BundleAdjustmentOptions ba;  // ba.loss: the local adjustments' loss
   // The global adjustments' loss. Their observations all passed a max_reproj_error_px check
   // (at triangulation and after the local adjustments), so least squares weighs every one alike;
