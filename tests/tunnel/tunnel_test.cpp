@@ -512,6 +512,80 @@ TEST(Design, RealDesignProfileReadsAsAPolyline) {
   EXPECT_GT(PolygonArea(d.polygon), 120.0);
 }
 
+// A strip of crown that no point sees (a duct's shadow, 0.7 m of a 2 m-radius tube) is drawn in
+// the DXF over each profile as a dashed polyline on layer UNSEEN: one piece per reported arc,
+// as long as the arc along the curve.
+TEST(Outputs, DxfDrawsTheUnseenArcsDashed) {
+  tk::testing::TempDir dir;
+  Alignment al{20.0, 40.0, 0.0, 0.0};
+  SweepOptions so;
+  so.along_step_m = 0.1;
+  auto cloud = SweepTunnel(al, CircleProfile(2.0), so);
+  constexpr double kHalfStrip_m = 0.35;
+  tk::io::PointCloud shadowed;
+  shadowed.origin = cloud.origin;
+  for (std::size_t i = 0; i < cloud.size(); ++i) {
+    const Eigen::Vector3d p = cloud.positions[i] + cloud.origin;
+    if (std::abs(p.y()) < kHalfStrip_m && p.z() > 1.0) continue;
+    shadowed.positions.push_back(cloud.positions[i]);
+  }
+  auto opts = FastOptions();
+  opts.sections.mode = SpacingMode::kFixed;
+  opts.sections.spacing_m = 5.0;
+  const auto res = RunProfiles(shadowed, "shadowed", opts);
+  ASSERT_FALSE(res.sections.empty());
+  WriteProfilesDxf(dir / "p.dxf", res);
+  // The DXF as (group code, value) pairs, then its polylines: layer and vertices.
+  std::ifstream in(dir / "p.dxf");
+  std::vector<std::pair<int, std::string>> groups;
+  for (std::string code, value; std::getline(in, code) && std::getline(in, value);) groups.emplace_back(std::stoi(code), value);
+  struct Line {
+    std::string layer;
+    std::vector<Eigen::Vector3d> vertices;
+  };
+  std::vector<Line> lines;
+  bool dashed_type = false, unseen_layer_dashed = false;
+  for (std::size_t k = 0; k + 1 < groups.size(); ++k) {
+    if (groups[k] == std::make_pair(0, std::string("LTYPE")) && groups[k + 1].second == "DASHED") dashed_type = true;
+    if (groups[k] == std::make_pair(0, std::string("LAYER")) && groups[k + 1].second == "UNSEEN") {
+      for (std::size_t j = k + 2; j < groups.size() && groups[j].first != 0; ++j) {
+        unseen_layer_dashed |= groups[j] == std::make_pair(6, std::string("DASHED"));
+      }
+    }
+    if (groups[k] == std::make_pair(0, std::string("POLYLINE"))) lines.push_back({groups[k + 1].second, {}});
+    if (groups[k] == std::make_pair(0, std::string("VERTEX"))) {
+      Eigen::Vector3d v;
+      for (std::size_t j = k + 2; j < groups.size() && groups[j].first != 0; ++j) {
+        if (groups[j].first >= 10 && groups[j].first <= 30 && groups[j].first % 10 == 0) v[groups[j].first / 10 - 1] = std::stod(groups[j].second);
+      }
+      lines.back().vertices.push_back(v);
+    }
+  }
+  EXPECT_TRUE(dashed_type);
+  EXPECT_TRUE(unseen_layer_dashed);
+  std::vector<const Line*> unseen;
+  for (const auto& l : lines) if (l.layer == "UNSEEN") unseen.push_back(&l);
+  std::size_t arcs = 0;
+  for (const auto& s : res.sections) arcs += s.profile.unseen.size();
+  EXPECT_EQ(arcs, res.sections.size());  // the strip, at every section
+  ASSERT_EQ(unseen.size(), arcs);
+  std::size_t k = 0;
+  for (const auto& s : res.sections) {
+    for (const auto& u : s.profile.unseen) {
+      const Line& l = *unseen[k++];
+      ASSERT_GE(l.vertices.size(), 3u);
+      double length = 0;
+      for (std::size_t v = 1; v < l.vertices.size(); ++v) length += (l.vertices[v] - l.vertices[v - 1]).norm();
+      // The piece runs from the sample before the arc to the one after it: up to one sample
+      // spacing longer at each end.
+      const double sample_m = s.profile.perimeter_m / static_cast<double>(s.profile.curve.size());
+      EXPECT_GE(length, u.length_m - 1e-6);
+      EXPECT_LE(length, u.length_m + 2 * sample_m);
+      for (const auto& v : l.vertices) EXPECT_LT(std::abs(v.y()), kHalfStrip_m + 2 * sample_m);
+    }
+  }
+}
+
 TEST(Outputs, DxfCsvAndCentrelineFiles) {
   tk::testing::TempDir dir;
   Alignment al{20.0, 40.0, 0.0, 0.0};

@@ -464,16 +464,30 @@ void WriteProfilesCsv(const std::filesystem::path& path, const ProfilesResult& r
 
 namespace {
 
-// Minimal ASCII DXF R12 (AC1009): HEADER with $ACADVER, a LAYER table, and 3D POLYLINE entities
-// (group 70 flag 8 = 3D polyline, +1 closed) with VERTEX records (flag 32) and SEQEND.
+// Minimal ASCII DXF R12 (AC1009): HEADER with $ACADVER, an LTYPE table (CONTINUOUS, DASHED), a
+// LAYER table, and 3D POLYLINE entities (group 70 flag 8 = 3D polyline, +1 closed) with VERTEX
+// records (flag 32) and SEQEND.
+struct DxfLayer {
+  std::string name;
+  int colour;  // AutoCAD colour index
+  std::string linetype = "CONTINUOUS";
+};
+
 class Dxf {
  public:
   explicit Dxf(std::ostream& out) : out_(out) {}
-  void Begin(const std::vector<std::pair<std::string, int>>& layers) {
+  void Begin(const std::vector<DxfLayer>& layers) {
     G(0, "SECTION"); G(2, "HEADER"); G(9, "$ACADVER"); G(1, "AC1009"); G(0, "ENDSEC");
-    G(0, "SECTION"); G(2, "TABLES"); G(0, "TABLE"); G(2, "LAYER"); G(70, std::to_string(layers.size()));
-    for (const auto& [name, colour] : layers) {
-      G(0, "LAYER"); G(2, name); G(70, "0"); G(62, std::to_string(colour)); G(6, "CONTINUOUS");
+    G(0, "SECTION"); G(2, "TABLES");
+    // Dashes of 0.1 m with 0.05 m gaps (drawing units are metres).
+    G(0, "TABLE"); G(2, "LTYPE"); G(70, "2");
+    G(0, "LTYPE"); G(2, "CONTINUOUS"); G(70, "0"); G(3, "Solid line"); G(72, "65"); G(73, "0"); G(40, "0.0");
+    G(0, "LTYPE"); G(2, "DASHED"); G(70, "0"); G(3, "__ __ __"); G(72, "65"); G(73, "2"); G(40, "0.15");
+    G(49, "0.1"); G(49, "-0.05");
+    G(0, "ENDTAB");
+    G(0, "TABLE"); G(2, "LAYER"); G(70, std::to_string(layers.size()));
+    for (const auto& layer : layers) {
+      G(0, "LAYER"); G(2, layer.name); G(70, "0"); G(62, std::to_string(layer.colour)); G(6, layer.linetype);
     }
     G(0, "ENDTAB"); G(0, "ENDSEC");
     G(0, "SECTION"); G(2, "ENTITIES");
@@ -496,24 +510,67 @@ class Dxf {
   std::ostream& out_;
 };
 
+// The runs of consecutive curve samples that lie on one of the profile's unseen arcs (polar
+// angle about its centre), each with the samples either side so that the pieces reach the arc's
+// ends; a closed curve's run may wrap past its last sample.
+std::vector<std::vector<Eigen::Vector2d>> UnseenPieces(const Profile& profile) {
+  const auto& curve = profile.curve;
+  const std::size_t m = curve.size();
+  std::vector<std::vector<Eigen::Vector2d>> pieces;
+  if (m < 2 || profile.unseen.empty()) return pieces;
+  std::vector<char> on(m, 0);
+  for (std::size_t i = 0; i < m; ++i) {
+    const double deg = PolarDeg(curve[i], profile.centre);
+    for (const UnseenArc& u : profile.unseen) on[i] = on[i] || OnArc(deg, u.from_deg, u.to_deg);
+  }
+  if (std::all_of(on.begin(), on.end(), [](char c) { return c != 0; })) {
+    pieces.emplace_back(curve.begin(), curve.end());
+    return pieces;
+  }
+  // Start where a run cannot continue from before: after a sample that is not on an arc (an open
+  // curve does not wrap, so it starts at its first sample).
+  std::size_t start = 0;
+  if (profile.closed) {
+    while (on[start]) ++start;
+  }
+  const std::size_t steps = profile.closed ? m : m - start;
+  std::vector<Eigen::Vector2d> piece;
+  for (std::size_t k = 0; k < steps; ++k) {
+    const std::size_t i = (start + k) % m;
+    if (on[i]) {
+      if (piece.empty() && (profile.closed || i > 0)) piece.push_back(curve[(i + m - 1) % m]);
+      piece.push_back(curve[i]);
+      continue;
+    }
+    if (!piece.empty()) {
+      piece.push_back(curve[i]);
+      pieces.push_back(std::move(piece));
+      piece.clear();
+    }
+  }
+  if (!piece.empty()) pieces.push_back(std::move(piece));
+  return pieces;
+}
+
 }  // namespace
 
 void WriteProfilesDxf(const std::filesystem::path& path, const ProfilesResult& result) {
   core::WriteFileAtomically(path, [&](std::ostream& out) {
     Dxf dxf(out);
-    dxf.Begin({{"CENTRELINE", 1}, {"PROFILE", 5}, {"DESIGN", 3}});
+    dxf.Begin({{"CENTRELINE", 1}, {"PROFILE", 5}, {"DESIGN", 3}, {"UNSEEN", 6, "DASHED"}});
     std::vector<Eigen::Vector3d> cl;
     for (const auto& p : result.centreline.centreline.samples()) cl.push_back(p + result.cloud.origin);
     dxf.Polyline("CENTRELINE", cl, false);
-    for (const auto& s : result.sections) {
+    const auto to_world = [&](const Profile& profile, const std::vector<Eigen::Vector2d>& section_points) {
       std::vector<Eigen::Vector3d> pts;
-      for (const auto& q : s.profile.curve) pts.push_back(s.profile.frame.ToLocal(q) + result.cloud.origin);
-      dxf.Polyline("PROFILE", pts, s.profile.closed);
-      if (s.design) {
-        pts.clear();
-        for (const auto& q : s.design->design_polygon) pts.push_back(s.profile.frame.ToLocal(q) + result.cloud.origin);
-        dxf.Polyline("DESIGN", pts, true);
-      }
+      for (const auto& q : section_points) pts.push_back(profile.frame.ToLocal(q) + result.cloud.origin);
+      return pts;
+    };
+    for (const auto& s : result.sections) {
+      dxf.Polyline("PROFILE", to_world(s.profile, s.profile.curve), s.profile.closed);
+      // Over the profile, the arcs no point sees (the spline interpolates there).
+      for (const auto& piece : UnseenPieces(s.profile)) dxf.Polyline("UNSEEN", to_world(s.profile, piece), false);
+      if (s.design) dxf.Polyline("DESIGN", to_world(s.profile, s.design->design_polygon), true);
     }
     dxf.End();
   });
