@@ -330,25 +330,20 @@ TEST(RunSfm, ARadialCameraIsKeptOnlyWhereTheLensHasAFourthOrderTerm) {
   }
 }
 
-// Two stations of four images, 1,500 points.
-void WriteSmallScene(const std::filesystem::path& db) {
+// Two stations of four images (or as given), 1,500 points.
+tk::testing::SyntheticScene WriteSmallScene(const std::filesystem::path& db, int stations = 2, int images_per_station = 4) {
   tk::testing::SyntheticSceneOptions scene_options;
-  scene_options.stations = 2;
-  scene_options.images_per_station = 4;
+  scene_options.stations = stations;
+  scene_options.images_per_station = images_per_station;
   scene_options.num_points = 1500;
-  tk::testing::WriteSyntheticScene(scene_options, db);
+  return tk::testing::WriteSyntheticScene(scene_options, db);
 }
 
 // Two photos: the initial pair's points are the model (no third image can check them, so
 // they are kept rather than dropped as in larger models), and the relative pose is right.
 TEST(RunSfm, TwoImagesGiveTheInitialPairsPoints) {
   tk::testing::TempDir dir;
-  tk::testing::SyntheticSceneOptions scene_options;
-  scene_options.stations = 1;
-  scene_options.images_per_station = 2;
-  scene_options.across_spacing_m = 1.0;
-  scene_options.num_points = 1500;
-  const auto truth = tk::testing::WriteSyntheticScene(scene_options, dir / "db.db");
+  const auto truth = WriteSmallScene(dir / "db.db", 1, 2);
   std::vector<int> images_of_point(truth.points.size(), 0);
   for (const auto& keypoints : truth.point_of_keypoint) {
     std::set<int> seen(keypoints.begin(), keypoints.end());
