@@ -247,7 +247,9 @@ TEST(SynthFaceSets, SubHorizontalAndNorthDippingSetsAreFoundWholeOnTheNoisyMesh)
 // halves' descendants are merged back; a cluster whose split was undone is not split again
 // (sphere_clustering.cpp SplitHistory). Before, split and merge alternated until the 100-iteration
 // cap on the default and seed-2 faces; then 8, 10 and 2 iterations (default, seed 2, awkward).
-// Measured now 2, 23 and 3, with the normals averaged over 4.2-4.4 cm (triangle_normals.hpp).
+// Measured now 2, 23 and 3, with the normals averaged over 4.2-4.4 cm (triangle_normals.hpp). The
+// likelihood relabelling after them ends when no label changes: 10, 17 and 3 rounds (it ran a
+// fixed 3 before, while on the face of seed 2 hundreds of labels a round still changed).
 TEST(SynthFaceSets, NoisyMeshTrianglesIsodataConverges) {
   for (const Scene* s : {&DefaultScene(), &SecondSeedScene(), &AwkwardScene()}) {
     const auto noisy = NoisyResampled(s->face, kResampleCellM);
@@ -258,22 +260,25 @@ TEST(SynthFaceSets, NoisyMeshTrianglesIsodataConverges) {
     frame.georeferenced = true;
     const auto r = AnalyseDiscontinuities(noisy, ComputeMeshMeasures(noisy), frame, options, nullptr, rng);
     EXPECT_LT(r.iterations, options.clustering.max_iterations) << Describe(r);
+    EXPECT_LT(r.likelihood_rounds, kMaxLikelihoodRounds) << Describe(r);
   }
 }
 
-// The bars on those triangles: met on the default face and the awkward scene, not on the face of
-// seed 2, which is held out (the normal averaging's target noise was chosen on the other two).
-// Measured with the triangles' normals averaged over a neighbourhood sized from the measured
-// normal noise (discontinuity_sets.cpp kSmoothedNormalNoiseDeg; k-means++ seeds 1-4 alike; truth
-// in brackets): default 60.09/179.92 10.00 % [10.41], 70.02/29.95 12.44 % [12.29], 79.99/340.06
-// 7.29 % [7.10]; awkward 10.04/200.24 13.73 % [13.46], 55.05/357.96 13.69 % [12.48] (+1.22),
-// 70.12/100.05 8.41 % [8.55], each whole; seed 2 60.08/180.00 20.20 % [20.90], 70.15/29.79 7.33 %
-// [7.27], 80.77/341.23 (1.44 deg) 11.75 % [7.63]: +4.12 points, 4.73 of fracture and crease
-// triangles (its fracture holds surfaces 5-7 deg from the set, which the patches path tells apart
-// by their relief). Before (each triangle's own normal): default 80/340 78.37/340.94 (1.87 deg)
-// 11.53 % (+4.43), seed 2 79.30/340.31 13.04 % (+5.41), awkward 70/100 in two pieces (69.04/101.29
-// 7.75 % and 79.90/90.51 2.03 %). Patches meet every bar on all three.
-TEST(SynthFaceSets, DISABLED_NoisyMeshTrianglesFindTheTrueSets) {
+// The bars on those triangles, met on all three faces. Measured (truth in brackets): default
+// 60.09/179.92 10.07 % [10.41], 70.02/29.95 12.49 % [12.29], 79.98/339.94 6.69 % [7.10]; awkward
+// 10.04/200.24 13.73 % [13.46], 55.05/357.96 13.69 % [12.48] (+1.22, the closest to the bar),
+// 70.12/100.05 8.41 % [8.55]; seed 2 60.07/180.00 20.22 % [20.90], 70.16/29.77 7.40 % [7.27],
+// 80.16/340.15 8.18 % [7.63], each whole. The triangles' normals are averaged over a neighbourhood
+// sized from the measured normal noise (discontinuity_sets.cpp kSmoothedNormalNoiseDeg, chosen on
+// the default and awkward faces), and the likelihood relabelling runs until no label changes
+// (sphere_clustering.hpp kMaxLikelihoodRounds), dropping a cluster that it leaves under the
+// minimum share. Before, after a fixed 3 rounds, seed 2's 80/340 lay at 80.77/341.23 (1.44 deg)
+// with 11.75 % (+4.12 points, 4.73 of fracture and crease triangles: its fracture holds surfaces
+// 5-7 deg from the set, which the first rounds' spread, widened by them, let in), the default
+// face's at 7.29 %; the awkward scene was the same. Before the averaging (each triangle's own
+// normal): default 80/340 78.37/340.94 (1.87 deg) 11.53 % (+4.43), seed 2 79.30/340.31 13.04 %
+// (+5.41), awkward 70/100 in two pieces (69.04/101.29 7.75 % and 79.90/90.51 2.03 %).
+TEST(SynthFaceSets, NoisyMeshTrianglesFindTheTrueSets) {
   for (const Scene* s : {&DefaultScene(), &SecondSeedScene(), &AwkwardScene()}) {
     ExpectTrueSetsFound(NoisyResampled(s->face, kResampleCellM), s->scene.sets, PlaneElements::kTriangles, 15.0);
   }

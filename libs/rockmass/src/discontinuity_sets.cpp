@@ -123,6 +123,7 @@ StructPlanesResult AnalyseElements(std::size_t nf, const MeshMeasures& measures,
     if (face_element[f] >= 0) r.face_set[f] = clustering.label[face_element[f]];
   }
   r.iterations = clustering.iterations;
+  r.likelihood_rounds = clustering.likelihood_rounds;
   std::vector<std::size_t> set_patches(clustering.clusters.size(), 0);
   if (options.elements == PlaneElements::kPatches) {
     for (int label : clustering.label) {

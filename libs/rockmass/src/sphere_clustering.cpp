@@ -15,7 +15,6 @@ namespace {
 
 constexpr double kDeg = M_PI / 180.0;
 constexpr int kDensityGridNodes = 20000;  // full-sphere Fibonacci grid, ~1.4 deg spacing
-constexpr int kLikelihoodRounds = 3;      // final relabelling by the Fisher mixture likelihood
 // Spread floor of a cluster in that likelihood: exact planes would otherwise give K = infinity.
 constexpr double kMinSpreadDeg = 1.0;
 // The RMS angle of a Gaussian cap (Rayleigh-distributed angles) over its median:
@@ -631,9 +630,11 @@ SphereClustering ClusterAxes(const std::vector<Eigen::Vector3d>& axes,
   if (options.method != ClusterMethod::kKMeans) {
     // Nearest-mean labels let a broad cluster's tail swell a tight neighbour (a joint set beside
     // the face-parallel fresh fracture): relabel by the likelihood under a mixture of Fisher
-    // distributions, log share + log K + K (|cos| - 1) with K = 1 / rms^2, a few rounds, each
-    // cluster at its robust centre and spread (RobustCentre).
-    for (int round = 0; round < kLikelihoodRounds; ++round) {
+    // distributions, log share + log K + K (|cos| - 1) with K = 1 / rms^2, in rounds until the
+    // labels stop changing (kMaxLikelihoodRounds), each cluster at its robust centre and spread
+    // (RobustCentre) of the labels of the round before.
+    for (int round = 0; round < kMaxLikelihoodRounds; ++round) {
+      bool changed = false;
       std::vector<double> score_offset(means.size()), kappa(means.size());
       for (std::size_t c = 0; c < means.size(); ++c) {
         double w = 0, spread = 0;
@@ -655,8 +656,28 @@ SphereClustering ClusterAxes(const std::vector<Eigen::Vector3d>& axes,
             best = static_cast<int>(c);
           }
         }
+        changed = changed || label[i] != best;
         label[i] = best;
       }
+      ++out.likelihood_rounds;
+      // A cluster that the relabelling left under the minimum share is dropped as before it, its
+      // members relabelled among the rest in the next round.
+      std::vector<double> share(means.size(), 0.0);
+      for (std::size_t i = 0; i < m.axes.size(); ++i) {
+        if (label[i] >= 0) share[label[i]] += m.weights[i];
+      }
+      int smallest = -1;
+      for (std::size_t c = 0; c < means.size() && means.size() > 1; ++c) {
+        if (share[c] < options.min_cluster_share * total && (smallest < 0 || share[c] < share[smallest])) {
+          smallest = static_cast<int>(c);
+        }
+      }
+      if (smallest >= 0) {
+        means.erase(means.begin() + smallest);
+        for (int& l : label) l = l == smallest ? -1 : l > smallest ? l - 1 : l;
+        changed = true;
+      }
+      if (!changed) break;
     }
   }
   for (std::size_t c = 0; c < means.size(); ++c) {

@@ -76,6 +76,7 @@ nlohmann::json StructPlanesResultsJson(const StructPlanesResult& r, const geomet
           {"method", method},
           {"elements", elements},
           {"iterations", r.iterations},
+          {"likelihood_rounds", r.likelihood_rounds},
           {"total_area_m2", r.total_area_m2},
           {"noise_area_share", r.noise_area_share},
           {"patches", r.patches},

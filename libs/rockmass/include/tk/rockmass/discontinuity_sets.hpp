@@ -81,6 +81,7 @@ struct StructPlanesResult {
   double small_patch_area_share = 0;        // area in patches below the minimum size
   Eigen::Vector3d out_direction_model = Eigen::Vector3d::Zero();
   int iterations = 0;
+  int likelihood_rounds = 0;  // sphere_clustering.hpp SphereClustering::likelihood_rounds
   // Triangles of a mesh: the normal noise measured (triangle_normals.hpp) and the radius of the
   // neighbourhood their normals were averaged over before clustering (0: their own normals).
   double triangle_normal_noise_deg = 0;

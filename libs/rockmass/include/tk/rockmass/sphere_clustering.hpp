@@ -42,6 +42,15 @@ struct SphereClusterOptions {
   bool Check(std::string* why) const;
 };
 
+// The final relabelling by the Fisher mixture likelihood (isodata, density) runs until no label
+// changes, at most this many rounds; a cluster it leaves under `min_cluster_share` is dropped and
+// its members relabelled in the next round. On the triangles of `synth face`'s noisy resampled
+// meshes it took 2-27 rounds and a last unchanged one (seeds 1-9 and the awkward scene). After a
+// fixed 3 rounds the labels were still moving there (on the face of seed 2 618 in the fourth),
+// and a joint set beside the fresh fracture still held the fracture triangles that its first,
+// too wide spread had let in.
+constexpr int kMaxLikelihoodRounds = 50;
+
 struct SphereCluster {
   Eigen::Vector3d mean_axis = Eigen::Vector3d::UnitZ();  // unit, z >= 0
   double weight = 0;          // sum of member weights
@@ -55,6 +64,7 @@ struct SphereClustering {
   std::vector<int> label;  // per input vector: cluster index or -1
   std::vector<SphereCluster> clusters;
   int iterations = 0;
+  int likelihood_rounds = 0;  // of the final relabelling, the last one unchanged unless it hit the cap
 };
 
 // The robust mean axis of weighted axes, unit with z >= 0 (UnitZ when no axis has a positive
