@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <random>
 
 #include "test_meshes.hpp"
 #include "tk/core/error.hpp"
@@ -91,6 +92,45 @@ TEST(Traces, FindsPlantedCreasesOnAnAnalyticMesh) {
   ASSERT_FALSE(result.traces.empty());
   EXPECT_NEAR(result.traces[0].length_m, std::hypot(1.3, 0.2), 0.1);
   EXPECT_LT(result.traces[0].plunge_deg, 5.0);
+}
+
+// The three V-grooves above with noise as on a mesh reconstructed from photos (1-2 mm on 9-10 mm
+// triangles there; 3 mm normal to the plane on the 2 cm grid here, Gaussian, fixed seed): the
+// noise tilts each triangle by several degrees, about as much as a groove bends one edge, and
+// the response of the edge angles between vertex normals lines the whole mesh. With the normals
+// averaged over 3.5 cm (the radius the face chain's reconstructions take, chosen on seeds 4 and
+// 6) the grooves stand out again. The angle term alone, as in the face chain, where the
+// `curvature` field is curvature's surface variation, under the least curvature span (the
+// cotangent mean curvature of a noisy mesh is noise too: with it, precision 0.242 averaged).
+// Measured: 115 traces, recall 1.000, precision 0.097, length ratio 13.2 with the vertices' own
+// normals; 3 traces, 1.000, 1.000, 1.055 averaged.
+TEST(Traces, AveragedNormalsFindTheCreasesOfANoisyMesh) {
+  const std::vector<Crease> creases = {
+      {{-0.8, -0.7}, {0.5, -0.5}}, {{-0.6, 0.6}, {-0.1, 0.0}}, {{0.4, 0.4}, {0.7, 0.6}}};
+  io::TriangleMesh mesh = CreasedPlane(creases, 0.03, 0.06);
+  std::mt19937 random(7);
+  std::normal_distribution<double> noise(0.0, 0.003);
+  for (Eigen::Vector3d& p : mesh.vertices.positions) p.z() += noise(random);
+  const auto truth = CreaseLines(mesh, creases, 0.03);
+  auto run = [&](double radius) {
+    TraceOptions options;
+    options.normal_radius_m = radius;
+    options.weight_curvature = 0;
+    const TraceResult result = ExtractTraces(mesh, options);
+    const auto cmp =
+        CompareWithTruth(mesh, TracePolylines(mesh, result), truth, 2 * result.mean_edge_length_m);
+    std::printf(
+        "noisy planted creases, normals averaged over %.3f m: %zu traces, recall %.3f, "
+        "precision %.3f, length ratio %.3f\n",
+        radius, result.traces.size(), cmp.recall, cmp.precision, cmp.length_ratio);
+    return cmp;
+  };
+  const auto raw = run(0.0);
+  const auto averaged = run(0.035);
+  EXPECT_GE(averaged.recall, kMinRecall);
+  EXPECT_GE(averaged.precision, kMinPrecision);
+  EXPECT_NEAR(averaged.length_ratio, 1.0, kLengthTolRel);
+  EXPECT_LT(raw.precision, kMinPrecision);
 }
 
 // Two V-grooves meeting at a right angle make one L-shaped region; its paths run inside it, and
@@ -209,6 +249,10 @@ TEST(Traces, RejectsBadOptionsAndEmptyMeshes) {
   o.skeleton_branch_m = -0.05;
   EXPECT_FALSE(o.Check(&why));
   EXPECT_NE(why.find("--skeleton-branch-m"), std::string::npos) << why;
+  o = TraceOptions{};
+  o.normal_radius_m = -0.01;
+  EXPECT_FALSE(o.Check(&why));
+  EXPECT_NE(why.find("--normal-radius-m"), std::string::npos) << why;
   EXPECT_THROW(TraceCandidatesFromName("everywhere"), tk::UsageError);
   for (auto c : {TraceCandidates::kBoth, TraceCandidates::kSkeleton, TraceCandidates::kRegions}) {
     EXPECT_EQ(TraceCandidatesFromName(TraceCandidatesName(c)), c);

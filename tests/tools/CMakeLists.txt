@@ -84,7 +84,7 @@ tk_test(densify_face_e2e_test
 add_dependencies(densify_face_e2e_test synth match sfm densify)
 tk_test(face_chain_e2e_test
   SOURCES face_chain_e2e_test.cpp
-  DEPS tk_io tk_geometry tk_mvs nlohmann_json::nlohmann_json
+  DEPS tk_io tk_geometry tk_mvs tk_rockmass nlohmann_json::nlohmann_json
   LABELS e2e)
 add_dependencies(face_chain_e2e_test synth match sfm densify poisson curvature structplanes traces)
 tk_test(crash_safe_outputs_test

@@ -32,6 +32,8 @@
 #include "tk/io/colmap_model.hpp"
 #include "tk/io/ply.hpp"
 #include "tk/mvs/metrics.hpp"
+#include "tk/rockmass/traces.hpp"
+#include "tk/rockmass/traces_output.hpp"
 #include "tk/testing/run_tool.hpp"
 #include "tk/testing/temp_dir.hpp"
 
@@ -62,6 +64,9 @@ constexpr double kMinSetShare = 0.03;
 // The views that make a true triangle observable, and the images a dense point needs to be
 // meshed (poisson --min-images): the same two, so the mesh may hold what the mask asks for.
 constexpr int kMinViews = 2;
+// A true trace line is observable where the true face on both sides of it is, within this
+// distance (the true mesh's grid step, about the tolerance the traces are matched at).
+constexpr double kTraceSideRadius = 0.02;
 // The traces bars (the same as on the true mesh): 80 % of the true length recovered, at most
 // 20 % of the extracted length false, total length and density within 15 %.
 constexpr double kMinTraceRecall = 0.80;
@@ -81,6 +86,10 @@ double Lap() {
 nlohmann::json ReadJson(const fs::path& path) {
   std::ifstream in(path);
   return nlohmann::json::parse(in);
+}
+
+Eigen::Vector3d Point(const nlohmann::json& p) {
+  return {p[0].get<double>(), p[1].get<double>(), p[2].get<double>()};
 }
 
 double AxialAngleDeg(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
@@ -104,6 +113,10 @@ struct Indices {
   std::vector<SetMatch> sets;
   double trace_recall = 0, trace_false = 0, trace_length_ratio = 0, trace_density_ratio = 0;
   int trace_count = 0;
+  // The same traces against the true lines clipped to the observable face (see ClipTraces):
+  // seen on both sides, and seen at the line.
+  tk::rockmass::TraceTruthComparison seen_traces, seen_at_line_traces;
+  std::vector<tk::rockmass::TraceRecallClass> seen_by_class;
 };
 
 struct Chain {
@@ -115,12 +128,14 @@ struct Chain {
   double overhang_share = 0;    // of the true face's area: facing away from the tunnel
   double observable_share = 0;  // of the true face's area
   std::vector<double> observable_set_share;  // per true set, of the observable face's area
+  double seen_trace_share = 0, seen_at_line_trace_share = 0;  // of the true trace length
   Indices truth, observable, recon;
 };
 
 // curvature -> structplanes -> traces on `mesh` (faces region 0), outputs prefixed by `tag`.
 void RunIndices(Chain* c, const fs::path& mesh, const std::string& tag, const std::string& only,
-                const std::vector<std::string>& structplanes_extra, Indices* out) {
+                const std::vector<std::string>& structplanes_extra,
+                const std::vector<std::string>& traces_extra, Indices* out) {
   const fs::path& d = c->dir.path();
   const fs::path face = d / "face";
   const std::string curv = (d / (tag + "_curvature.ply")).string();
@@ -158,9 +173,16 @@ void RunIndices(Chain* c, const fs::path& mesh, const std::string& tag, const st
     }
     out->sets.push_back(m);
   }
-  r = RunTool("traces", {curv, "--truth", (face / "traces.json").string(), "-o",
-                         (d / (tag + "_traces.json")).string(), "--report",
-                         (d / (tag + "_traces_report.json")).string(), "-q"});
+  std::vector<std::string> tr = {curv,
+                                 "--truth",
+                                 (face / "traces.json").string(),
+                                 "-o",
+                                 (d / (tag + "_traces.json")).string(),
+                                 "--report",
+                                 (d / (tag + "_traces_report.json")).string(),
+                                 "-q"};
+  tr.insert(tr.end(), traces_extra.begin(), traces_extra.end());
+  r = RunTool("traces", tr);
   ASSERT_EQ(r.exit_code, 0) << tag << ": " << r.err;
   std::printf("%s traces: %.1f s wall\n", tag.c_str(), Lap());
   const auto tj = ReadJson(d / (tag + "_traces_report.json"))["results"];
@@ -169,6 +191,19 @@ void RunIndices(Chain* c, const fs::path& mesh, const std::string& tag, const st
   out->trace_false = tj["truth"]["false_share"].get<double>();
   out->trace_length_ratio = tj["truth"]["length_ratio"].get<double>();
   out->trace_density_ratio = tj["truth"]["density_ratio"].get<double>();
+  // Against the observable true lines, at the same tolerance, on the same (selected) mesh.
+  const auto analysed = tk::io::ReadPlyMesh(curv);
+  const auto found =
+      tk::rockmass::ReadTraceTruth(d / (tag + "_traces.json"), analysed.vertices.origin);
+  const double tolerance = tj["truth"]["tolerance_m"].get<double>();
+  const auto seen = tk::rockmass::ReadTraceTruth(d / "seen_traces.json", analysed.vertices.origin);
+  out->seen_traces = tk::rockmass::CompareWithTruth(analysed, found.lines, seen.lines, tolerance);
+  out->seen_by_class = tk::rockmass::RecallByClass(found.lines, seen.lines, seen.segment_class,
+                                                   seen.class_names, tolerance);
+  const auto at_line =
+      tk::rockmass::ReadTraceTruth(d / "seen_at_line_traces.json", analysed.vertices.origin);
+  out->seen_at_line_traces =
+      tk::rockmass::CompareWithTruth(analysed, found.lines, at_line.lines, tolerance);
 }
 
 tk::io::TriangleMesh SubMesh(const tk::io::TriangleMesh& mesh, bool face) {
@@ -180,6 +215,101 @@ tk::io::TriangleMesh SubMesh(const tk::io::TriangleMesh& mesh, bool face) {
     if ((region->values[f] == 0) == face) out.faces.push_back(mesh.faces[f]);
   }
   return out;
+}
+
+// Writes `path`: the true trace lines of traces.json whose segments `keep` holds (one flag per
+// segment, line by line), each run of kept segments one line with its kind and crease angles.
+// Returns the kept share of the true length.
+double WriteClippedTraces(const nlohmann::json& lines, const std::vector<char>& keep,
+                          const fs::path& path) {
+  nlohmann::json clipped = nlohmann::json::array();
+  double total = 0, kept = 0;
+  std::size_t m = 0;
+  for (const auto& t : lines) {
+    const auto& pts = t["points"];
+    const bool angles = t.contains("crease_angles_deg");
+    nlohmann::json piece;
+    auto flush = [&] {
+      if (piece.contains("points")) clipped.push_back(piece);
+      piece = nlohmann::json::object();
+    };
+    for (std::size_t i = 1; i < pts.size(); ++i, ++m) {
+      const double len = (Point(pts[i]) - Point(pts[i - 1])).norm();
+      total += len;
+      if (!keep[m]) {
+        flush();
+        continue;
+      }
+      kept += len;
+      if (!piece.contains("points")) {
+        if (t.contains("kind")) piece["kind"] = t["kind"];
+        piece["points"] = nlohmann::json::array({pts[i - 1]});
+        if (angles)
+          piece["crease_angles_deg"] = nlohmann::json::array({t["crease_angles_deg"][i - 1]});
+      }
+      piece["points"].push_back(pts[i]);
+      if (angles) piece["crease_angles_deg"].push_back(t["crease_angles_deg"][i]);
+    }
+    flush();
+  }
+  std::ofstream(path) << nlohmann::json{{"traces", clipped}}.dump();
+  return total > 0 ? kept / total : 0;
+}
+
+// The true trace lines clipped to the observable face, two ways, segment by segment (a segment
+// is 0.75 cm long in the median, under 2 cm for 95 % of them):
+// - seen_at_line_traces.json: the segment's midpoint is seen the way a triangle centre is in
+//   MarkObservable (at least kMinViews true cameras see it unoccluded);
+// - seen_traces.json, the truth the traces are held to: that, and on each side of the line at
+//   least half of the true face area within kTraceSideRadius observable. A trace is where two
+//   faces of rock meet; a rim whose other face no camera sees is, in the photos, the edge of
+//   what they show, and no crease can be reconstructed there.
+void ClipTraces(Chain* c, const tk::io::TriangleMesh& truth,
+                const std::vector<Eigen::Vector3d>& centres, const std::vector<int>& views,
+                const std::vector<tk::mvs::SampleCamera>& cameras, const fs::path& face) {
+  const auto lines = ReadJson(face / "traces.json")["traces"];
+  std::vector<Eigen::Vector3d> midpoints, directions;
+  for (const auto& t : lines)
+    for (std::size_t i = 1; i < t["points"].size(); ++i) {
+      const Eigen::Vector3d a = Point(t["points"][i - 1]), b = Point(t["points"][i]);
+      midpoints.push_back(0.5 * (a + b));
+      directions.push_back((b - a).normalized());
+    }
+  const auto seen_by = tk::mvs::CountViewsSeeing(truth, midpoints, cameras, 0.1 * kTau);
+  // The face triangles' areas and normals, in the order of `centres`.
+  const auto* region = truth.FindFaceField("region");
+  const auto& p = truth.vertices.positions;
+  std::vector<Eigen::Vector3d> normal;
+  std::vector<double> area;
+  for (std::size_t f = 0; f < truth.faces.size(); ++f) {
+    if (region->values[f] != 0) continue;
+    const auto& t = truth.faces[f];
+    const Eigen::Vector3d n = (p[t[1]] - p[t[0]]).cross(p[t[2]] - p[t[0]]);
+    area.push_back(0.5 * n.norm());
+    normal.push_back(n.normalized());
+  }
+  const tk::geometry::PointIndex index(centres);
+  std::vector<char> at_line(midpoints.size()), both_sides(midpoints.size());
+  std::vector<int> near;
+  for (std::size_t k = 0; k < midpoints.size(); ++k) {
+    at_line[k] = seen_by[k] >= kMinViews;
+    index.Radius(midpoints[k], kTraceSideRadius, &near, tk::geometry::PointIndex::Order::kAny);
+    // The sides: either way of the plane through the line along the mean normal there.
+    Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+    for (int f : near) mean += area[f] * normal[f];
+    const Eigen::Vector3d across = mean.cross(directions[k]);
+    double side_area[2] = {0, 0}, side_seen[2] = {0, 0};
+    for (int f : near) {
+      const int side = (centres[f] - midpoints[k]).dot(across) > 0 ? 0 : 1;
+      side_area[side] += area[f];
+      if (views[f] >= kMinViews) side_seen[side] += area[f];
+    }
+    both_sides[k] = at_line[k] && side_area[0] > 0 && side_area[1] > 0 &&
+                    side_seen[0] >= 0.5 * side_area[0] && side_seen[1] >= 0.5 * side_area[1];
+  }
+  c->seen_at_line_trace_share =
+      WriteClippedTraces(lines, at_line, c->dir.path() / "seen_at_line_traces.json");
+  c->seen_trace_share = WriteClippedTraces(lines, both_sides, c->dir.path() / "seen_traces.json");
 }
 
 // Writes `out`: the true mesh with a face field `observable`, 0 on the face triangles (region 0)
@@ -229,6 +359,8 @@ void MarkObservable(Chain* c, const tk::io::TriangleMesh& truth, const fs::path&
   c->observable_share = seen / area;
   c->overhang_share = away / area;
   tk::io::WritePlyMesh(out, marked);
+
+  ClipTraces(c, truth, centres, views, cameras, face);
 }
 
 void RunChain(Chain* c) {
@@ -320,17 +452,19 @@ void RunChain(Chain* c) {
   c->max_error = err.back();
 
   std::printf("vertex errors: %.1f s wall\n", Lap());
-  RunIndices(c, face / "mesh.ply", "true", "region=0", {}, &c->truth);
-  if (::testing::Test::HasFatalFailure()) return;
   MarkObservable(c, truth, face, d / "true_observable.ply");
   if (::testing::Test::HasFatalFailure()) return;
   std::printf("observable mask: %.1f s wall\n", Lap());
-  RunIndices(c, d / "true_observable.ply", "observable", "observable=0", {}, &c->observable);
+  RunIndices(c, face / "mesh.ply", "true", "region=0", {}, {}, &c->truth);
+  if (::testing::Test::HasFatalFailure()) return;
+  RunIndices(c, d / "true_observable.ply", "observable", "observable=0", {}, {}, &c->observable);
   if (::testing::Test::HasFatalFailure()) return;
   // A mesh from photographs is not the exact mesh: 1-2 mm of noise on 9 mm triangles tilts them
   // by several degrees, so planar patches grow with the wider angle structplanes' docs give for
-  // noisy meshes (15 deg) instead of the exact mesh's 5 deg.
-  RunIndices(c, d / "mesh_labelled.ply", "recon", "region=0", {"--patch-angle", "15"}, &c->recon);
+  // noisy meshes (15 deg) instead of the exact mesh's 5 deg, and traces takes its edge angles
+  // from the normals averaged over 3.5 cm (docs/traces.md, chosen on the chains of seeds 4 and 6).
+  RunIndices(c, d / "mesh_labelled.ply", "recon", "region=0", {"--patch-angle", "15"},
+             {"--normal-radius-m", "0.035"}, &c->recon);
   if (::testing::Test::HasFatalFailure()) return;
 
   // All numbers, for the docs.
@@ -369,6 +503,26 @@ void RunChain(Chain* c) {
                 100 * ix->trace_recall, 100 * ix->trace_false, ix->trace_length_ratio,
                 ix->trace_density_ratio);
   }
+  // Against the observable true lines: recall, length and density of those; the false share
+  // against every true line (a trace along a rim whose other face is hidden is no false trace).
+  std::printf(
+      "true trace lines: %.1f %% of their length seen on both sides, %.1f %% seen at the line\n",
+      100 * c->seen_trace_share, 100 * c->seen_at_line_trace_share);
+  for (const auto* ix : {&c->truth, &c->observable, &c->recon}) {
+    const auto& o = ix->seen_traces;
+    std::printf(
+        "traces on the %s against the true lines seen on both sides (%.1f m, tolerance %.1f mm): "
+        "recall %.1f %% (%.1f %% of those seen at the line), false %.1f %% (of every true "
+        "line; %.1f %% of those seen), length ratio %.3f, density ratio %.3f\n",
+        ix == &c->truth        ? "true mesh"
+        : ix == &c->observable ? "true mesh's observable part"
+                               : "reconstruction",
+        o.true_length_m, 1000 * o.tolerance_m, 100 * o.recall, 100 * ix->seen_at_line_traces.recall,
+        100 * ix->trace_false, 100 * (1 - o.precision), o.length_ratio, o.density_ratio);
+    for (const auto& k : ix->seen_by_class)
+      std::printf("  %s: %.1f m, recall %.1f %%\n", k.name.c_str(), k.true_length_m,
+                  100 * k.recall);
+  }
 }
 
 // The bars against the whole true face. DISABLED: they cannot hold for any reconstruction
@@ -376,8 +530,8 @@ void RunChain(Chain* c) {
 // of it faces away from the tunnel) and that part carries most of what the bars compare: the
 // step walls that make the true mesh's sharp-feature share and 82 % of the 80/340 facets.
 // Measured (one run): MEASURED_WHOLE.
-// The traces miss their bars on the true mesh as well: with pull-outs the trace tool follows
-// the pull-out creases (docs/traces.md "Faces with pull-outs").
+// The traces meet their bars on the true mesh (docs/traces.md "Faces with pull-outs"), not on
+// the reconstruction, which sees 26.8 % of the true trace length on both sides.
 TEST(FaceChain, DISABLED_PhotosToIndicesMeetTheBars) {
   Chain c;
   RunChain(&c);
@@ -403,7 +557,13 @@ TEST(FaceChain, DISABLED_PhotosToIndicesMeetTheBars) {
 // percentile < 10 mm); every set that holds at least 3 % of the observable face is found within
 // 3 deg with its share of the observable face within 2 points; every flatness class within 3
 // points of the observable face's (its curvature computed on the observable part alone, as the
-// reconstruction's is on what the photos gave). Traces are not asked for (see above).
+// reconstruction's is on what the photos gave). Traces are measured against the true lines seen
+// on both sides (ClipTraces) and printed, not asked for: with the normals averaged over 3.5 cm
+// the reconstruction's recall there is 62.0 %, its false share 30.3 % of every true line, length
+// ratio 1.112 (bars 80 %, 20 %, +-15 %; 34.8 %, 67.2 %, 1.920 without the averaging). What is
+// missed is a weak bend in the reconstruction (15 % of that length has no vertex responding
+// even at the hysteresis threshold), candidate paths (18 %) and position (docs/traces.md "On the
+// mesh reconstructed from photos").
 TEST(FaceChain, PhotosToIndicesMeetTheBarsOnTheObservableFace) {
   Chain c;
   RunChain(&c);

@@ -105,6 +105,11 @@ int main(int argc, char** argv) {
                    "The same cap for the edge costs the paths follow inside a region [deg]: "
                    "wider keeps a path on a crease's sharpest edges (0 = no cap)")
         ->capture_default_str();
+    cli.add_option("--normal-radius-m", options.normal_radius_m,
+                   "Average the vertex normals over this distance before their edge angles are "
+                   "taken [m] (0 = none; 0.035 on meshes reconstructed from photos, whose noise "
+                   "tilts each triangle as much as a crease bends one edge)")
+        ->capture_default_str();
     cli.add_option("--threshold", options.response_threshold,
                    "High-response region: combined response >= this (0..1)")
         ->capture_default_str();

@@ -40,6 +40,35 @@ std::vector<double> Normalise(const std::vector<double>& x, const TraceOptions& 
   return out;
 }
 
+// Per vertex the area-weighted mean of the unit vertex normals within `radius` (straight-line
+// from the vertex, flooded over the mesh graph, so the two sides of a thin plate do not mix).
+std::vector<Eigen::Vector3d> AveragedNormals(const TraceGraph& g,
+                                             const std::vector<Eigen::Vector3d>& pos,
+                                             const MeshMeasures& measures, double radius) {
+  const int nv = static_cast<int>(pos.size());
+  std::vector<Eigen::Vector3d> out = measures.vertex_normals;
+  std::vector<int> stamp(nv, -1), queue;
+  for (int v = 0; v < nv; ++v) {
+    Eigen::Vector3d n = Eigen::Vector3d::Zero();
+    queue.assign(1, v);
+    stamp[v] = v;
+    for (std::size_t q = 0; q < queue.size(); ++q) {
+      const int x = queue[q];
+      if (measures.vertex_normals[x].norm() > 0) {
+        n += measures.vertex_areas[x] * measures.vertex_normals[x].normalized();
+      }
+      for (int i = g.start[x]; i < g.start[x + 1]; ++i) {
+        const int u = g.to[i];
+        if (stamp[u] == v || (pos[u] - pos[v]).norm() > radius) continue;
+        stamp[u] = v;
+        queue.push_back(u);
+      }
+    }
+    if (n.norm() > 0) out[v] = n.normalized();
+  }
+  return out;
+}
+
 // Dijkstra with reusable arrays: only touched entries are reset between searches.
 class PathSearch {
  public:
@@ -366,6 +395,7 @@ bool TraceOptions::Check(std::string* why) const {
     return fail("--threshold must be in (0, 1)");
   }
   if (!(min_length_m >= 0)) return fail("--min-length-m must be >= 0");
+  if (!(normal_radius_m >= 0)) return fail("--normal-radius-m must be >= 0");
   if (!(min_branch_m >= 0)) return fail("--min-branch-m must be >= 0");
   if (!(skeleton_branch_m >= 0)) return fail("--skeleton-branch-m must be >= 0");
   if (!(min_support >= 0 && min_support <= 1)) return fail("--min-support must be in [0, 1]");
@@ -460,10 +490,13 @@ TraceResult ExtractTraces(const io::TriangleMesh& mesh, const TraceOptions& opti
 
   const TraceGraph g = BuildTraceGraph(mesh);
   result.edges = g.edges.size();
+  const std::vector<Eigen::Vector3d> normals =
+      options.normal_radius_m > 0 ? AveragedNormals(g, pos, measures, options.normal_radius_m)
+                                  : measures.vertex_normals;
   std::vector<double> theta(g.edges.size(), 0.0);
   for (std::size_t e = 0; e < g.edges.size(); ++e) {
-    const Eigen::Vector3d& a = measures.vertex_normals[g.edges[e][0]];
-    const Eigen::Vector3d& b = measures.vertex_normals[g.edges[e][1]];
+    const Eigen::Vector3d& a = normals[g.edges[e][0]];
+    const Eigen::Vector3d& b = normals[g.edges[e][1]];
     if (a.norm() > 0 && b.norm() > 0) {
       theta[e] = std::acos(std::clamp(a.normalized().dot(b.normalized()), -1.0, 1.0));
     }

@@ -71,6 +71,11 @@ struct TraceOptions {
   // where the response of a pull-out's crease is 1 all across its chamfer, a wider span keeps the
   // path on the sharpest edges instead of the shortest way through the band.
   double path_angle_span_deg = 40.0;
+  // The normals whose edge angles Theta are taken: each vertex's the area-weighted mean of the
+  // vertex normals within this distance (straight-line, flooded over the mesh; 0 = its own). On
+  // a mesh reconstructed from photos the noise tilts each triangle by a few degrees, as much as
+  // a crease bends one edge; a few cm average the noise out and keep the bends.
+  double normal_radius_m = 0.0;
   double response_threshold = 0.6;  // high-response region: r >= this
   // Hysteresis: vertices with r >= this joined to a high-response region belong to it (0 or >=
   // the threshold: none)
