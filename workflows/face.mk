@@ -116,6 +116,7 @@ ifneq ($(HAVE_POISSON),)
 MESH_STAMP = $(OUT)/%/poisson.json
 MESH = $(OUT)/$*/mesh.ply
 ONLY =
+TRACES_MESH =
 else
 ifeq ($(call have,poisson),)
 $(call skip,poisson,curvature / structplanes / traces run on the true mesh of the synthetic face)
@@ -125,6 +126,9 @@ endif
 MESH_STAMP = $(SOURCE_STAMP)
 MESH = $(OUT)/$*/scene/mesh.ply
 ONLY = --only region=0
+# config/traces.json averages the normals of a mesh reconstructed from photos; an exact mesh
+# keeps its own (averaging there blurs the creases).
+TRACES_MESH = --normal-radius-m 0
 endif
 
 # ---- the three indices
@@ -147,7 +151,7 @@ ifneq ($(call have,traces),)
 $(OUT)/%/traces.json: $(OUT)/%/curvature.json $(CONFIG)/traces.json
 	@echo "face.mk: $* traces" >&2
 	$(BIN)/traces --config $(CONFIG)/traces.json $(OUT)/$*/curvature.ply --obj $(OUT)/$*/traces.obj \
-	  --csv $(OUT)/$*/traces.csv --png $(OUT)/$*/traces.png $(TRUTH_TRACES) $(Q) --report $@
+	  --csv $(OUT)/$*/traces.csv --png $(OUT)/$*/traces.png $(TRUTH_TRACES) $(TRACES_MESH) $(Q) --report $@
 STEPS += traces
 else
 $(call skip,traces,no trace lines)
