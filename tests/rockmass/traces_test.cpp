@@ -120,9 +120,10 @@ TEST(Traces, AveragedNormalsFindTheCreasesOfANoisyMesh) {
     const auto cmp =
         CompareWithTruth(mesh, TracePolylines(mesh, result), truth, 2 * result.mean_edge_length_m);
     std::printf(
-        "noisy planted creases, normals averaged over %.3f m: %zu traces, recall %.3f, "
-        "precision %.3f, length ratio %.3f\n",
-        radius, result.traces.size(), cmp.recall, cmp.precision, cmp.length_ratio);
+        "noisy planted creases (normal noise %.2f deg), normals averaged over %.3f m: %zu traces, "
+        "recall %.3f, precision %.3f, length ratio %.3f\n",
+        result.normal_noise_deg, result.normal_radius_m, result.traces.size(), cmp.recall,
+        cmp.precision, cmp.length_ratio);
     return cmp;
   };
   const auto raw = run(0.0);
@@ -131,6 +132,11 @@ TEST(Traces, AveragedNormalsFindTheCreasesOfANoisyMesh) {
   EXPECT_GE(averaged.precision, kMinPrecision);
   EXPECT_NEAR(averaged.length_ratio, 1.0, kLengthTolRel);
   EXPECT_LT(raw.precision, kMinPrecision);
+  // The default takes the radius from the mesh's normal noise and meets the same bars.
+  const auto automatic = run(kAutoNormalRadius);
+  EXPECT_GE(automatic.recall, kMinRecall);
+  EXPECT_GE(automatic.precision, kMinPrecision);
+  EXPECT_NEAR(automatic.length_ratio, 1.0, kLengthTolRel);
 }
 
 // Two V-grooves meeting at a right angle make one L-shaped region; its paths run inside it, and

@@ -107,8 +107,9 @@ int main(int argc, char** argv) {
         ->capture_default_str();
     cli.add_option("--normal-radius-m", options.normal_radius_m,
                    "Average the vertex normals over this distance before their edge angles are "
-                   "taken [m] (0 = none; 0.035 on meshes reconstructed from photos, whose noise "
-                   "tilts each triangle as much as a crease bends one edge)")
+                   "taken [m] (0 = none; -1 = from the mesh: 0.035 where its normal noise is above "
+                   "1 deg, as on meshes reconstructed from photos, whose noise tilts each triangle "
+                   "as much as a crease bends one edge; else none)")
         ->capture_default_str();
     cli.add_option("--threshold", options.response_threshold,
                    "High-response region: combined response >= this (0..1)")

@@ -10,6 +10,8 @@
 
 #include "tk/core/error.hpp"
 #include "tk/rockmass/mesh_measures.hpp"
+#include "tk/rockmass/planar_patches.hpp"
+#include "tk/rockmass/triangle_normals.hpp"
 #include "trace_graph.hpp"
 #include "trace_skeleton.hpp"
 
@@ -395,7 +397,9 @@ bool TraceOptions::Check(std::string* why) const {
     return fail("--threshold must be in (0, 1)");
   }
   if (!(min_length_m >= 0)) return fail("--min-length-m must be >= 0");
-  if (!(normal_radius_m >= 0)) return fail("--normal-radius-m must be >= 0");
+  if (!(normal_radius_m >= 0) && normal_radius_m != kAutoNormalRadius) {
+    return fail("--normal-radius-m must be >= 0, or -1 (from the mesh's normal noise)");
+  }
   if (!(min_branch_m >= 0)) return fail("--min-branch-m must be >= 0");
   if (!(skeleton_branch_m >= 0)) return fail("--skeleton-branch-m must be >= 0");
   if (!(min_support >= 0 && min_support <= 1)) return fail("--min-support must be in [0, 1]");
@@ -490,9 +494,14 @@ TraceResult ExtractTraces(const io::TriangleMesh& mesh, const TraceOptions& opti
 
   const TraceGraph g = BuildTraceGraph(mesh);
   result.edges = g.edges.size();
+  result.normal_noise_deg = TriangleNormalNoiseDeg(measures, FaceNeighbours(mesh));
+  result.normal_radius_m = options.normal_radius_m;
+  if (options.normal_radius_m == kAutoNormalRadius) {
+    result.normal_radius_m = result.normal_noise_deg > kNoisyMeshNormalDeg ? kNoisyMeshNormalRadiusM : 0.0;
+  }
   const std::vector<Eigen::Vector3d> normals =
-      options.normal_radius_m > 0 ? AveragedNormals(g, pos, measures, options.normal_radius_m)
-                                  : measures.vertex_normals;
+      result.normal_radius_m > 0 ? AveragedNormals(g, pos, measures, result.normal_radius_m)
+                                 : measures.vertex_normals;
   std::vector<double> theta(g.edges.size(), 0.0);
   for (std::size_t e = 0; e < g.edges.size(); ++e) {
     const Eigen::Vector3d& a = normals[g.edges[e][0]];

@@ -51,6 +51,16 @@ TraceNormalisation TraceNormalisationFromName(const std::string& name);
 const char* TraceCandidatesName(TraceCandidates c);             // "both", "skeleton", "regions"
 TraceCandidates TraceCandidatesFromName(const std::string& name);  // throws tk::UsageError
 
+// TraceOptions::normal_radius_m chosen from the mesh: kNoisyMeshNormalRadiusM where its normal
+// noise is above kNoisyMeshNormalDeg, else 0. The gate lies between the normal noise of exact
+// `synth face` meshes (0.32-0.34 deg) and of the face meshes poisson reconstructs from its photos
+// (2.44-2.62 deg); the radius was chosen on the reconstructions of two faces (docs/traces.md). A
+// radius in edge lengths (3.56, the same 3.5 cm there) failed a coarser, noisier mesh (2.3 cm
+// edges, 10 deg: 8.3 cm, precision 0.74), where 3.5 cm meets the bars.
+constexpr double kAutoNormalRadius = -1.0;
+constexpr double kNoisyMeshNormalDeg = 1.0;
+constexpr double kNoisyMeshNormalRadiusM = 0.035;
+
 struct TraceOptions {
   TraceCostForm cost = TraceCostForm::kProduct;
   double weight_curvature = 1.0;  // a
@@ -75,7 +85,8 @@ struct TraceOptions {
   // vertex normals within this distance (straight-line, flooded over the mesh; 0 = its own). On
   // a mesh reconstructed from photos the noise tilts each triangle by a few degrees, as much as
   // a crease bends one edge; a few cm average the noise out and keep the bends.
-  double normal_radius_m = 0.0;
+  // kAutoNormalRadius: from the mesh's normal noise (TriangleNormalNoiseDeg, above).
+  double normal_radius_m = kAutoNormalRadius;
   double response_threshold = 0.6;  // high-response region: r >= this
   // Hysteresis: vertices with r >= this joined to a high-response region belong to it (0 or >=
   // the threshold: none)
@@ -142,6 +153,8 @@ struct TraceResult {
   TraceStatistics stats;
   std::string curvature_source;  // "field curvature" or "computed (mean)"
   double mean_edge_length_m = 0;
+  double normal_noise_deg = 0;  // TriangleNormalNoiseDeg of the mesh
+  double normal_radius_m = 0;   // the normals' averaging radius used (0: their own)
   std::size_t edges = 0, high_vertices = 0, regions = 0, candidate_paths = 0;
   std::size_t removed_short = 0, removed_unsupported = 0, removed_duplicate = 0;
   std::vector<double> response;  // per vertex, r
