@@ -126,6 +126,41 @@ TEST(SphereClustering, IsodataOpensAClusterForASetNoSeedReached) {
             kMeanToleranceDeg);
 }
 
+// After the likelihood relabelling no set holds less than the minimum share: a cluster the
+// relabelling leaves below it is dropped and its members go to the others (as ISODATA drops one
+// before it). The scenes: a broad fracture-like spread (K = 8) beside two joint sets, one of them
+// small and tight, at four generator seeds. Without the drop, seeds 1-3 each ended with one or
+// two of their 8 clusters under the minimum share.
+TEST(SphereClustering, NoSetIsLeftUnderTheMinimumShareByTheRelabelling) {
+  int relabel_rounds_above_one = 0;
+  for (std::uint64_t seed = 1; seed <= 4; ++seed) {
+    core::Rng rng(seed);
+    std::vector<Eigen::Vector3d> axes;
+    const auto add = [&](const geometry::Orientation& o, double kappa, int count) {
+      const Eigen::Vector3d mean = geometry::NormalFromOrientation(o);
+      for (int i = 0; i < count; ++i) axes.push_back(SampleFisher(mean, kappa, rng));
+    };
+    add({85, 350}, 8.0, 3000);  // the fracture
+    add({80, 340}, 300.0, 200);
+    add({60, 180}, 150.0, 900);
+    add({70, 30}, 150.0, 900);
+    SphereClusterOptions options;
+    core::Rng r(seed);
+    const auto result = ClusterAxes(axes, std::vector<double>(axes.size(), 1.0), options, r);
+    relabel_rounds_above_one += result.likelihood_rounds > 1 ? 1 : 0;
+    EXPECT_LT(result.likelihood_rounds, kMaxLikelihoodRounds) << "seed " << seed;
+    std::vector<double> held(result.clusters.size(), 0.0);
+    for (int l : result.label) {
+      if (l >= 0) held[static_cast<std::size_t>(l)] += 1.0;
+    }
+    for (std::size_t c = 0; c < held.size(); ++c) {
+      EXPECT_GE(held[c], options.min_cluster_share * static_cast<double>(axes.size()))
+          << "seed " << seed << ", cluster " << c << " of " << held.size();
+    }
+  }
+  EXPECT_GT(relabel_rounds_above_one, 0);
+}
+
 TEST(SphereClustering, DeterministicForASeedAndSafeOnEmptyInput) {
   core::Rng rng(3);
   std::vector<Eigen::Vector3d> axes;
