@@ -732,7 +732,8 @@ void Mapper::TryFullCameraModel() {
     if (simple <= options_.full_camera_max_focal_std) {
       tried.push_back(id);
     } else {
-      verdict[id] = "not tried: " + FocalStdText(simple) + " already";
+      verdict[id] = std::isfinite(simple) ? "not tried: " + FocalStdText(simple) + " already"
+                                          : "not tried: the focal length's precision could not be estimated";
     }
   }
   if (tried.empty()) {
