@@ -93,9 +93,9 @@ class Mapper {
   void TryFullCameraModel();
   // MapperOptions::try_radial_camera_model, after TryFullCameraModel.
   void TryRadialCameraModel();
-  // Sum of squared reprojection errors [px^2] over the points' observations, and the degrees of
-  // freedom of the adjustment that minimised it.
-  double SquaredErrorSum(double* degrees_of_freedom) const;
+  // Sum of squared reprojection errors [px^2] over the points' observations, and (when asked) the
+  // degrees of freedom of the adjustment that minimised it.
+  double SquaredErrorSum(double* degrees_of_freedom = nullptr) const;
   double FocalStdRelative(std::uint32_t camera_id) const;  // infinity when not estimated
   static std::string FocalStdText(double relative);
   double MaxTriangulationAngleDeg(const Track& track);
@@ -785,6 +785,7 @@ double Mapper::SquaredErrorSum(double* degrees_of_freedom) const {
       observations += 1.0;
     }
   }
+  if (degrees_of_freedom == nullptr) return sum;
   double intrinsics = 0.0;
   for (const auto& [id, camera] : rec_.cameras) intrinsics += static_cast<double>(camera.params.size());
   // Two residuals an observation; three unknowns a point, six a pose, less the similarity gauge.
@@ -802,8 +803,7 @@ void Mapper::TryRadialCameraModel() {
   if (tried.empty() || !options_.ba.refine_distortion) return;
   const Reconstruction before = rec_;
   const MapperSummary summary_before = summary_;
-  double dof_simple = 0.0, dof_radial = 0.0;
-  const double simple = SquaredErrorSum(&dof_simple);
+  const double simple = SquaredErrorSum();
   for (std::uint32_t id : tried) {
     geometry::Camera& camera = rec_.cameras.at(id);
     const std::vector<double> p = camera.params;  // f, cx, cy, k1
@@ -813,6 +813,7 @@ void Mapper::TryRadialCameraModel() {
   rec_.ComputeNormalized();
   // The same observations as the simpler camera's sum: no filtering before the comparison.
   GlobalBundleAdjust(true);
+  double dof_radial = 0.0;
   const double radial = SquaredErrorSum(&dof_radial);
   const double chi2 = dof_radial > 0 && radial > 0 ? (simple - radial) / (radial / dof_radial) : 0.0;
   const bool keep = chi2 > options_.radial_camera_min_chi2;

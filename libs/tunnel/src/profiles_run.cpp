@@ -533,9 +533,8 @@ std::vector<std::vector<Eigen::Vector2d>> UnseenPieces(const Profile& profile) {
   if (profile.closed) {
     while (on[start]) ++start;
   }
-  const std::size_t steps = profile.closed ? m : m - start;
   std::vector<Eigen::Vector2d> piece;
-  for (std::size_t k = 0; k < steps; ++k) {
+  for (std::size_t k = 0; k < m; ++k) {
     const std::size_t i = (start + k) % m;
     if (on[i]) {
       if (piece.empty() && (profile.closed || i > 0)) piece.push_back(curve[(i + m - 1) % m]);
