@@ -3,6 +3,7 @@
 # figures are drawn by tk_report.
 tk_library(tunnel
   SOURCES
+    src/break_uncertainty.cpp
     src/centreline.cpp
     src/design.cpp
     src/preprocess.cpp

@@ -8,6 +8,7 @@
 #include <numeric>
 #include <sstream>
 
+#include "break_uncertainty.hpp"
 #include "tk/core/error.hpp"
 #include "tk/io/text_table.hpp"
 
@@ -210,22 +211,38 @@ BreakResult CompareWithDesign(const Profile& profile, const DesignProfile& desig
   std::vector<int> count(static_cast<std::size_t>(sectors), 0);
   const double da = 2 * kPi / rays;
   int hits = 0;
+  std::vector<detail::BreakRay> ray_info(static_cast<std::size_t>(rays));
+  std::vector<Eigen::Vector2d> hit_point(static_cast<std::size_t>(rays));
+  const int search_window = std::max(4, static_cast<int>(profile.curve.size()) / 24);
+  int last_sample = -1;
   for (int i = 0; i < rays; ++i) {
     const double a = (i + 0.5) * da;
     const double rd = RayRadius(r.design_polygon, true, c, a);
     const double rm = RayRadius(profile.curve, profile.closed, c, a);
-    if (!std::isfinite(rd) || !std::isfinite(rm)) continue;
+    if (!std::isfinite(rd) || !std::isfinite(rm)) {
+      last_sample = -1;
+      continue;
+    }
     ++hits;
     const double dev = rm - rd;
     const double area = 0.5 * (rm * rm - rd * rd) * da;
     const double deg = a * 180 / kPi;
+    const Eigen::Vector2d hit = c + rm * Eigen::Vector2d(std::cos(a), std::sin(a));
     // Where the ray meets the measured curve, as a polar angle about the profile's centre (the
     // angles its unseen arcs are given in).
     bool unseen = false;
     if (!profile.unseen.empty()) {
-      const double hit = PolarDeg(c + rm * Eigen::Vector2d(std::cos(a), std::sin(a)), profile.centre);
-      for (const UnseenArc& u : profile.unseen) unseen = unseen || OnArc(hit, u.from_deg, u.to_deg);
+      const double hit_deg = PolarDeg(hit, profile.centre);
+      for (const UnseenArc& u : profile.unseen) unseen = unseen || OnArc(hit_deg, u.from_deg, u.to_deg);
     }
+    detail::BreakRay& info = ray_info[static_cast<std::size_t>(i)];
+    info.hit = true;
+    info.seen = !unseen;
+    info.over = dev > 0;
+    info.length_m = rm * da;
+    last_sample = detail::NearestSample(profile.curve, profile.closed, hit, last_sample, search_window);
+    info.sample = last_sample;
+    hit_point[static_cast<std::size_t>(i)] = hit;
     if (unseen && dev > 0) r.over_area_unseen_m2 += area;
     if (unseen && dev <= 0) r.under_area_unseen_m2 -= area;
     if (dev > 0) {
@@ -246,6 +263,21 @@ BreakResult CompareWithDesign(const Profile& profile, const DesignProfile& desig
     count[static_cast<std::size_t>(s)] += 1;
   }
   r.covered_share = static_cast<double>(hits) / rays;
+  // Each ray stands for half the curve to each neighbouring hit (the curve may meet it at a slant).
+  for (int i = 0; i < rays; ++i) {
+    detail::BreakRay& info = ray_info[static_cast<std::size_t>(i)];
+    if (!info.hit) continue;
+    double length = 0;
+    for (int j : {(i + rays - 1) % rays, (i + 1) % rays}) {
+      length += ray_info[static_cast<std::size_t>(j)].hit
+                    ? 0.5 * (hit_point[static_cast<std::size_t>(j)] - hit_point[static_cast<std::size_t>(i)]).norm()
+                    : 0.5 * info.length_m;
+    }
+    info.length_m = length;
+  }
+  const detail::BreakErrors se = detail::BreakStandardErrors(profile, ray_info);
+  r.over_area_se_m2 = se.over_m2;
+  r.under_area_se_m2 = se.under_m2;
   for (int s = 0; s < sectors; ++s) {
     r.sector_mean_m.push_back(count[static_cast<std::size_t>(s)] > 0
                                   ? sum[static_cast<std::size_t>(s)] / count[static_cast<std::size_t>(s)]

@@ -367,6 +367,8 @@ nlohmann::json ProfilesJson(const ProfilesResult& result, const ProfilesOptions&
                      {"covered_share", d.covered_share}, {"sector_mean_m", Vec(d.sector_mean_m)},
                      {"over_area_unseen_m2", d.over_area_unseen_m2},
                      {"under_area_unseen_m2", d.under_area_unseen_m2},
+                     {"over_area_se_m2", d.over_area_se_m2},
+                     {"under_area_se_m2", d.under_area_se_m2},
                      {"origin", {d.design_origin.x(), d.design_origin.y()}}};
     }
     if (s.deformation) {
@@ -417,7 +419,8 @@ void WriteSectionsCsv(const std::filesystem::path& path, const ProfilesResult& r
     out << "chainage_m,points,closed,width_m,height_m,area_m2,perimeter_m,rmse_raw_m,"
            "rmse_filtered_m,outlier_share,over_area_m2,under_area_m2,max_over_m,max_under_m,"
            "width_change_m,height_change_m,horizontal_convergence_m,vertical_convergence_m,"
-           "alignment_chainage_m,unseen_share,over_area_unseen_m2,under_area_unseen_m2\n";
+           "alignment_chainage_m,unseen_share,over_area_unseen_m2,under_area_unseen_m2,"
+           "over_area_se_m2,under_area_se_m2\n";
     for (const auto& s : result.sections) {
       const auto& p = s.profile;
       out << Fmt(p.frame.chainage_m, 3) << ',' << p.point_count << ',' << (p.closed ? 1 : 0) << ','
@@ -440,8 +443,12 @@ void WriteSectionsCsv(const std::filesystem::path& path, const ProfilesResult& r
       out << ',';
       if (s.alignment_chainage_m) out << Fmt(*s.alignment_chainage_m, 3);
       out << ',' << Fmt(p.unseen_share, 5) << ',';
-      if (s.design) out << Fmt(s.design->over_area_unseen_m2, 6) << ',' << Fmt(s.design->under_area_unseen_m2, 6);
-      else out << ',';
+      if (s.design) {
+        out << Fmt(s.design->over_area_unseen_m2, 6) << ',' << Fmt(s.design->under_area_unseen_m2, 6) << ','
+            << Fmt(s.design->over_area_se_m2, 6) << ',' << Fmt(s.design->under_area_se_m2, 6);
+      } else {
+        out << ",,,";
+      }
       out << '\n';
     }
   });

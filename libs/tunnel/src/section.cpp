@@ -304,6 +304,30 @@ void FindUnseenArcs(Profile* prof, const std::vector<double>& feet, double min_g
   prof->unseen_share = unseen / total;
 }
 
+// The range noise from the differences of neighbouring points' signed distances to the curve,
+// in the order of their feet (Rice's estimator): the curve's own error, smooth along it, cancels
+// in the differences, where the residuals' RMS leaves out the noise the spline took up.
+double DifferenceNoise(const Profile& prof, const std::vector<Eigen::Vector2d>& points, const std::vector<double>& feet) {
+  const std::vector<Eigen::Vector2d>& curve = prof.curve;
+  const int m = static_cast<int>(curve.size());
+  const CurveArcLength arc(curve, prof.closed);
+  std::vector<std::pair<double, double>> along;  // (arc length of the foot, signed distance)
+  along.reserve(points.size());
+  for (std::size_t i = 0; i < points.size(); ++i) {
+    int i0 = 0;
+    double f = 0;
+    arc.Split(feet[i], &i0, &f);
+    const Eigen::Vector2d a = curve[static_cast<std::size_t>(i0)];
+    const Eigen::Vector2d foot = a + f * (curve[static_cast<std::size_t>((i0 + 1) % m)] - a);
+    const Eigen::Vector2d off = points[i] - foot;
+    along.emplace_back(arc.At(feet[i]), off.dot(points[i] - prof.centre) >= 0 ? off.norm() : -off.norm());
+  }
+  std::sort(along.begin(), along.end());
+  double sum2 = 0;
+  for (std::size_t i = 1; i < along.size(); ++i) sum2 += std::pow(along[i].second - along[i - 1].second, 2);
+  return along.size() > 1 ? std::sqrt(sum2 / (2.0 * static_cast<double>(along.size() - 1))) : kNaN;
+}
+
 }  // namespace
 
 Profile FitProfile(const SectionFrame& frame, const std::vector<Eigen::Vector2d>& points,
@@ -393,19 +417,28 @@ Profile FitProfile(const SectionFrame& frame, const std::vector<Eigen::Vector2d>
                    (prof.closed ? 0 : 3);
     spline = CubicBSpline::Fit(t, values, k2, lambda, prof.closed, weights);
     curve = sample(spline);
+    prof.knot_spacing_samples = per / (prof.closed ? k2 : k2 - 3);
   }
   prof.curve = curve;
   // Accuracy in the section plane (§3.6.2).
   prof.sector_rmse_m.assign(static_cast<std::size_t>(options.sectors), 0.0);
   prof.sector_count.assign(static_cast<std::size_t>(options.sectors), 0);
-  double sum_raw = 0, sum_filtered = 0;
+  double sum_raw = 0, sum_filtered = 0, sum_weighted = 0, total_weight = 0;
   int filtered = 0;
   const double per = prof.closed ? m : m - 1;
   std::vector<double> feet(points.size());
+  prof.foot_weight.assign(static_cast<std::size_t>(m), 0.0);
+  prof.foot_weight2.assign(static_cast<std::size_t>(m), 0.0);
   for (int i = 0; i < n; ++i) {
     const auto& q = points[static_cast<std::size_t>(i)];
     const int hint = static_cast<int>(std::lround(t[static_cast<std::size_t>(i)] * per));
     const double d = WindowDistance(curve, prof.closed, q, hint, window, &feet[static_cast<std::size_t>(i)]);
+    const double w = weights.empty() ? 1.0 : weights[static_cast<std::size_t>(i)];
+    const auto foot = static_cast<std::size_t>(std::lround(feet[static_cast<std::size_t>(i)]) % m);
+    prof.foot_weight[foot] += w;
+    prof.foot_weight2[foot] += w * w;
+    sum_weighted += w * d * d;
+    total_weight += w;
     sum_raw += d * d;
     if (d <= options.rmse_threshold_m) {
       sum_filtered += d * d;
@@ -417,6 +450,8 @@ Profile FitProfile(const SectionFrame& frame, const std::vector<Eigen::Vector2d>
     prof.sector_count[static_cast<std::size_t>(sector)] += 1;
   }
   prof.rmse_raw_m = std::sqrt(sum_raw / n);
+  prof.noise_sigma_m = total_weight > 0 ? std::sqrt(sum_weighted / total_weight) : kNaN;
+  prof.noise_sigma_m = std::max(prof.noise_sigma_m, DifferenceNoise(prof, points, feet));
   prof.rmse_filtered_m = filtered > 0 ? std::sqrt(sum_filtered / filtered) : kNaN;
   prof.outlier_share = 1.0 - static_cast<double>(filtered) / n;
   for (int s = 0; s < options.sectors; ++s) {

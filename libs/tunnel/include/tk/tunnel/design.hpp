@@ -55,6 +55,10 @@ struct BreakResult {
   // (Profile::unseen): interpolated by the spline, not measured.
   double over_area_unseen_m2 = 0.0;
   double under_area_unseen_m2 = 0.0;
+  // Standard errors of the seen parts of the two areas (over_area_m2 - over_area_unseen_m2 and
+  // the same for under) from the range noise: the fit's residuals averaged over the slab points
+  // each run of rays stands on.
+  double over_area_se_m2 = 0.0, under_area_se_m2 = 0.0;
   Eigen::Vector2d design_origin = Eigen::Vector2d::Zero();
   std::vector<Eigen::Vector2d> design_polygon;  // placed, section coordinates
   std::vector<double> sector_mean_m;            // mean radial deviation per sector (> 0 over)

@@ -110,6 +110,12 @@ struct Profile {
   std::vector<double> sector_rmse_m;  // per sector (NaN when the sector has no points)
   std::vector<int> sector_count;
   std::vector<Eigen::Vector2d> points;  // the slab points (section coordinates), kept on request
+  // What the break areas' standard errors need (BreakResult): the weighted RMS distance of the
+  // slab points to the curve; per curve sample, the sum of the fit weights of the points whose
+  // foot lies nearest it, and of their squares; the spline's knot spacing in curve samples.
+  double noise_sigma_m = 0.0;
+  std::vector<double> foot_weight, foot_weight2;
+  double knot_spacing_samples = 1.0;
 };
 
 // A section's slab points in section coordinates (h, v) and their signed distances from the
