@@ -192,6 +192,10 @@ void detail::FitSections(const std::vector<SectionFrame>& frames, const Profiles
           err += (err.empty() ? "" : "; ") + std::string("second epoch: ") + e.what();
         }
       }
+      // The feet's weights serve only the break errors above: not kept (11 kB a section).
+      r.profile.foot_weight = {};
+      r.profile.foot_weight2 = {};
+      if (r.epoch_b) r.epoch_b->foot_weight = r.epoch_b->foot_weight2 = {};
       slots[static_cast<std::size_t>(i)] = std::move(r);
     } catch (const Error& e) {
       errors[static_cast<std::size_t>(i)] = e.what();
