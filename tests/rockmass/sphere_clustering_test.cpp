@@ -161,6 +161,48 @@ TEST(SphereClustering, NoSetIsLeftUnderTheMinimumShareByTheRelabelling) {
   EXPECT_GT(relabel_rounds_above_one, 0);
 }
 
+// Two tight sets (Fisher K = 800) in a uniform scatter over the sphere, 30 % of the members (as
+// non-joint surface among joints): with the uniform background in the likelihood relabelling
+// (SphereClusterOptions::uniform_background) each set holds within the share bar (2 points) of
+// its own members' share, the scatter forms no cluster of its own and the noise is within 2 points
+// of the scatter's share, at four generator seeds. Measured 35.41-35.65 % (truth 35 %), noise
+// 28.81-29.13 %. Without the background each set took the scatter inside its noise angle
+// (25 deg, 9.4 % of the hemisphere): 37.44-38.10 %, and three seeds kept one or two clusters of
+// scatter at 3.00-3.13 %.
+TEST(SphereClustering, TheUniformBackgroundKeepsAScatterOutOfTheSets) {
+  constexpr double kShareTolerance = 0.02;  // the bar for set shares
+  constexpr int kSetMembers = 3500, kScatter = 3000;
+  for (std::uint64_t seed = 1; seed <= 4; ++seed) {
+    core::Rng rng(seed);
+    std::vector<Eigen::Vector3d> axes;
+    const std::vector<geometry::Orientation> sets = {{60, 180}, {70, 30}};
+    for (const auto& o : sets) {
+      for (int i = 0; i < kSetMembers; ++i) {
+        axes.push_back(SampleFisher(geometry::NormalFromOrientation(o), 800.0, rng));
+      }
+    }
+    for (int i = 0; i < kScatter; ++i) axes.push_back(Eigen::Vector3d(rng.Normal(), rng.Normal(), rng.Normal()));
+    const double n = static_cast<double>(axes.size());
+    SphereClusterOptions options;
+    options.uniform_background = true;
+    core::Rng r(seed);
+    const auto result = ClusterAxes(axes, std::vector<double>(axes.size(), 1.0), options, r);
+    ASSERT_EQ(result.clusters.size(), sets.size()) << "seed " << seed;
+    for (const auto& o : sets) {
+      const SphereCluster* best = nullptr;
+      const Eigen::Vector3d truth = geometry::NormalFromOrientation(o);
+      for (const auto& c : result.clusters) {
+        if (!best || AngleDeg(c.mean_axis, truth) < AngleDeg(best->mean_axis, truth)) best = &c;
+      }
+      EXPECT_LT(AngleDeg(best->mean_axis, truth), kMeanToleranceDeg);
+      EXPECT_NEAR(best->weight / n, kSetMembers / n, kShareTolerance)
+          << "seed " << seed << ", set " << o.dip_deg << "/" << o.dip_direction_deg;
+    }
+    EXPECT_NEAR(result.noise_share, kScatter / n, kShareTolerance) << "seed " << seed;
+    EXPECT_GT(result.background_share, 0.0) << "seed " << seed;
+  }
+}
+
 TEST(SphereClustering, DeterministicForASeedAndSafeOnEmptyInput) {
   core::Rng rng(3);
   std::vector<Eigen::Vector3d> axes;

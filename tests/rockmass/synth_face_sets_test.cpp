@@ -8,6 +8,8 @@
 #include <array>
 #include <chrono>
 #include <cstdio>
+#include <cstdlib>
+#include <ctime>
 #include <cmath>
 #include <functional>
 #include <map>
@@ -348,12 +350,14 @@ std::vector<Eigen::Vector3d> ScannedCloud(const io::TriangleMesh& face, std::uin
 }
 
 StructPlanesResult AnalyseCloud(const std::vector<Eigen::Vector3d>& cloud, CloudElements* elements,
-                                const CloudElementOptions& cloud_options = {}, double* elements_s = nullptr) {
+                                const CloudElementOptions& cloud_options = {}, double* elements_s = nullptr,
+                                const bool* background = nullptr) {
   const auto start = std::chrono::steady_clock::now();
   *elements = ComputeCloudElements(cloud, cloud_options, "scan");
   if (elements_s) *elements_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   StructPlaneOptions options;
   options.patches.max_angle_deg = DefaultPatchAngleDeg(elements->normal_noise_deg);
+  if (background) options.clustering.uniform_background = *background;
   core::Rng rng(1);
   auto frame = geometry::ModelFrame();
   frame.georeferenced = true;
@@ -711,8 +715,10 @@ std::vector<int> SetLabels(const io::TriangleMesh& face) {
 }
 
 void DissectMesh(const std::string& what, const io::TriangleMesh& face, const std::vector<int>& label,
-                 const std::vector<synth::JointSetTruth>& truth, PlaneElements elements, double patch_angle_deg) {
+                 const std::vector<synth::JointSetTruth>& truth, PlaneElements elements, double patch_angle_deg,
+                 bool background = false) {
   StructPlaneOptions options;
+  options.clustering.uniform_background = background;
   options.elements = elements;
   options.patches.max_angle_deg = patch_angle_deg;
   core::Rng rng(1);
@@ -758,6 +764,99 @@ TEST(SynthFaceSets, DISABLED_PrintSetDissection) {
       const auto patches = GrowPlanarPatches(elements.neighbours, elements.measures, options.patches, true);
       PrintDissection(name + " scan seed " + std::to_string(seed), elements.measures, cloud_label, r, s.scene.sets,
                       &patches);
+    }
+  }
+}
+
+// ---------------------------------------------------------------- the uniform background
+
+// One analysis of `face` with the uniform background on or off: per true set the nearest found
+// set (angle from the truth, share against the true share), the background's and the noise's
+// share, ISODATA's iterations, the relabelling's rounds and the CPU seconds.
+void PrintBackgroundRow(const std::string& what, const io::TriangleMesh& face,
+                        const std::vector<synth::JointSetTruth>& truth, PlaneElements elements,
+                        double patch_angle_deg, bool background) {
+  StructPlaneOptions options;
+  options.elements = elements;
+  options.patches.max_angle_deg = patch_angle_deg;
+  options.clustering.uniform_background = background;
+  core::Rng rng(1);
+  auto frame = geometry::ModelFrame();
+  frame.georeferenced = true;
+  const auto start = std::clock();
+  const auto r = AnalyseDiscontinuities(face, ComputeMeshMeasures(face), frame, options, nullptr, rng);
+  const double seconds = static_cast<double>(std::clock() - start) / CLOCKS_PER_SEC;
+  std::printf("%-34s bg %-3s |", what.c_str(), background ? "on" : "off");
+  for (const auto& t : truth) {
+    double angle = 0;
+    int pieces = 0;
+    const auto* b = Nearest(r, t.normal, &angle, &pieces);
+    if (!b) continue;
+    std::printf(" %2.0f/%03.0f %.2f deg %5.2f%% [%5.2f] %+5.2f%s |", t.spec.dip_deg, t.spec.dip_direction_deg,
+                angle, 100 * b->area_share, 100 * t.area_share, 100 * (b->area_share - t.area_share),
+                pieces == 1 ? "" : " PIECES");
+  }
+  std::printf(" sets %zu bg %.2f%% noise %.2f%% it %d rounds %d %.1f s\n", r.sets.size(),
+              100 * r.background_area_share, 100 * r.noise_area_share, r.iterations, r.likelihood_rounds, seconds);
+}
+
+// The table of docs/structplanes.md "A uniform background". TK_FACE_SEEDS: the scene seeds (a
+// comma list, "awkward" for the awkward scene; default 1,3,4,5), TK_FACE_PATHS: "noisy" (the
+// noisy triangles only) or "all" (also scans 5 and 2 of the face, the noisy mesh's patches and the
+// exact mesh's triangles and patches); TK_FACE_DISSECT set: the noisy triangles' dissection too.
+// Prints only (run with --gtest_also_run_disabled_tests).
+TEST(SynthFaceSets, DISABLED_PrintBackgroundTable) {
+  const char* seeds_env = std::getenv("TK_FACE_SEEDS");
+  const char* paths_env = std::getenv("TK_FACE_PATHS");
+  std::stringstream seeds(seeds_env ? seeds_env : "1,3,4,5");
+  const bool all = paths_env && std::string(paths_env) == "all";
+  for (std::string seed; std::getline(seeds, seed, ',');) {
+    Scene owned;
+    const Scene* s = nullptr;
+    if (seed == "awkward") {
+      s = &AwkwardScene();
+    } else if (seed == "1") {
+      s = &DefaultScene();
+    } else {
+      synth::FaceSceneOptions o;
+      o.seed = std::stoull(seed);
+      owned = MakeScene(o);
+      s = &owned;
+    }
+    std::vector<int> noisy_label;
+    const auto noisy = NoisyResampled(s->face, kResampleCellM, &noisy_label);
+    for (bool background : {false, true}) {
+      PrintBackgroundRow("seed " + seed + " noisy triangles", noisy, s->scene.sets, PlaneElements::kTriangles, 15.0,
+                         background);
+      if (std::getenv("TK_FACE_DISSECT")) {
+        DissectMesh("seed " + seed + (background ? " background" : ""), noisy, noisy_label, s->scene.sets,
+                    PlaneElements::kTriangles, 15.0, background);
+      }
+    }
+    if (!all) continue;
+    for (bool background : {false, true}) {
+      for (const std::uint64_t scan_seed : {5, 2}) {
+        double sampled_area = 0;
+        const auto cloud = ScannedCloud(s->face, scan_seed, &sampled_area);
+        CloudElements elements;
+        const auto r = AnalyseCloud(cloud, &elements, {}, nullptr, &background);
+        std::printf("seed %s scan %d bg %-3s |", seed.c_str(), static_cast<int>(scan_seed),
+                    background ? "on" : "off");
+        for (const auto& t : s->scene.sets) {
+          double angle = 0;
+          const auto* b = Nearest(r, t.normal, &angle);
+          if (b) std::printf(" %2.0f/%03.0f %.2f deg %5.2f%% [%5.2f] |", t.spec.dip_deg, t.spec.dip_direction_deg,
+                             angle, 100 * b->area_share, 100 * t.area_share);
+        }
+        std::printf(" sets %zu bg %.2f%% noise %.2f%%\n", r.sets.size(), 100 * r.background_area_share,
+                    100 * r.noise_area_share);
+      }
+      PrintBackgroundRow("seed " + seed + " noisy patches 15", noisy, s->scene.sets, PlaneElements::kPatches, 15.0,
+                         background);
+      PrintBackgroundRow("seed " + seed + " exact triangles", s->face, s->scene.sets, PlaneElements::kTriangles, 5.0,
+                         background);
+      PrintBackgroundRow("seed " + seed + " exact patches 5", s->face, s->scene.sets, PlaneElements::kPatches, 5.0,
+                         background);
     }
   }
 }

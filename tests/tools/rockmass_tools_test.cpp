@@ -210,6 +210,7 @@ TEST(StructplanesTool, NoisyTrianglesAreAveragedExactOnesKept) {
     ASSERT_FALSE(results["sets"].empty());
     EXPECT_LT(results["sets"][0]["dip_deg"].get<double>(), 3.0);
     EXPECT_NEAR(results["sets"][0]["area_share"].get<double>(), 1.0, 0.02);
+    EXPECT_EQ(results["background_area_share"].get<double>(), 0.0);  // --uniform-background is off
   }
 }
 

@@ -193,6 +193,10 @@ int main(int argc, char** argv) {
         ->capture_default_str();
     cli.add_option("--max-iterations", co.max_iterations, "ISODATA / k-means iterations")
         ->capture_default_str();
+    cli.add_flag("--uniform-background", co.uniform_background,
+                 "isodata / density: a uniform component in the likelihood relabelling labels noise "
+                 "the facets near a set that it explains better (off by default: on noisy meshes' "
+                 "triangles it takes set area)");
     cli.add_option("--out-direction", out_dir,
                    "Direction out of the rock, towards the tunnel (x,y,z); default: mean normal")
         ->delimiter(',')

@@ -165,6 +165,9 @@ StructPlanesResult AnalyseElements(std::size_t nf, const MeshMeasures& measures,
     if (high_mask && (*high_mask)[f]) overlap_area[s] += area;
   }
   r.noise_area_share = noise_area / measures.total_area;
+  double clustered_weight = 0;
+  for (double w : weights) clustered_weight += w > 0 ? w : 0.0;
+  r.background_area_share = clustering.background_share * clustered_weight / measures.total_area;
   for (std::size_t s = 0; s < r.sets.size(); ++s) {
     auto& set = r.sets[s];
     const auto& c = clustering.clusters[s];

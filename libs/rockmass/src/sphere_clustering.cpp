@@ -633,8 +633,22 @@ SphereClustering ClusterAxes(const std::vector<Eigen::Vector3d>& axes,
     // distributions, log share + log K + K (|cos| - 1) with K = 1 / rms^2, in rounds until the
     // labels stop changing (kMaxLikelihoodRounds), each cluster at its robust centre and spread
     // (RobustCentre) of the labels of the round before.
+    // With the uniform background (options.uniform_background) an element may also be labelled
+    // noise inside a set's noise angle, where the uniform density over the hemisphere, at the
+    // share the background held in the round before, explains it better than every set. Near its
+    // mean a set's density is K / (2 pi) exp(K (|cos| - 1)) per steradian and the uniform one
+    // 1 / (2 pi): the background scores log(share). It starts at the weight the nearest-mean
+    // labels leave beyond the noise angle (a background that starts empty stays empty).
+    double background = 0;
+    for (std::size_t i = 0; i < m.axes.size(); ++i) {
+      if (label[i] < 0) background += m.weights[i];
+    }
+    std::vector<char> taken(m.axes.size(), 0);  // by the background from a set within the noise angle
     for (int round = 0; round < kMaxLikelihoodRounds; ++round) {
       bool changed = false;
+      const double background_score = options.uniform_background && background > 0
+                                          ? std::log(background / total)
+                                          : -std::numeric_limits<double>::infinity();
       std::vector<double> score_offset(means.size()), kappa(means.size());
       for (std::size_t c = 0; c < means.size(); ++c) {
         double w = 0, spread = 0;
@@ -646,16 +660,19 @@ SphereClustering ClusterAxes(const std::vector<Eigen::Vector3d>& axes,
       }
       for (std::size_t i = 0; i < m.axes.size(); ++i) {
         int best = -1;
-        double best_score = -std::numeric_limits<double>::infinity();
+        double best_score = background_score;
+        bool near = false;
         for (std::size_t c = 0; c < means.size(); ++c) {
           const double cs = AxialCos(m.axes[i], means[c]);
           if (cs < noise_cos) continue;
+          near = true;
           const double score = score_offset[c] + kappa[c] * (cs - 1.0);
           if (score > best_score) {
             best_score = score;
             best = static_cast<int>(c);
           }
         }
+        taken[i] = near && best < 0;
         changed = changed || label[i] != best;
         label[i] = best;
       }
@@ -673,11 +690,19 @@ SphereClustering ClusterAxes(const std::vector<Eigen::Vector3d>& axes,
         }
       }
       if (smallest >= 0) {
+        std::fill(taken.begin(), taken.end(), 0);  // relabelled in the next round
         means.erase(means.begin() + smallest);
         for (int& l : label) l = l == smallest ? -1 : l > smallest ? l - 1 : l;
         changed = true;
       }
+      background = 0;
+      for (std::size_t i = 0; i < m.axes.size(); ++i) {
+        if (label[i] < 0) background += m.weights[i];
+      }
       if (!changed) break;
+    }
+    for (std::size_t i = 0; i < m.axes.size(); ++i) {
+      if (taken[i]) out.background_share += m.weights[i] / total;
     }
   }
   for (std::size_t c = 0; c < means.size(); ++c) {
@@ -699,7 +724,10 @@ SphereClustering ClusterAxes(const std::vector<Eigen::Vector3d>& axes,
     sc.cone63_deg = sc.fisher_k > 0 ? 81.0 / std::sqrt(sc.fisher_k) : 0.0;
     out.clusters.push_back(sc);
   }
-  for (std::size_t i = 0; i < m.axes.size(); ++i) out.label[m.source[i]] = label[i];
+  for (std::size_t i = 0; i < m.axes.size(); ++i) {
+    out.label[m.source[i]] = label[i];
+    if (label[i] < 0) out.noise_share += m.weights[i] / total;
+  }
   return out;
 }
 

@@ -79,6 +79,7 @@ nlohmann::json StructPlanesResultsJson(const StructPlanesResult& r, const geomet
           {"likelihood_rounds", r.likelihood_rounds},
           {"total_area_m2", r.total_area_m2},
           {"noise_area_share", r.noise_area_share},
+          {"background_area_share", r.background_area_share},
           {"patches", r.patches},
           {"small_patch_area_share", r.small_patch_area_share},
           {"out_direction", {r.out_direction_model.x(), r.out_direction_model.y(), r.out_direction_model.z()}},

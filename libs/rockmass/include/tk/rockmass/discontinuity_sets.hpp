@@ -77,6 +77,9 @@ struct StructPlanesResult {
   std::vector<DiscontinuitySet> sets;       // by decreasing area
   double total_area_m2 = 0;
   double noise_area_share = 0;
+  // Of noise_area_share, the area within the noise angle of a set that the clustering's uniform
+  // background took (sphere_clustering.hpp SphereClustering::background_share).
+  double background_area_share = 0;
   std::size_t patches = 0;                  // planar patches clustered (0 for triangles)
   double small_patch_area_share = 0;        // area in patches below the minimum size
   Eigen::Vector3d out_direction_model = Eigen::Vector3d::Zero();

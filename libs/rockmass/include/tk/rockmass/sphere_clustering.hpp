@@ -39,6 +39,9 @@ struct SphereClusterOptions {
   int max_iterations = 100;
   double bandwidth_deg = 8.0;       // density peaks: Gaussian kernel width on the sphere
   double min_peak_density = 0.5;    // density peaks: x the density of a uniform spread
+  // isodata / density: the likelihood relabelling has a uniform component, whose facets are noise.
+  // Off: on the triangles of noisy meshes it takes the sets' own tails (docs/structplanes.md).
+  bool uniform_background = false;
   bool Check(std::string* why) const;
 };
 
@@ -65,6 +68,10 @@ struct SphereClustering {
   std::vector<SphereCluster> clusters;
   int iterations = 0;
   int likelihood_rounds = 0;  // of the final relabelling, the last one unchanged unless it hit the cap
+  double noise_share = 0;       // of the weight: labelled -1
+  // Of the weight: labelled -1 by the uniform background (uniform_background) in the last round,
+  // though within the noise angle of a set.
+  double background_share = 0;
 };
 
 // The robust mean axis of weighted axes, unit with z >= 0 (UnitZ when no axis has a positive
