@@ -25,7 +25,9 @@ int main(int argc, char** argv) {
         "profiles",
         "Tunnel centreline, curvature-adaptive cross-sections, periodic B-spline profile fits,\n"
         "their accuracy (raw/filtered RMSE, sector RMSE), width/height/area, over/under-break\n"
-        "against a design and deformation against a second epoch ([tunnel-pointnet] §2.3, §3.6).\n"
+        "against a design (each area with its standard error from the range noise, and the part\n"
+        "of it on wall no point sees) and deformation against a second epoch ([tunnel-pointnet]\n"
+        "§2.3, §3.6).\n"
         "  profiles tunnel.ply -o out/ --report profiles.json\n"
         "  profiles tunnel.ply -o out/ --design horseshoe:5.5:4.8 --compare epoch2.ply");
     ProfilesOptions o;
