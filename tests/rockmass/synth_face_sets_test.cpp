@@ -249,11 +249,18 @@ TEST(SynthFaceSets, SubHorizontalAndNorthDippingSetsAreFoundWholeOnTheNoisyMesh)
 // halves' descendants are merged back; a cluster whose split was undone is not split again
 // (sphere_clustering.cpp SplitHistory). Before, split and merge alternated until the 100-iteration
 // cap on the default and seed-2 faces; then 8, 10 and 2 iterations (default, seed 2, awkward).
-// Measured now 2, 23 and 3, with the normals averaged over 4.2-4.4 cm (triangle_normals.hpp). The
-// likelihood relabelling after them ends when no label changes: 10, 17 and 3 rounds (it ran a
+// With the normals averaged over 4.2-4.4 cm (triangle_normals.hpp) it took 2, 23 and 3, and the
+// face of seed 7 ran to the cap again: a broad cluster split, one half split again, both quarters
+// were discarded under the minimum share and the other half split anew, in a cycle of four
+// iterations. Now that the undo also looks one generation up (a split whose halves are all
+// discarded): 2, 4, 3 and 9 (seed 9, which also hit the cap: 5), the sets unchanged. The
+// likelihood relabelling after them ends when no label changes: 10, 17, 3 and 7 rounds (it ran a
 // fixed 3 before, while on the face of seed 2 hundreds of labels a round still changed).
 TEST(SynthFaceSets, NoisyMeshTrianglesIsodataConverges) {
-  for (const Scene* s : {&DefaultScene(), &SecondSeedScene(), &AwkwardScene()}) {
+  synth::FaceSceneOptions seventh;
+  seventh.seed = 7;
+  const Scene seventh_scene = MakeScene(seventh);
+  for (const Scene* s : {&DefaultScene(), &SecondSeedScene(), &AwkwardScene(), &seventh_scene}) {
     const auto noisy = NoisyResampled(s->face, kResampleCellM);
     StructPlaneOptions options;
     options.elements = PlaneElements::kTriangles;

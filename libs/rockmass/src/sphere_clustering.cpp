@@ -265,17 +265,22 @@ class SplitHistory {
     return Add();
   }
   // `gone` was discarded; when one cluster of `alive` alone descends from its parent, that split
-  // is undone: the cluster takes the parent's id.
+  // is undone: the cluster takes the parent's id. When none does (a split whose halves were all
+  // discarded), the same holds one generation up: a cluster split, one half split again and both
+  // quarters discarded leaves the other half alone, which would otherwise split anew.
   void Discarded(int gone, std::vector<int>* alive) {
-    const int p = parent_[gone];
-    if (p < 0) return;
-    int heir = -1, count = 0;
-    for (std::size_t c = 0; c < alive->size(); ++c) {
-      if (Descends((*alive)[c], p)) heir = static_cast<int>(c), ++count;
+    for (int p = parent_[gone]; p >= 0; p = parent_[p]) {
+      int heir = -1, count = 0;
+      for (std::size_t c = 0; c < alive->size(); ++c) {
+        if (Descends((*alive)[c], p)) heir = static_cast<int>(c), ++count;
+      }
+      if (count == 0) continue;
+      if (count == 1) {
+        (*alive)[heir] = p;
+        frozen_[p] = true;
+      }
+      return;
     }
-    if (count != 1) return;
-    (*alive)[heir] = p;
-    frozen_[p] = true;
   }
 
  private:
