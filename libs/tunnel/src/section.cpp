@@ -252,6 +252,14 @@ class CurveArcLength {
     *i0 = std::clamp(static_cast<int>(std::floor(param)), 0, closed_ ? m_ - 1 : m_ - 2);
     *f = std::clamp(param - *i0, 0.0, 1.0);
   }
+  // The curve point at a parameter (`curve` the samples this was built on).
+  Eigen::Vector2d Point(const std::vector<Eigen::Vector2d>& curve, double param) const {
+    int i0 = 0;
+    double f = 0;
+    Split(param, &i0, &f);
+    const Eigen::Vector2d a = curve[static_cast<std::size_t>(i0)];
+    return a + f * (curve[static_cast<std::size_t>((i0 + 1) % m_)] - a);
+  }
   double At(double param) const {
     int i0 = 0;
     double f = 0;
@@ -274,18 +282,12 @@ class CurveArcLength {
 // On an open curve the stretch between its ends (the profile's gap) is left out.
 void FindUnseenArcs(Profile* prof, const std::vector<double>& feet, double min_gap_m) {
   const std::vector<Eigen::Vector2d>& curve = prof->curve;
-  const int m = static_cast<int>(curve.size());
   const bool closed = prof->closed;
   const CurveArcLength arc(curve, closed);
   const double total = arc.total();
   if (!(min_gap_m > 0) || feet.empty() || !(total > 0)) return;
   auto angle = [&](double param) {  // of the curve point at a parameter, about the centre
-    int i0 = 0;
-    double f = 0;
-    arc.Split(param, &i0, &f);
-    const Eigen::Vector2d a = curve[static_cast<std::size_t>(i0)];
-    const Eigen::Vector2d b = curve[static_cast<std::size_t>((i0 + 1) % m)];
-    return PolarDeg(a + f * (b - a), prof->centre);
+    return PolarDeg(arc.Point(curve, param), prof->centre);
   };
   std::vector<std::pair<double, double>> along;  // (arc length, parameter)
   along.reserve(feet.size());
@@ -308,18 +310,11 @@ void FindUnseenArcs(Profile* prof, const std::vector<double>& feet, double min_g
 // in the order of their feet (Rice's estimator): the curve's own error, smooth along it, cancels
 // in the differences, where the residuals' RMS leaves out the noise the spline took up.
 double DifferenceNoise(const Profile& prof, const std::vector<Eigen::Vector2d>& points, const std::vector<double>& feet) {
-  const std::vector<Eigen::Vector2d>& curve = prof.curve;
-  const int m = static_cast<int>(curve.size());
-  const CurveArcLength arc(curve, prof.closed);
+  const CurveArcLength arc(prof.curve, prof.closed);
   std::vector<std::pair<double, double>> along;  // (arc length of the foot, signed distance)
   along.reserve(points.size());
   for (std::size_t i = 0; i < points.size(); ++i) {
-    int i0 = 0;
-    double f = 0;
-    arc.Split(feet[i], &i0, &f);
-    const Eigen::Vector2d a = curve[static_cast<std::size_t>(i0)];
-    const Eigen::Vector2d foot = a + f * (curve[static_cast<std::size_t>((i0 + 1) % m)] - a);
-    const Eigen::Vector2d off = points[i] - foot;
+    const Eigen::Vector2d off = points[i] - arc.Point(prof.curve, feet[i]);
     along.emplace_back(arc.At(feet[i]), off.dot(points[i] - prof.centre) >= 0 ? off.norm() : -off.norm());
   }
   std::sort(along.begin(), along.end());
