@@ -644,10 +644,14 @@ SphereClustering ClusterAxes(const std::vector<Eigen::Vector3d>& axes,
     // mean a set's density is K / (2 pi) exp(K (|cos| - 1)) per steradian and the uniform one
     // 1 / (2 pi): the background scores log(share). It starts at the weight the nearest-mean
     // labels leave beyond the noise angle (a background that starts empty stays empty).
-    double background = 0;
-    for (std::size_t i = 0; i < m.axes.size(); ++i) {
-      if (label[i] < 0) background += m.weights[i];
-    }
+    auto noise_weight = [&] {
+      double w = 0;
+      for (std::size_t i = 0; i < m.axes.size(); ++i) {
+        if (label[i] < 0) w += m.weights[i];
+      }
+      return w;
+    };
+    double background = noise_weight();
     std::vector<char> taken(m.axes.size(), 0);  // by the background from a set within the noise angle
     for (int round = 0; round < kMaxLikelihoodRounds; ++round) {
       bool changed = false;
@@ -700,10 +704,7 @@ SphereClustering ClusterAxes(const std::vector<Eigen::Vector3d>& axes,
         for (int& l : label) l = l == smallest ? -1 : l > smallest ? l - 1 : l;
         changed = true;
       }
-      background = 0;
-      for (std::size_t i = 0; i < m.axes.size(); ++i) {
-        if (label[i] < 0) background += m.weights[i];
-      }
+      background = noise_weight();
       if (!changed) break;
     }
     for (std::size_t i = 0; i < m.axes.size(); ++i) {
