@@ -1,6 +1,7 @@
 // traces: structural trace lines of a face mesh by minimum-cost paths ([face-blasting] §3.2.2,
 // eq. 5-9). docs/traces.md
 #include <Eigen/Geometry>
+#include <cstdio>
 #include <nlohmann/json.hpp>
 
 #include "tk/core/atomic_file.hpp"
@@ -105,12 +106,15 @@ int main(int argc, char** argv) {
                    "The same cap for the edge costs the paths follow inside a region [deg]: "
                    "wider keeps a path on a crease's sharpest edges (0 = no cap)")
         ->capture_default_str();
-    cli.add_option("--normal-radius-m", options.normal_radius_m,
-                   "Average the vertex normals over this distance before their edge angles are "
-                   "taken [m] (0 = none; -1 = from the mesh: 0.035 where its normal noise is above "
-                   "1 deg, as on meshes reconstructed from photos, whose noise tilts each triangle "
-                   "as much as a crease bends one edge; else none)")
-        ->capture_default_str();
+    char normal_radius_help[320];
+    std::snprintf(normal_radius_help, sizeof normal_radius_help,
+                  "Average the vertex normals over this distance before their edge angles are taken [m] "
+                  "(0 = none; %g = from the mesh: %g where its normal noise is above %g deg, as on meshes "
+                  "reconstructed from photos, whose noise tilts each triangle as much as a crease bends "
+                  "one edge; else none)",
+                  tk::rockmass::kAutoNormalRadius, tk::rockmass::kNoisyMeshNormalRadiusM,
+                  tk::rockmass::kNoisyMeshNormalDeg);
+    cli.add_option("--normal-radius-m", options.normal_radius_m, normal_radius_help)->capture_default_str();
     cli.add_option("--threshold", options.response_threshold,
                    "High-response region: combined response >= this (0..1)")
         ->capture_default_str();
